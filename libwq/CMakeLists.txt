@@ -1,12 +1,16 @@
 include(GNUInstallDirs)
 find_package(MPI REQUIRED COMPONENTS CXX)
 find_package(Boost 1.74 REQUIRED COMPONENTS mpi serialization)
-find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(Threads REQUIRED)
 
 add_library(wq
   src/core/engine.cpp
+  src/core/coordinator.cpp
+  src/core/worker.cpp
+  src/core/handshake.cpp
+  src/core/messages.cpp
   src/core/options.cpp
+  src/core/testing.cpp
   src/core/trace.cpp
   src/transport/inprocess_transport.cpp
   src/transport/mpi_transport.cpp
@@ -33,7 +37,7 @@ target_include_directories(wq PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(wq
-  PUBLIC MPI::MPI_CXX Boost::mpi Boost::serialization OpenMP::OpenMP_CXX Threads::Threads
+  PUBLIC MPI::MPI_CXX Boost::mpi Boost::serialization Threads::Threads
   PRIVATE $<BUILD_INTERFACE:wq_warnings>)
 set_target_properties(wq PROPERTIES EXPORT_NAME wq POSITION_INDEPENDENT_CODE ON)
 

@@ -6,6 +6,7 @@
 /// factoring, the measured rates of the adaptive rules) and calls the pure function.
 
 #include <cstddef>
+#include <functional>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -62,5 +63,37 @@ inline constexpr std::string_view default_chunk_policy = "fac2";
 
 /// The names make_chunk_policy() accepts, for --help texts and error messages.
 [[nodiscard]] std::vector<std::string> chunk_policy_names();
+
+/// Makes a fresh policy for a run with `workers` workers.
+using ChunkPolicyFactory = std::function<std::unique_ptr<ChunkPolicy>(int workers)>;
+
+/// The chunk policy of a run (Options::chunk): a specification for make_chunk_policy() ("gss",
+/// "fixed:8", converted implicitly from a string), or a policy of your own. Only rank 0's master
+/// makes the policy, once per run; every rank compares the name before the run starts.
+class ChunkPolicySpec {
+public:
+    /// The default policy, default_chunk_policy.
+    ChunkPolicySpec() : ChunkPolicySpec(std::string(default_chunk_policy)) {}
+    /// A specification for make_chunk_policy(); a malformed one is reported when the run starts, as
+    /// wq::ConfigError on every rank.
+    ChunkPolicySpec(std::string spec);  // NOLINT(google-explicit-constructor): specs come from command lines
+    /// As ChunkPolicySpec(std::string).
+    ChunkPolicySpec(const char* spec) : ChunkPolicySpec(std::string(spec)) {}  // NOLINT(google-explicit-constructor)
+    /// A policy of your own: `make(workers)` is called on rank 0 when a run starts. `name` stands for
+    /// it when the ranks compare their configurations, so give it the same on every rank (and include
+    /// the policy's parameters).
+    ChunkPolicySpec(std::string name, ChunkPolicyFactory make);
+
+    /// The specification, or the name of a policy of your own.
+    [[nodiscard]] const std::string& name() const noexcept { return _name; }
+    /// Makes the policy for `workers` workers. Throws wq::ConfigError for a bad specification.
+    [[nodiscard]] std::unique_ptr<ChunkPolicy> make(int workers) const;
+
+    friend bool operator==(const ChunkPolicySpec& a, const ChunkPolicySpec& b) { return a._name == b._name; }
+
+private:
+    std::string _name;
+    ChunkPolicyFactory _make;  // empty: parse _name with make_chunk_policy()
+};
 
 }  // namespace wq

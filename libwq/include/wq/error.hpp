@@ -2,7 +2,7 @@
 /// @file
 /// The exceptions libwq throws. Every one derives from wq::Error, so a program can catch them all in
 /// one place; the subclasses tell a user's mistake (ConfigError: exit status 2) from a failure during
-/// the run (RemoteError, AbortedError, TransportError).
+/// the run (RemoteError, AbortedError, TransportError, ProtocolError).
 
 #include <stdexcept>
 #include <string>
@@ -44,6 +44,14 @@ public:
 
 /// A failure of the message transport itself (for example an MPI error code, turned into text).
 class TransportError : public Error {
+public:
+    using Error::Error;
+};
+
+/// A message that breaks libwq's protocol: truncated or malformed, of a kind not expected at that
+/// point, or about items outside the run. Seen when two programs (or two libwq versions) share a
+/// communicator, when a transport corrupts bytes, or on a libwq bug; never a user's mistake.
+class ProtocolError : public Error {
 public:
     using Error::Error;
 };

@@ -1,48 +1,73 @@
 #pragma once
 /// @file
-/// How a run is scheduled: the strategy, its chunk policy and their knobs, chosen in code or by name
-/// at run time.
+/// How a run is scheduled: the strategy, its chunk policy, where rank 0's coordinator runs, and their
+/// knobs, chosen in code or by name at run time.
 
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <string_view>
-#include <vector>
 
 #include <wq/chunk_policy.hpp>
+#include <wq/strategy.hpp>
 
 namespace wq {
+
+/// Where rank 0's coordinator (the collector of results, the master of master_worker) does its work.
+enum class CoordinatorMode {
+    /// `thread` if the transport allows two threads at once (MPI_THREAD_MULTIPLE), else `inline`.
+    automatic,
+    /// On a thread of its own beside rank 0's worker. Needs a transport that allows two threads at
+    /// once; the thread sleeps while it waits, so rank 0 still computes at full speed.
+    thread,
+    /// On rank 0's calling thread, between its own items (the transport is only ever used from that
+    /// thread, as MPI_THREAD_FUNNELED, SERIALIZED and SINGLE require). Messages wait while rank 0
+    /// computes an item, so other ranks' requests are answered one item late at worst: keep items
+    /// short or use prefetch.
+    inline_,
+    /// On rank 0's calling thread, which computes nothing: the strategy's workers are ranks 1..P-1.
+    /// Needs at least two ranks; for many ranks or very fine chunks, where one core coordinating
+    /// beats P answering late.
+    dedicated,
+};
+
+/// The name of a mode on a command line: "auto", "thread", "inline", "dedicated".
+[[nodiscard]] std::string_view coordinator_mode_name(CoordinatorMode mode) noexcept;
+/// The mode called `name`; throws wq::ConfigError for any other name.
+[[nodiscard]] CoordinatorMode parse_coordinator_mode(std::string_view name);
 
 /// The options of one run. Every rank must pass the same values (except where noted); libwq checks
 /// that they agree before any work starts and throws wq::ConfigError on every rank if they do not.
 struct Options {
-    /// The strategy's name: one of strategy_names(). "master_worker" is the default because it balances
-    /// any cost profile without knowing it in advance.
-    std::string strategy = "master_worker";
-    /// The chunk policy of master_worker (see make_chunk_policy()); ignored by the static strategies.
-    std::string chunk = std::string(default_chunk_policy);
-    /// How many chunk requests a master_worker worker keeps in flight beyond the chunk it is computing;
-    /// 1 hides the request round trip behind a chunk's compute time. At least 0.
+    /// The strategy (a StrategyKind or a name). master_worker is the default because it balances any
+    /// cost profile without knowing it in advance.
+    Strategy strategy;
+    /// The chunk policy of master_worker (a specification, see make_chunk_policy(), or a policy of your
+    /// own); the other strategies ignore it.
+    ChunkPolicySpec chunk;
+    /// master_worker: how many requests a worker keeps in flight beyond the one its next chunk answers.
+    /// The first 1 + prefetch requests go out alone; after that each chunk's last result message
+    /// carries the next request. 1 hides the master's round trip behind a chunk's compute time. >= 0.
     int prefetch = 1;
-    /// Items per result message for the static strategies (results stream to rank 0 in pieces of at
-    /// most this many items, so no rank holds more than that); at least 1.
+    /// static_block only: the most items its worker computes per call of the body (so that results
+    /// stream to rank 0 while the block is computed, and an abort stops it within one call); >= 1.
+    /// static_cyclic, random, work_stealing and adaptive compute one item per call.
     std::size_t grain = 1;
-    /// The seed of the `random` strategy's permutation.
+    /// The seed of the `random` strategy's permutation and of work_stealing's choice of victims.
     std::uint64_t seed = 0x5eedULL;
+    /// The largest result message, in bytes: a chunk's results go to rank 0 in pieces of at most this
+    /// size, so a worker never holds more than about two pieces, however large the chunk. A range body
+    /// is called on sub-ranges sized to fit (learned from the bytes per item so far); an item body's
+    /// results are sent whenever they reach the size. A single item larger than this travels alone.
+    /// From 1 KiB to 1 GiB, far below the 2 GiB an MPI message can hold.
+    std::size_t max_message_bytes = std::size_t{1} << 20U;
+    /// Where rank 0's coordinator runs. The default picks what the transport allows.
+    CoordinatorMode coordinator = CoordinatorMode::automatic;
     /// The application's own configuration (for example "1024x768 spp=64"), compared across ranks
     /// with the rest, so that ranks started with different inputs are detected.
     std::string fingerprint;
-
-    /// Heterogeneity for tests and benchmarks: rank r takes slowdown[r] times as long per chunk (it
-    /// waits (F-1) times the chunk's measured compute time after computing it). Empty: all 1.
-    std::vector<double> slowdown;
-    /// Heterogeneity for tests and benchmarks: after each item, wait a random time drawn uniformly
-    /// from [0, random_delay_s], from a generator keyed by (delay_seed, item), so the delays are the
-    /// same for every strategy. 0 disables it.
-    double random_delay_s = 0.0;
-    /// The key of the random delays.
-    std::uint64_t delay_seed = 0;
 
     /// Observability: record every chunk, and the strategy's requests, steals and reassignments, as
     /// TraceEvents (wq/trace.hpp) gathered in RunReport::events on rank 0. Buffered in memory where they
@@ -52,20 +77,13 @@ struct Options {
     /// timed one by one anyway; a range body is then called once per item (Range{item, 1}) instead of
     /// once per chunk, so that each item's time is its own. The costs travel with `done`, like events.
     bool record_costs = false;
-    /// Rank 0 only (not compared across ranks): called on rank 0's coordinator thread as results
-    /// arrive, with the items delivered so far and the total, at most once per progress_interval_s,
-    /// and always once when the last result has arrived (done == total). It runs one call at a time,
-    /// between the sink's calls; what it throws aborts the run like a body's exception.
+    /// Rank 0 only (not compared across ranks): called by the coordinator as results arrive, with the
+    /// items delivered so far and the total, at most once per progress_interval_s, and always once when
+    /// the last result has arrived (done == total). It runs one call at a time, between the sink's
+    /// calls; what it throws aborts the run like a body's exception.
     std::function<void(std::size_t done, std::size_t total)> on_progress;
     /// Rank 0 only: the least time between two on_progress calls (the last is always made); >= 0.
     double progress_interval_s = 0.1;
 };
-
-/// The names Options::strategy accepts.
-[[nodiscard]] std::vector<std::string> strategy_names();
-
-/// Parses a slowdown specification "R=F[,R=F...]" (rank R is F >= 1 times slower) for `ranks` ranks
-/// into the per-rank factors of Options::slowdown. Throws wq::ConfigError naming the bad part.
-[[nodiscard]] std::vector<double> parse_slowdown(std::string_view spec, int ranks);
 
 }  // namespace wq

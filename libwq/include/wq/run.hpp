@@ -2,6 +2,7 @@
 /// @file
 /// The distributed loop: wq::map(), wq::map_to() and wq::for_each(). See wq/wq.hpp for an example.
 
+#include <algorithm>
 #include <chrono>
 #include <concepts>
 #include <cstddef>
@@ -44,7 +45,7 @@ struct body_result<Body> {
     using type = typename std::invoke_result_t<Body&, Range>::value_type;
 };
 
-/// Calls `call(item_range)` for each item of `range` on its own, timing each call into `timing`
+/// Calls `call(item)` for each item of `range` on its own, timing each call into `timing`
 /// (and into timing.item_s if set).
 template <class Call>
 void for_each_item_timed(Range range, RangeTiming& timing, Call&& call) {
@@ -66,30 +67,81 @@ inline void check_result_count(std::size_t results, std::size_t items) {
     }
 }
 
-/// Runs `body` over `range`; item bodies are timed one by one for the adaptive chunk policies, and so
-/// are range bodies, called per item, when the costs are recorded.
+/// Runs `body` over `range` and hands the encoded results to `sink` in pieces of at most
+/// sink.max_bytes() (or one item, if that is larger). Item bodies are timed one by one for the
+/// adaptive chunk policies; so are range bodies, called per item, when the costs are recorded.
+/// Otherwise a range body is called on sub-ranges sized to fit a piece, from `bytes_per_item`, the
+/// estimate that this function keeps up to date across calls (0: unknown yet, so one item first).
 template <class Body>
-auto compute_range(Body& body, Range range, RangeTiming& timing) {
+void compute_pieces(Body& body, Range range, RangeTiming& timing, PieceSink& sink, double& bytes_per_item) {
     using R = typename body_result<Body>::type;
-    std::vector<R> results;
+    ResultEncoder<R> encoder;
+    std::size_t first = range.first;  // the first item not yet handed to the sink
+    const auto flush_if_full = [&](std::size_t end) {
+        if (encoder.bytes() >= sink.max_bytes()) {
+            sink.piece(Range{first, end - first}, encoder.take());
+            first = end;
+        }
+    };
     if constexpr (RangeBody<Body>) {
         if (!timing.item_s) {
             timing.sum_sq_item_s = -1.0;
-            results = body(range);
-            check_result_count(results.size(), range.count);
-            return results;
+            if constexpr (encoding_of<R> == Encoding::raw)
+                bytes_per_item = sizeof(R);
+            while (first < range.end()) {
+                std::size_t count = range.end() - first;
+                const double fit = bytes_per_item > 0.0 ? static_cast<double>(sink.max_bytes()) / bytes_per_item : 1.0;
+                if (fit < static_cast<double>(count))
+                    count = std::max<std::size_t>(1, static_cast<std::size_t>(fit));
+                const std::vector<R> results = body(Range{first, count});
+                check_result_count(results.size(), count);
+                for (const R& result : results)
+                    encoder.add(result);
+                bytes_per_item = static_cast<double>(encoder.bytes()) / static_cast<double>(count);
+                sink.piece(Range{first, count}, encoder.take());
+                first += count;
+                sink.between_items();
+            }
+            return;
         }
-        results.reserve(range.count);
         for_each_item_timed(range, timing, [&](std::size_t item) {
-            std::vector<R> one = body(Range{item, 1});
+            const std::vector<R> one = body(Range{item, 1});
             check_result_count(one.size(), 1);
-            results.push_back(std::move(one.front()));
+            encoder.add(one.front());
+            flush_if_full(item + 1);
+            sink.between_items();
         });
     } else {
-        results.reserve(range.count);
-        for_each_item_timed(range, timing, [&](std::size_t item) { results.push_back(body(item)); });
+        for_each_item_timed(range, timing, [&](std::size_t item) {
+            encoder.add(body(item));
+            flush_if_full(item + 1);
+            sink.between_items();
+        });
     }
-    return results;
+    if (first < range.end())
+        sink.piece(Range{first, range.end() - first}, encoder.take());
+}
+
+/// Runs a body without results over `range` and hands the sink one empty piece for it.
+template <class Body>
+void compute_without_results(Body& body, Range range, RangeTiming& timing, PieceSink& sink) {
+    if constexpr (RangeBody<Body>) {
+        if (!timing.item_s) {
+            timing.sum_sq_item_s = -1.0;
+            (void)body(range);
+        } else {
+            for_each_item_timed(range, timing, [&](std::size_t item) {
+                (void)body(Range{item, 1});
+                sink.between_items();
+            });
+        }
+    } else {
+        for_each_item_timed(range, timing, [&](std::size_t item) {
+            (void)body(item);
+            sink.between_items();
+        });
+    }
+    sink.piece(range, Bytes{});
 }
 
 }  // namespace detail
@@ -99,11 +151,13 @@ template <class Body>
 using result_of_t = typename detail::body_result<Body>::type;
 
 /// Computes `body` for every item 0..items-1, spread over the ranks of `transport` by the strategy
-/// of `options`, and hands each result to `sink(item, R&&)` on rank 0 as its chunk arrives (in no
+/// of `options`, and hands each result to `sink(item, R&&)` on rank 0 as its piece arrives (in no
 /// particular order; each item exactly once). Collective: call it on every rank with the same items
-/// and options. On rank 0, `sink` runs on a libwq thread, one call at a time, while rank 0's own body
-/// calls run on the calling thread. Results may be any type Boost.Serialization handles; trivially
-/// copyable types and vectors of them are copied as raw bytes.
+/// and options. On rank 0, `sink` runs where the coordinator runs (Options::coordinator): on a libwq
+/// thread while rank 0's own body calls run on the calling thread, or on the calling thread between
+/// items; one call at a time either way. Results may be any type Boost.Serialization handles;
+/// trivially copyable types and vectors of them are copied as raw bytes. A chunk's results travel in
+/// pieces of at most Options::max_message_bytes, so no rank holds a whole chunk's results.
 ///
 /// Returns the run's statistics (complete on rank 0). Throws wq::ConfigError on every rank if the
 /// options are invalid or differ between ranks; if a body throws on any rank, the run ends on all
@@ -113,13 +167,13 @@ requires(ItemBody<Body> || RangeBody<Body>) RunReport
     map_to(Transport& transport, std::size_t items, Body&& body, Sink&& sink, const Options& options = {}) {
     using R = result_of_t<Body>;
     static_assert(!std::is_void_v<R>, "map_to needs a body that returns a result; use for_each otherwise");
-    const detail::ComputeFn compute = [&](Range range, detail::RangeTiming& timing) {
-        return detail::encode_results(detail::compute_range(body, range, timing));
+    double bytes_per_item = 0.0;  // learned from the pieces so far, to size a range body's calls
+    const detail::ComputeFn compute = [&](Range range, detail::RangeTiming& timing, detail::PieceSink& pieces) {
+        detail::compute_pieces(body, range, timing, pieces, bytes_per_item);
     };
     const detail::DeliverFn deliver = [&](Range range, std::span<const std::byte> bytes) {
-        std::vector<R> results = detail::decode_results<R>(bytes, range.count);
-        for (std::size_t k = 0; k < range.count; ++k)
-            sink(range.first + k, std::move(results[k]));
+        detail::decode_results<R>(bytes, range.count,
+                                  [&](std::size_t k, R&& result) { sink(range.first + k, std::move(result)); });
     };
     return detail::run_erased(transport, items, compute, deliver, options);
 }
@@ -146,20 +200,8 @@ requires(ItemBody<Body> || RangeBody<Body>) std::vector<result_of_t<Body>> map(T
 template <class Body>
 requires(ItemBody<Body> || RangeBody<Body>) RunReport
     for_each(Transport& transport, std::size_t items, Body&& body, const Options& options = {}) {
-    const detail::ComputeFn compute = [&](Range range, detail::RangeTiming& timing) {
-        if constexpr (RangeBody<Body>) {
-            if (!timing.item_s) {
-                timing.sum_sq_item_s = -1.0;
-                (void)body(range);
-            } else {
-                detail::for_each_item_timed(range, timing, [&](std::size_t item) {
-                    (void)body(Range{item, 1});
-                });
-            }
-        } else {
-            detail::for_each_item_timed(range, timing, [&](std::size_t item) { (void)body(item); });
-        }
-        return Bytes{};
+    const detail::ComputeFn compute = [&](Range range, detail::RangeTiming& timing, detail::PieceSink& pieces) {
+        detail::compute_without_results(body, range, timing, pieces);
     };
     return detail::run_erased(transport, items, compute, detail::DeliverFn{}, options);
 }

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <vector>
 
+#include <wq/options.hpp>
 #include <wq/trace.hpp>
 
 namespace wq {
@@ -15,9 +16,11 @@ struct RankStats {
     int rank = 0;                      ///< The rank.
     std::size_t items = 0;             ///< Items it computed.
     std::size_t chunks = 0;            ///< Chunks (contiguous ranges) it computed.
-    double busy_s = 0.0;               ///< Time spent in the body (including injected slowdown).
+    double busy_s = 0.0;               ///< Time spent in the body (wrappers such as wq::testing's included).
     double idle_s = 0.0;               ///< The rest of the run's wall time on this rank's worker.
     std::uint64_t messages = 0;        ///< Messages this rank sent (coordinator's included on rank 0).
+    std::uint64_t result_bytes = 0;    ///< Bytes of encoded results this rank sent.
+    std::uint64_t largest_message_bytes = 0;  ///< The largest result message this rank sent.
     std::uint64_t peak_rss_bytes = 0;  ///< Peak resident set size of the process.
     double wall_s = 0.0;  ///< Wall time of the run on this rank, from start to the end of its work.
 };
@@ -25,14 +28,20 @@ struct RankStats {
 /// What one item cost, recorded when Options::record_costs is set.
 struct ItemCost {
     int rank = -1;         ///< The rank that computed the item.
-    double seconds = 0.0;  ///< The body's time for the item alone, without injected slowdown or delays.
+    double seconds = 0.0;  ///< The body's time for the item alone (wrappers such as wq::testing's included).
 };
 
 /// The outcome of a run. Complete on rank 0; other ranks hold only their own entry in `ranks` and
 /// nothing in `events` and `costs`.
 struct RunReport {
-    std::vector<RankStats> ranks;  ///< Indexed by rank.
-    double wall_s = 0.0;           ///< Wall time of the whole run as rank 0 saw it.
+    /// On rank 0: every rank's statistics, indexed by rank. On other ranks: one entry, their own.
+    std::vector<RankStats> ranks;
+    double wall_s = 0.0;  ///< Wall time of the run: rank 0's coordinator's on rank 0, the rank's own elsewhere.
+    /// Where rank 0's coordinator ran (automatic resolved to what it chose); the same on every rank.
+    CoordinatorMode coordinator = CoordinatorMode::automatic;
+    /// On rank 0: the CPU time the coordinator used, measured on its thread (getrusage RUSAGE_THREAD)
+    /// for `thread` and `dedicated`; for `inline`, the time spent coordinating between items.
+    double coordinator_cpu_s = 0.0;
     /// With Options::trace, on rank 0: every rank's events (wq/trace.hpp), ordered by start time.
     std::vector<TraceEvent> events;
     /// With Options::record_costs, on rank 0: one entry per item, indexed by item.

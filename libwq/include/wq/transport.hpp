@@ -29,7 +29,8 @@ struct Message {
 
 /// Point-to-point messages between the ranks of one run. Messages from one sender to one mailbox
 /// arrive in the order they were sent (MPI's non-overtaking rule); nothing else is ordered.
-/// Implementations must allow one thread per mailbox to use the transport at the same time.
+/// A transport whose supports_threads() is true allows one thread per mailbox to use it at the same
+/// time; otherwise every call must come from one thread (libwq then runs the coordinator inline).
 class Transport {
 public:
     virtual ~Transport() = default;
@@ -38,6 +39,8 @@ public:
     [[nodiscard]] virtual int rank() const = 0;
     /// The number of ranks.
     [[nodiscard]] virtual int size() const = 0;
+    /// True if two threads may use the transport at once, one per mailbox (MPI: MPI_THREAD_MULTIPLE).
+    [[nodiscard]] virtual bool supports_threads() const = 0;
 
     /// Sends `payload` to mailbox `box` of rank `dest` (which may be this rank). Does not wait for the
     /// receiver: the transport owns the bytes until they are delivered.
@@ -47,11 +50,12 @@ public:
     [[nodiscard]] virtual std::optional<Message> try_receive(Mailbox box) = 0;
 
     /// The next message in `box`, waiting at most `timeout` for one to arrive. Waiting does not spin a
-    /// core: the MPI transport probes with a growing sleep, the in-process one sleeps on a condition.
+    /// core: the MPI transport tests with a growing sleep, the in-process one sleeps on a condition.
     [[nodiscard]] virtual std::optional<Message> receive_for(Mailbox box,
                                                              std::chrono::microseconds timeout) = 0;
 
-    /// Waits until every message this rank sent has left its buffers (MPI: all sends completed).
+    /// Waits until every message this rank sent has left its buffers (MPI: all sends completed),
+    /// without spinning a core.
     virtual void flush() = 0;
 
     /// Number of messages this rank has sent through this transport.

@@ -151,3 +151,24 @@ std::vector<std::string> chunk_policy_names() {
 }
 
 }  // namespace wq
+
+namespace wq {
+
+ChunkPolicySpec::ChunkPolicySpec(std::string spec) : _name(std::move(spec)) {}
+
+ChunkPolicySpec::ChunkPolicySpec(std::string name, ChunkPolicyFactory make)
+    : _name(std::move(name)), _make(std::move(make)) {
+    if (!_make)
+        throw ConfigError("chunk policy '" + _name + "' was given without a function that makes it");
+}
+
+std::unique_ptr<ChunkPolicy> ChunkPolicySpec::make(int workers) const {
+    if (!_make)
+        return make_chunk_policy(_name, workers);
+    std::unique_ptr<ChunkPolicy> policy = _make(workers);
+    if (!policy)
+        throw ConfigError("chunk policy '" + _name + "': its factory made no policy");
+    return policy;
+}
+
+}  // namespace wq

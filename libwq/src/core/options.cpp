@@ -1,51 +1,88 @@
-#include <charconv>
-#include <cmath>
+// Names of the strategies and coordinator modes.
+
 #include <string>
 
 #include <wq/error.hpp>
 #include <wq/options.hpp>
+#include <wq/strategy.hpp>
 
 namespace wq {
+namespace {
 
-std::vector<double> parse_slowdown(std::string_view spec, int ranks) {
-    std::vector<double> factors;
-    if (spec.empty())
-        return factors;
-    const auto bad = [&](std::string_view part, const std::string& why) {
-        return ConfigError("slowdown '" + std::string(spec) + "': '" + std::string(part) + "' " + why);
-    };
-    while (!spec.empty()) {
-        const auto comma = spec.find(',');
-        const std::string_view part = spec.substr(0, comma);
-        spec = comma == std::string_view::npos ? std::string_view{} : spec.substr(comma + 1);
-        const auto equals = part.find('=');
-        if (equals == std::string_view::npos)
-            throw bad(part, "is not of the form RANK=FACTOR");
-        const std::string_view rank_text = part.substr(0, equals);
-        const std::string_view factor_text = part.substr(equals + 1);
-        int rank = -1;
-        const auto [rank_end, rank_error] =
-            std::from_chars(rank_text.data(), rank_text.data() + rank_text.size(), rank);
-        if (rank_error != std::errc{} || rank_end != rank_text.data() + rank_text.size() ||
-            rank_text.empty()) {
-            throw bad(part, "does not start with a rank number");
-        }
-        if (rank < 0 || rank >= ranks)
-            throw bad(part, "names a rank outside 0.." + std::to_string(ranks - 1));
-        double factor = 0.0;
-        const auto [factor_end, factor_error] =
-            std::from_chars(factor_text.data(), factor_text.data() + factor_text.size(), factor);
-        if (factor_error != std::errc{} || factor_end != factor_text.data() + factor_text.size() ||
-            factor_text.empty()) {
-            throw bad(part, "does not end with a number");
-        }
-        if (!(factor >= 1.0) || factor > 1e6)
-            throw bad(part, "has a factor outside 1..1e6");
-        if (factors.size() <= static_cast<std::size_t>(rank))
-            factors.resize(static_cast<std::size_t>(rank) + 1, 1.0);
-        factors[static_cast<std::size_t>(rank)] = factor;
+constexpr StrategyKind all_kinds[] = {StrategyKind::static_block,  StrategyKind::static_cyclic,
+                                      StrategyKind::random,        StrategyKind::master_worker,
+                                      StrategyKind::work_stealing, StrategyKind::adaptive};
+
+std::optional<StrategyKind> find_strategy(std::string_view name) {
+    for (StrategyKind kind : all_kinds) {
+        if (strategy_name(kind) == name)
+            return kind;
     }
-    return factors;
+    return std::nullopt;
+}
+
+}  // namespace
+
+std::string_view strategy_name(StrategyKind kind) noexcept {
+    switch (kind) {
+        case StrategyKind::static_block:
+            return "static_block";
+        case StrategyKind::static_cyclic:
+            return "static_cyclic";
+        case StrategyKind::random:
+            return "random";
+        case StrategyKind::master_worker:
+            return "master_worker";
+        case StrategyKind::work_stealing:
+            return "work_stealing";
+        case StrategyKind::adaptive:
+            return "adaptive";
+    }
+    return "unknown";
+}
+
+std::vector<std::string> strategy_names() {
+    std::vector<std::string> names;
+    for (StrategyKind kind : all_kinds)
+        names.emplace_back(strategy_name(kind));
+    return names;
+}
+
+StrategyKind parse_strategy(std::string_view name) {
+    if (auto kind = find_strategy(name))
+        return *kind;
+    std::string known;
+    for (const auto& n : strategy_names())
+        known += (known.empty() ? "" : ", ") + n;
+    throw ConfigError("unknown strategy '" + std::string(name) + "' (expected one of: " + known + ")");
+}
+
+Strategy::Strategy(StrategyKind kind) : _name(strategy_name(kind)), _kind(kind) {}
+
+Strategy::Strategy(std::string name) : _name(std::move(name)), _kind(find_strategy(_name)) {}
+
+std::string_view coordinator_mode_name(CoordinatorMode mode) noexcept {
+    switch (mode) {
+        case CoordinatorMode::automatic:
+            return "auto";
+        case CoordinatorMode::thread:
+            return "thread";
+        case CoordinatorMode::inline_:
+            return "inline";
+        case CoordinatorMode::dedicated:
+            return "dedicated";
+    }
+    return "unknown";
+}
+
+CoordinatorMode parse_coordinator_mode(std::string_view name) {
+    for (CoordinatorMode mode : {CoordinatorMode::automatic, CoordinatorMode::thread, CoordinatorMode::inline_,
+                                 CoordinatorMode::dedicated}) {
+        if (coordinator_mode_name(mode) == name)
+            return mode;
+    }
+    throw ConfigError("unknown coordinator mode '" + std::string(name) +
+                      "' (expected one of: auto, thread, inline, dedicated)");
 }
 
 }  // namespace wq

@@ -1,111 +1,92 @@
 #pragma once
 // Internal: what a strategy sees of a run. A strategy's worker side gets a WorkerContext on every
-// rank's calling thread; its coordinator side (if any) gets a CoordinatorContext on rank 0's
-// coordinator thread. The two never share state except through messages.
+// computing rank's calling thread; its coordinator side (if any) gets a CoordinatorContext wherever
+// rank 0's coordinator runs. The two never share state except through messages.
+//
+// Strategies count in workers, not ranks: worker w is rank w + offset, where the offset is 1 when
+// rank 0 only coordinates (CoordinatorMode::dedicated) and 0 otherwise. The contexts translate, so
+// a strategy's code is the same either way.
 
-#include <chrono>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include <wq/chunk_policy.hpp>
 #include <wq/detail/engine.hpp>
-#include <wq/detail/protocol.hpp>
-#include <wq/detail/wire.hpp>
-#include <wq/trace.hpp>
+#include <wq/error.hpp>
+
+#include "messages.hpp"
+#include "trace_buffer.hpp"
 
 namespace wq::detail {
-
-/// The events one thread records when Options::trace is set, stamped on its own clock from `origin`
-/// (wq/trace.hpp: the time base). Appending is all the hot path does; nothing is written or sent.
-class TraceBuffer {
-public:
-    using TimePoint = std::chrono::steady_clock::time_point;
-
-    TraceBuffer(bool enabled, int rank, int thread) : _enabled(enabled), _rank(rank), _thread(thread) {}
-
-    [[nodiscard]] bool enabled() const { return _enabled; }
-    /// Restarts the clock: timestamps count from now.
-    void start_clock() { _origin = std::chrono::steady_clock::now(); }
-    /// An event that began at `start` and ended at `end` (== start: an instant).
-    void record(TraceKind kind, TimePoint start, TimePoint end, Range range, int from, int to) {
-        if (!_enabled)
-            return;
-        TraceEvent event;
-        event.kind = kind;
-        event.start_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(start - _origin).count();
-        event.duration_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(end - start).count();
-        event.first = range.first;
-        event.count = range.count;
-        event.rank = _rank;
-        event.thread = _thread;
-        event.from = from;
-        event.to = to;
-        _events.push_back(event);
-    }
-    /// An instant event, now.
-    void instant(TraceKind kind, Range range, int from, int to) {
-        if (!_enabled)
-            return;
-        const auto now = std::chrono::steady_clock::now();
-        record(kind, now, now, range, from, to);
-    }
-    [[nodiscard]] std::vector<TraceEvent>& events() { return _events; }
-
-private:
-    bool _enabled;
-    int _rank;
-    int _thread;
-    TimePoint _origin = std::chrono::steady_clock::now();
-    std::vector<TraceEvent> _events;
-};
-
-/// An item's measured time, as a worker records it for Options::record_costs.
-struct MeasuredCost {
-    std::uint64_t item = 0;
-    double seconds = 0.0;
-};
 
 /// Thrown inside a strategy's worker to leave it when the run is being aborted; caught by the engine.
 struct Unwind {};
 
-/// A chunk as a strategy's worker side measured it.
-struct ChunkTiming {
-    std::size_t items = 0;
-    double busy_s = 0.0;
-    double sum_sq_item_s = 0.0;
+/// Which ranks compute: every rank, or all but rank 0 (whose coordinator then has the rank alone).
+struct WorkerLayout {
+    int offset = 0;  ///< Worker w is rank w + offset.
+    int ranks = 1;   ///< Ranks of the transport.
+
+    [[nodiscard]] int workers() const noexcept { return ranks - offset; }
+    [[nodiscard]] int rank_of(int worker) const noexcept { return worker + offset; }
+    [[nodiscard]] int worker_of(int rank) const noexcept { return rank - offset; }
+};
+
+/// Something that does the coordinator's work when asked: an inline coordinator, run by rank 0's
+/// worker between its items and while it waits.
+class CoordinatorPump {
+public:
+    virtual ~CoordinatorPump() = default;
+    /// Handles every message now in the coordinator's mailbox; true if there was any.
+    virtual bool pump() = 0;
 };
 
 class WorkerContext {
 public:
-    WorkerContext(Transport& transport, std::size_t items, const Options& options, const ComputeFn& compute);
+    WorkerContext(Transport& transport, std::size_t items, const Options& options, const ComputeFn& compute,
+                  WorkerLayout layout, CoordinatorPump* pump);
 
-    [[nodiscard]] int rank() const { return _transport.rank(); }
-    [[nodiscard]] int size() const { return _transport.size(); }
+    /// This worker's number, 0..size()-1.
+    [[nodiscard]] int rank() const { return _layout.worker_of(_transport.rank()); }
+    /// The number of workers.
+    [[nodiscard]] int size() const { return _layout.workers(); }
     [[nodiscard]] std::size_t items() const { return _items; }
     [[nodiscard]] const Options& options() const { return _options; }
 
-    /// Computes `range` with the body, applies any injected slowdown, sends the results to rank 0 and
-    /// returns what it measured. If the body throws, reports the error to the coordinator and throws
-    /// Unwind.
-    ChunkTiming compute(Range range);
+    /// A note for the coordinator, made from the chunk's measurements once it is computed.
+    using NoteFn = std::function<Bytes(const ChunkTiming&)>;
+    /// Computes `range` with the body, sends its results to rank 0 in pieces (the last one carries
+    /// `note`'s bytes, if given) and returns what it measured. If the body throws, reports the error
+    /// to the coordinator and throws Unwind.
+    ChunkTiming compute(Range range, const NoteFn& note = {});
 
-    /// The next strategy message in this rank's worker mailbox, if any. Throws Unwind on `abort`.
+    /// The next strategy message in this worker's mailbox, if any; its source is a worker number
+    /// (-1: the coordinator's rank, when it computes nothing). Throws Unwind on `abort`.
     [[nodiscard]] std::optional<Message> poll();
-    /// The next strategy message, waiting for it; the wait counts as idle time. Throws Unwind on `abort`.
+    /// The next strategy message, waiting for it without spinning. Throws Unwind on `abort`.
     [[nodiscard]] Message wait();
 
-    void send_to_coordinator(int tag, Bytes payload) {
-        _transport.send(0, Mailbox::coordinator, tag, std::move(payload));
+    void send_to_coordinator(Tag tag, Bytes payload) {
+        _transport.send(0, Mailbox::coordinator, tag_value(tag), std::move(payload));
     }
-    void send_to_worker(int rank, int tag, Bytes payload) {
-        _transport.send(rank, Mailbox::worker, tag, std::move(payload));
+    void send_to_worker(int worker, Tag tag, Bytes payload) {
+        _transport.send(_layout.rank_of(worker), Mailbox::worker, tag_value(tag), std::move(payload));
     }
 
-    /// Records an instant event (Options::trace; nothing otherwise) on this rank's worker thread.
+    /// Records an instant event (Options::trace; nothing otherwise) on this rank's worker thread;
+    /// `from` and `to` are ranks (layout().rank_of() turns a worker number into its rank).
     void trace(TraceKind kind, Range range, int from, int to) { _trace.instant(kind, range, from, to); }
+    [[nodiscard]] const WorkerLayout& layout() const { return _layout; }
+    /// Lets an inline coordinator work; cheap when there is none.
+    void pump_coordinator() {
+        if (_pump)
+            (void)_pump->pump();
+    }
 
     // Engine side.
     RankStats& stats() { return _stats; }
@@ -117,15 +98,22 @@ public:
     [[nodiscard]] const std::string& abort_text() const { return _abort_text; }
     void report_error(std::string_view text);
     [[nodiscard]] bool error_reported() const { return _error_reported; }
-    /// Handles control messages; returns the message if it is for the strategy.
+    /// Handles control messages; returns the message, its source a worker number, if it is for the
+    /// strategy.
     std::optional<Message> filter(Message message);
+    /// The next message of any kind in the worker mailbox, waiting without spinning while an inline
+    /// coordinator works.
+    Message next_message();
 
 private:
+    class ResultSender;
+
     Transport& _transport;
     std::size_t _items;
     const Options& _options;
     const ComputeFn& _compute;
-    double _slowdown = 1.0;
+    WorkerLayout _layout;
+    CoordinatorPump* _pump;
     RankStats _stats;
     TraceBuffer _trace;
     std::vector<MeasuredCost> _costs;
@@ -137,19 +125,23 @@ private:
 
 class CoordinatorContext {
 public:
-    CoordinatorContext(Transport& transport, std::size_t items, const Options& options)
+    CoordinatorContext(Transport& transport, std::size_t items, const Options& options, WorkerLayout layout)
         : _transport(transport),
           _items(items),
           _options(options),
+          _layout(layout),
           _trace(options.trace, 0, coordinator_thread) {}
-    [[nodiscard]] int size() const { return _transport.size(); }
+    /// The number of workers.
+    [[nodiscard]] int size() const { return _layout.workers(); }
     [[nodiscard]] std::size_t items() const { return _items; }
     [[nodiscard]] const Options& options() const { return _options; }
-    void send_to_worker(int rank, int tag, Bytes payload) {
-        _transport.send(rank, Mailbox::worker, tag, std::move(payload));
+    [[nodiscard]] const WorkerLayout& layout() const { return _layout; }
+    void send_to_worker(int worker, Tag tag, Bytes payload) {
+        _transport.send(_layout.rank_of(worker), Mailbox::worker, tag_value(tag), std::move(payload));
     }
 
-    /// Records an instant event (Options::trace; nothing otherwise) on the coordinator thread.
+    /// Records an instant event (Options::trace; nothing otherwise) on the coordinator; `from` and
+    /// `to` are ranks (layout().rank_of() turns a worker number into its rank).
     void trace(TraceKind kind, Range range, int from, int to) { _trace.instant(kind, range, from, to); }
 
     // Engine side.
@@ -161,10 +153,12 @@ private:
     Transport& _transport;
     std::size_t _items;
     const Options& _options;
+    WorkerLayout _layout;
     TraceBuffer _trace;
 };
 
-/// A strategy's part on rank 0's coordinator thread: answers the strategy's own messages.
+/// A strategy's part on rank 0's coordinator: answers the strategy's own messages. Sources are
+/// worker numbers.
 class CoordinatorRole {
 public:
     virtual ~CoordinatorRole() = default;
@@ -172,34 +166,28 @@ public:
     virtual void start(CoordinatorContext& /*context*/) {}
     /// Called for every message with a strategy tag.
     virtual void handle(CoordinatorContext& context, const Message& message) = 0;
-    /// Called after the results of `range`, computed by rank `source`, were delivered: the progress
-    /// the coordinator sees for free, since every result passes through it.
-    virtual void on_result(CoordinatorContext& /*context*/, int /*source*/, Range /*range*/) {}
+    /// Called after the results of `range`, computed by worker `source`, were delivered: the progress
+    /// the coordinator sees for free, since every result passes through it. `note` is what the
+    /// worker attached to the piece (empty if nothing).
+    virtual void on_result(CoordinatorContext& /*context*/, int /*source*/, Range /*range*/,
+                           std::span<const std::byte> /*note*/) {}
 };
 
 /// A scheduling strategy. One object per rank; on rank 0 its coordinator role is a separate object
-/// so that the worker and coordinator threads share nothing.
-class Strategy {
+/// so that the worker and coordinator share nothing.
+class StrategyImpl {
 public:
-    virtual ~Strategy() = default;
+    virtual ~StrategyImpl() = default;
     /// This rank's worker: computes items through context.compute() until the strategy says it is done.
     virtual void work(WorkerContext& context) = 0;
     /// The coordinator's part, or nullptr if the strategy needs only the engine's result collection.
     [[nodiscard]] virtual std::unique_ptr<CoordinatorRole> coordinator_role() const { return nullptr; }
 };
 
-/// Makes the strategy named `name`; throws ConfigError for an unknown name.
-[[nodiscard]] std::unique_ptr<Strategy> make_strategy(std::string_view name);
+/// Makes the strategy of kind `kind`.
+[[nodiscard]] std::unique_ptr<StrategyImpl> make_strategy(StrategyKind kind);
 
-/// Writes a Range into a message.
-inline Writer& put_range(Writer& writer, Range range) {
-    return writer.put<std::uint64_t>(range.first).put<std::uint64_t>(range.count);
-}
-inline Range get_range(Reader& reader) {
-    Range range;
-    range.first = reader.get<std::uint64_t>();
-    range.count = reader.get<std::uint64_t>();
-    return range;
-}
+/// Throws ProtocolError for a message a strategy did not expect.
+[[noreturn]] void unexpected_message(std::string_view who, const Message& message);
 
 }  // namespace wq::detail

@@ -9,7 +9,7 @@
 // applications", The Journal of Supercomputing 44(1), 2008), but instead of sizing chunks handed out on
 // request, the coordinator moves the unstarted tails of vectors the ranks already own.
 //
-// The protocol (tags in adaptive.hpp):
+// The protocol (the ad_ tags of messages.hpp):
 //  - every rank starts on its static block (block_of) without a message: the coordinator knows the
 //    blocks too, so the first item costs no round trip;
 //  - a worker computes its vector from the front, one item at a time through context.compute(), and
@@ -60,36 +60,6 @@
 
 namespace wq::detail {
 
-namespace adaptive {
-
-Bytes encode_ranges(const std::vector<Range>& ranges) {
-    Writer writer;
-    writer.put<std::uint64_t>(ranges.size());
-    for (const Range& range : ranges)
-        put_range(writer, range);
-    return std::move(writer).take();
-}
-
-std::vector<Range> decode_ranges(const Bytes& payload) {
-    Reader reader(payload);
-    const auto count = reader.get<std::uint64_t>();
-    if (count > reader.rest().size() / (2 * sizeof(std::uint64_t))) {
-        throw TransportError("an adaptive range list is shorter than its count: protocol bug");
-    }
-    std::vector<Range> ranges;
-    ranges.reserve(count);
-    for (std::uint64_t i = 0; i < count; ++i)
-        ranges.push_back(get_range(reader));
-    return ranges;
-}
-
-Bytes encode_release(std::size_t count) {
-    Writer writer;
-    writer.put<std::uint64_t>(count);
-    return std::move(writer).take();
-}
-
-}  // namespace adaptive
 
 namespace {
 
@@ -144,13 +114,13 @@ public:
             stop(context);
     }
 
-    void on_result(CoordinatorContext& context, int source, Range range) override {
+    void on_result(CoordinatorContext& context, int source, Range range,
+                   std::span<const std::byte> /*note*/) override {
         if (range.empty())
             return;
         RankState& rank = _ranks[static_cast<std::size_t>(source)];
         if (range.count > rank.remaining()) {
-            throw TransportError("adaptive: rank " + std::to_string(source) +
-                                 " computed items it did not own: libwq bug");
+            throw ProtocolError("adaptive: worker " + std::to_string(source) + " computed items it did not own");
         }
         // Learn the rate from the interval since the rank's previous result.
         const auto now = Clock::now();
@@ -167,25 +137,22 @@ public:
     }
 
     void handle(CoordinatorContext& context, const Message& message) override {
-        if (message.tag != adaptive::tag_released) {
-            throw TransportError("the adaptive coordinator got an unexpected message (tag " +
-                                 std::to_string(message.tag) + ")");
-        }
+        if (message.tag != tag_value(Tag::ad_released))
+            unexpected_message("the adaptive coordinator", message);
         RankState& rank = _ranks[static_cast<std::size_t>(message.source)];
         if (!rank.releasing) {
-            throw TransportError("adaptive: rank " + std::to_string(message.source) +
-                                 " released items unasked: libwq bug");
+            throw ProtocolError("adaptive: worker " + std::to_string(message.source) + " released items unasked");
         }
         const auto now = Clock::now();
         _latency_s = blend(_latency_s, seconds(now - rank.request_sent));
 
-        const std::vector<Range> released = adaptive::decode_ranges(message.payload);
+        const std::vector<Range> released = RangeList::decode(message.payload).ranges;
         std::size_t count = 0;
         for (const Range& range : released)
             count += range.count;
         if (count > rank.requested || count > rank.remaining() || (count > 0 && _stopped)) {
-            throw TransportError("adaptive: rank " + std::to_string(message.source) +
-                                 " released more items than it was asked for or held: libwq bug");
+            throw ProtocolError("adaptive: worker " + std::to_string(message.source) +
+                                " released more items than it was asked for or held");
         }
         rank.releasing = false;
         rank.requested = 0;
@@ -199,7 +166,7 @@ private:
     void stop(CoordinatorContext& context) {
         _stopped = true;
         for (int r = 0; r < context.size(); ++r)
-            context.send_to_worker(r, adaptive::tag_stop, {});
+            context.send_to_worker(r, Tag::ad_stop, {});
     }
 
     // Fills _est_s with each rank's seconds per item; false while no rank has reported a result.
@@ -286,8 +253,7 @@ private:
         rank.requested = static_cast<std::size_t>(k);
         rank.request_sent = now;
         rank.last_move = now;
-        context.send_to_worker(static_cast<int>(*source), adaptive::tag_release,
-                               adaptive::encode_release(rank.requested));
+        context.send_to_worker(static_cast<int>(*source), Tag::ad_release, ReleaseAsk{rank.requested}.encode());
     }
 
     // Pours `count` items released by rank `from` onto the ranks predicted to finish first, raising
@@ -295,7 +261,7 @@ private:
     void hand_out(CoordinatorContext& context, int from, const std::vector<Range>& released,
                   std::size_t count, Clock::time_point now) {
         if (!estimate(now)) {
-            throw TransportError("adaptive: items were released before any rate was known: libwq bug");
+            throw ProtocolError("adaptive: items were released before any rate was known");
         }
         std::vector<std::size_t> order(_ranks.size());
         std::iota(order.begin(), order.end(), std::size_t{0});
@@ -351,10 +317,10 @@ private:
                 rank.rate_clock = now;
             rank.owned += shares[i];
             rank.last_move = now;
-            context.send_to_worker(static_cast<int>(order[i]), adaptive::tag_items,
-                                   adaptive::encode_ranges(ranges));
+            context.send_to_worker(static_cast<int>(order[i]), Tag::ad_items, RangeList{ranges}.encode());
             for (const Range& range : ranges) {
-                context.trace(TraceKind::reassign, range, from, static_cast<int>(order[i]));
+                context.trace(TraceKind::reassign, range, context.layout().rank_of(from),
+                              context.layout().rank_of(static_cast<int>(order[i])));
             }
         }
     }
@@ -394,26 +360,23 @@ void Adaptive::work(WorkerContext& context) {
     }
     bool stop = false;
     const auto take = [&](const Message& message) {
-        switch (message.tag) {
-            case adaptive::tag_items:
-                for (const Range& range : adaptive::decode_ranges(message.payload)) {
+        switch (static_cast<Tag>(message.tag)) {
+            case Tag::ad_items:
+                for (const Range& range : RangeList::decode(message.payload).ranges) {
                     if (!range.empty())
                         vector.push_back(range);
                 }
                 break;
-            case adaptive::tag_release: {
-                Reader reader(message.payload);
-                const auto count = reader.get<std::uint64_t>();
-                context.send_to_coordinator(adaptive::tag_released,
-                                            adaptive::encode_ranges(release_tail(vector, count)));
+            case Tag::ad_release: {
+                const auto count = ReleaseAsk::decode(message.payload).count;
+                context.send_to_coordinator(Tag::ad_released, RangeList{release_tail(vector, count)}.encode());
                 break;
             }
-            case adaptive::tag_stop:
+            case Tag::ad_stop:
                 stop = true;
                 break;
             default:
-                throw TransportError("an adaptive worker got an unexpected message (tag " +
-                                     std::to_string(message.tag) + ")");
+                unexpected_message("an adaptive worker", message);
         }
     };
 
@@ -439,7 +402,7 @@ void Adaptive::work(WorkerContext& context) {
         context.compute(Range{item, 1});
     }
     if (!vector.empty())
-        throw TransportError("adaptive: told to stop with items left: libwq bug");
+        throw ProtocolError("adaptive: told to stop with items left");
 }
 
 }  // namespace wq::detail

@@ -10,55 +10,55 @@
 //  - every process held the whole image: results go to rank 0 chunk by chunk (the engine);
 //  - one row per request was too fine a grain: the chunk policies hand out large chunks early and
 //    small ones at the end.
-// Each request carries the measurements of the worker's previous chunk, which the adaptive policies
-// (AWF-B, AWF-C, AF) learn from.
+//
+// One message each way per chunk: a worker's request for its next chunk rides on the last result
+// message of the chunk it has just computed (with that chunk's measurements, which the adaptive
+// policies AWF-B, AWF-C and AF learn from), and the master answers with the next chunk or "no more".
+// Only the first 1 + prefetch requests go out alone. A worker thus always has 1 + prefetch chunks
+// asked for or in hand until the master says no more; it leaves when every request is answered.
 
 #include "master_worker.hpp"
 
+#include <algorithm>
 #include <deque>
 
 namespace wq::detail {
 namespace {
 
-enum : int {
-    tag_request = strategy_tag_base,  // worker -> master: ChunkTiming of its last chunk (items 0: none)
-    tag_chunk,                        // master -> worker: Range
-    tag_no_more,                      // master -> worker: every item has been handed out
-};
-
 class Master final : public CoordinatorRole {
 public:
-    void start(CoordinatorContext& context) override {
-        _policy = make_chunk_policy(context.options().chunk, context.size());
-    }
+    void start(CoordinatorContext& context) override { _policy = context.options().chunk.make(context.size()); }
 
     void handle(CoordinatorContext& context, const Message& message) override {
-        if (message.tag != tag_request)
-            throw TransportError("the master got an unexpected message");
-        Reader reader(message.payload);
-        ChunkReport report;
-        report.worker = message.source;
-        report.items = reader.get<std::uint64_t>();
-        report.busy_s = reader.get<double>();
-        report.sum_sq_item_s = reader.get<double>();
-        if (report.items > 0)
-            _policy->record(report);
+        if (message.tag != tag_value(Tag::mw_request))
+            unexpected_message("the master", message);
+        answer(context, message.source, ChunkAsk::decode(message.payload));
+    }
 
-        const std::size_t remaining = context.items() - _next;
-        if (remaining == 0) {
-            context.send_to_worker(message.source, tag_no_more, {});
-            return;
-        }
-        ChunkRequest request{context.items(), remaining, context.size(), message.source};
-        const std::size_t count = std::clamp<std::size_t>(_policy->next(request), 1, remaining);
-        Writer writer;
-        put_range(writer, Range{_next, count});
-        context.send_to_worker(message.source, tag_chunk, std::move(writer).take());
-        context.trace(TraceKind::assign, Range{_next, count}, 0, message.source);
-        _next += count;
+    void on_result(CoordinatorContext& context, int source, Range /*range*/,
+                   std::span<const std::byte> note) override {
+        if (!note.empty())
+            answer(context, source, ChunkAsk::decode(note));
     }
 
 private:
+    // Learns from the worker's last chunk, then hands it the next one, or "no more".
+    void answer(CoordinatorContext& context, int worker, const ChunkAsk& ask) {
+        if (ask.last.items > 0)
+            _policy->record(ChunkReport{worker, ask.last.items, ask.last.busy_s, ask.last.sum_sq_item_s});
+        const std::size_t remaining = context.items() - _next;
+        if (remaining == 0) {
+            context.send_to_worker(worker, Tag::mw_chunk, ChunkGrant{Range{}}.encode());
+            return;
+        }
+        const ChunkRequest request{context.items(), remaining, context.size(), worker};
+        const std::size_t count = std::clamp<std::size_t>(_policy->next(request), 1, remaining);
+        const Range chunk{_next, count};
+        context.send_to_worker(worker, Tag::mw_chunk, ChunkGrant{chunk}.encode());
+        context.trace(TraceKind::assign, chunk, 0, context.layout().rank_of(worker));
+        _next += count;
+    }
+
     std::unique_ptr<ChunkPolicy> _policy;
     std::size_t _next = 0;  // first item not yet handed out
 };
@@ -68,49 +68,52 @@ private:
 std::unique_ptr<CoordinatorRole> MasterWorker::coordinator_role() const { return std::make_unique<Master>(); }
 
 void MasterWorker::work(WorkerContext& context) {
-    const auto prefetch = static_cast<std::size_t>(context.options().prefetch);
+    if (context.items() == 0)
+        return;  // every rank knows: nothing to ask for
     std::deque<Range> chunks;     // handed to us, not yet computed
     std::size_t outstanding = 0;  // requests not yet answered
     bool no_more = false;
-    ChunkTiming last;  // measurements of the chunk computed last, sent with the next request
 
-    const auto ask = [&] {
-        Writer writer;
-        writer.put<std::uint64_t>(last.items).put(last.busy_s).put(last.sum_sq_item_s);
-        context.send_to_coordinator(tag_request, std::move(writer).take());
-        context.trace(TraceKind::request, Range{}, context.rank(), 0);
-        last = ChunkTiming{};
-        ++outstanding;
-    };
     const auto take = [&](const Message& message) {
+        if (message.tag != tag_value(Tag::mw_chunk))
+            unexpected_message("a master_worker worker", message);
+        const Range chunk = ChunkGrant::decode(message.payload).range;
+        if (outstanding == 0 || chunk.end() > context.items())
+            unexpected_message("a master_worker worker", message);
         --outstanding;
-        if (message.tag == tag_no_more) {
+        if (chunk.empty())
             no_more = true;
-        } else if (message.tag == tag_chunk) {
-            Reader reader(message.payload);
-            chunks.push_back(get_range(reader));
-        } else {
-            throw TransportError("a master_worker worker got an unexpected message");
-        }
+        else
+            chunks.push_back(chunk);
     };
+    const auto asked = [&] {
+        ++outstanding;
+        context.trace(TraceKind::request, Range{}, context.layout().rank_of(context.rank()), 0);
+    };
+    const WorkerContext::NoteFn next_request = [](const ChunkTiming& timing) { return ChunkAsk{timing}.encode(); };
 
+    const auto alone = static_cast<std::size_t>(context.options().prefetch) + 1;
+    for (std::size_t k = 0; k < alone; ++k) {
+        context.send_to_coordinator(Tag::mw_request, ChunkAsk{}.encode());
+        asked();
+    }
     for (;;) {
         while (auto message = context.poll())
             take(*message);
         if (chunks.empty()) {
-            if (no_more && outstanding == 0)
-                break;
-            if (!no_more && outstanding == 0)
-                ask();
+            if (outstanding == 0)
+                break;  // every request answered, the last ones with "no more"
             take(context.wait());
             continue;
         }
         const Range chunk = chunks.front();
         chunks.pop_front();
-        // Keep `prefetch` chunks coming while this one is computed.
-        while (!no_more && outstanding + chunks.size() < prefetch)
-            ask();
-        last = context.compute(chunk);
+        if (no_more) {
+            (void)context.compute(chunk);
+        } else {
+            (void)context.compute(chunk, next_request);
+            asked();
+        }
     }
 }
 

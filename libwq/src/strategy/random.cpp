@@ -6,7 +6,7 @@
 
 #include "random.hpp"
 
-#include <wq/detail/permutation.hpp>
+#include "permutation.hpp"
 
 #include "static_share.hpp"
 
@@ -16,10 +16,8 @@ void RandomStatic::work(WorkerContext& context) {
     const RandomPermutation permutation(context.items(), context.options().seed);
     const Range positions = block_of(context.items(), context.size(), context.rank());
     for (std::size_t position = positions.first; position < positions.end(); ++position) {
-        if (auto message = context.poll()) {
-            throw TransportError("random received an unexpected message (tag " +
-                                 std::to_string(message->tag) + ")");
-        }
+        if (auto message = context.poll())
+            unexpected_message("random", *message);
         context.compute(Range{permutation(position), 1});
     }
 }

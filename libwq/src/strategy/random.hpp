@@ -4,7 +4,7 @@
 namespace wq::detail {
 
 /// A seeded random permutation of the items, dealt out in equal blocks.
-class RandomStatic final : public Strategy {
+class RandomStatic final : public StrategyImpl {
 public:
     void work(WorkerContext& context) override;
 };

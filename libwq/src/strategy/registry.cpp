@@ -1,6 +1,4 @@
-// The strategies by name.
-
-#include <wq/options.hpp>
+// The strategies by kind.
 
 #include "../core/run_context.hpp"
 #include "adaptive.hpp"
@@ -10,32 +8,24 @@
 #include "static_cyclic.hpp"
 #include "work_stealing.hpp"
 
-namespace wq {
+namespace wq::detail {
 
-std::vector<std::string> strategy_names() {
-    return {"static_block", "static_cyclic", "random", "master_worker", "work_stealing", "adaptive"};
+std::unique_ptr<StrategyImpl> make_strategy(StrategyKind kind) {
+    switch (kind) {
+        case StrategyKind::static_block:
+            return std::make_unique<StaticBlock>();
+        case StrategyKind::static_cyclic:
+            return std::make_unique<StaticCyclic>();
+        case StrategyKind::random:
+            return std::make_unique<RandomStatic>();
+        case StrategyKind::master_worker:
+            return std::make_unique<MasterWorker>();
+        case StrategyKind::work_stealing:
+            return std::make_unique<WorkStealing>();
+        case StrategyKind::adaptive:
+            return std::make_unique<Adaptive>();
+    }
+    throw ConfigError("unknown strategy kind " + std::to_string(static_cast<int>(kind)));
 }
 
-namespace detail {
-
-std::unique_ptr<Strategy> make_strategy(std::string_view name) {
-    if (name == "static_block")
-        return std::make_unique<StaticBlock>();
-    if (name == "static_cyclic")
-        return std::make_unique<StaticCyclic>();
-    if (name == "random")
-        return std::make_unique<RandomStatic>();
-    if (name == "master_worker")
-        return std::make_unique<MasterWorker>();
-    if (name == "work_stealing")
-        return std::make_unique<WorkStealing>();
-    if (name == "adaptive")
-        return std::make_unique<Adaptive>();
-    std::string known;
-    for (const auto& n : strategy_names())
-        known += (known.empty() ? "" : ", ") + n;
-    throw ConfigError("unknown strategy '" + std::string(name) + "' (expected one of: " + known + ")");
-}
-
-}  // namespace detail
-}  // namespace wq
+}  // namespace wq::detail

@@ -4,7 +4,7 @@
 namespace wq::detail {
 
 /// Contiguous blocks of items, one per rank.
-class StaticBlock final : public Strategy {
+class StaticBlock final : public StrategyImpl {
 public:
     void work(WorkerContext& context) override;
 };

@@ -8,10 +8,8 @@ namespace wq::detail {
 void StaticCyclic::work(WorkerContext& context) {
     const auto stride = static_cast<std::size_t>(context.size());
     for (auto item = static_cast<std::size_t>(context.rank()); item < context.items(); item += stride) {
-        if (auto message = context.poll()) {
-            throw TransportError("static_cyclic received an unexpected message (tag " +
-                                 std::to_string(message->tag) + ")");
-        }
+        if (auto message = context.poll())
+            unexpected_message("static_cyclic", *message);
         context.compute(Range{item, 1});
     }
 }

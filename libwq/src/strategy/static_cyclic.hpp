@@ -4,7 +4,7 @@
 namespace wq::detail {
 
 /// Item i to rank i mod P.
-class StaticCyclic final : public Strategy {
+class StaticCyclic final : public StrategyImpl {
 public:
     void work(WorkerContext& context) override;
 };

@@ -13,10 +13,8 @@ inline void compute_static_share(WorkerContext& context, const std::vector<Range
     const std::size_t grain = context.options().grain;
     for (const Range& range : share) {
         for (std::size_t first = range.first; first < range.end(); first += grain) {
-            if (auto message = context.poll()) {
-                throw TransportError("a static strategy received an unexpected message (tag " +
-                                     std::to_string(message->tag) + ")");
-            }
+            if (auto message = context.poll())
+                unexpected_message("a static strategy", *message);
             context.compute(Range{first, std::min(grain, range.end() - first)});
         }
     }

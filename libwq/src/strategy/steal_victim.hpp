@@ -29,6 +29,8 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "../util/splitmix64.hpp"
+
 namespace wq::detail {
 
 /// Chooses the victims of one rank's steal requests and the pauses between unsuccessful ones.
@@ -43,7 +45,7 @@ public:
     /// The selector of rank `rank` of `ranks` >= 2, its random victims drawn from a generator keyed by
     /// (seed, rank), so that every rank draws a different sequence and runs are reproducible.
     VictimSelector(int rank, int ranks, std::uint64_t seed)
-        : _rank(rank), _ranks(ranks), _state(mix(seed ^ mix(static_cast<std::uint64_t>(rank) + 1))) {
+        : _rank(rank), _ranks(ranks), _state(splitmix64(seed ^ splitmix64(static_cast<std::uint64_t>(rank)))) {
         assert(ranks >= 2 && rank >= 0 && rank < ranks);
     }
 
@@ -55,7 +57,8 @@ public:
         // Uniform over the others: draw from Q = P-1 values and skip over this rank. The modulo's bias
         // is below Q / 2^64.
         const auto others = static_cast<std::uint64_t>(_ranks - 1);
-        const auto draw = static_cast<int>(mix(_state += kGolden) % others);
+        const auto draw = static_cast<int>(splitmix64(_state) % others);
+        _state += kGolden;
         return draw < _rank ? draw : draw + 1;
     }
 
@@ -85,15 +88,7 @@ public:
     [[nodiscard]] std::size_t failures() const noexcept { return _failures; }
 
 private:
-    static constexpr std::uint64_t kGolden = 0x9e3779b97f4a7c15ULL;
-
-    // The finalizer of splitmix64 (G. L. Steele, D. Lea and C. H. Flood, "Fast splittable pseudorandom
-    // number generators", OOPSLA 2014); with a Weyl-sequence state it is splitmix64 itself.
-    static constexpr std::uint64_t mix(std::uint64_t x) noexcept {
-        x = (x ^ (x >> 30U)) * 0xbf58476d1ce4e5b9ULL;
-        x = (x ^ (x >> 27U)) * 0x94d049bb133111ebULL;
-        return x ^ (x >> 31U);
-    }
+    static constexpr std::uint64_t kGolden = 0x9e3779b97f4a7c15ULL;  // splitmix64's Weyl increment
 
     int _rank;
     int _ranks;

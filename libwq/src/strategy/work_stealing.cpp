@@ -54,9 +54,9 @@ namespace {
 // request to an idle rank waits for its (empty) answer.
 constexpr std::chrono::microseconds kAnswerInterval{100};
 
-void send_to_all(CoordinatorContext& context, StealTag tag) {
-    for (int rank = 0; rank < context.size(); ++rank) {
-        context.send_to_worker(rank, tag_of(tag), {});
+void send_to_all(CoordinatorContext& context, Tag tag) {
+    for (int worker = 0; worker < context.size(); ++worker) {
+        context.send_to_worker(worker, tag, {});
     }
 }
 
@@ -66,35 +66,35 @@ class TerminationDetector final : public CoordinatorRole {
 public:
     void start(CoordinatorContext& context) override {
         if (context.items() == 0) {
-            send_to_all(context, StealTag::terminate);  // no credit will come back
+            send_to_all(context, Tag::ws_terminate);  // no credit will come back
         }
     }
 
-    void on_result(CoordinatorContext& context, int /*source*/, Range range) override {
+    void on_result(CoordinatorContext& context, int /*source*/, Range range,
+                   std::span<const std::byte> /*note*/) override {
         _returned += range.count;
         if (_returned == context.items()) {
-            send_to_all(context, StealTag::terminate);
+            send_to_all(context, Tag::ws_terminate);
         }
     }
 
     void handle(CoordinatorContext& context, const Message& message) override {
-        if (message.tag == tag_of(StealTag::ready)) {
+        if (message.tag == tag_value(Tag::ws_ready)) {
             if (++_ready == context.size()) {
-                send_to_all(context, StealTag::start);
+                send_to_all(context, Tag::ws_start);
             }
             return;
         }
-        if (message.tag != tag_of(StealTag::quiet)) {
-            throw TransportError("the work_stealing coordinator got tag " + std::to_string(message.tag));
+        if (message.tag != tag_value(Tag::ws_quiet)) {
+            unexpected_message("the work_stealing coordinator", message);
         }
         // Every worker's ready precedes its quiet, so when all are quiet all were ready: start has
         // gone out to every rank before the release below.
         if (_returned != context.items()) {
-            throw TransportError("rank " + std::to_string(message.source) +
-                                 " was quiet too early: libwq bug");
+            throw ProtocolError("worker " + std::to_string(message.source) + " was quiet too early");
         }
         if (++_quiet == context.size()) {
-            send_to_all(context, StealTag::release);
+            send_to_all(context, Tag::ws_release);
         }
     }
 
@@ -114,7 +114,7 @@ public:
           _can_steal(context.size() > 1 && context.items() > 0) {}
 
     void run() {
-        _context.send_to_coordinator(tag_of(StealTag::ready), {});
+        _context.send_to_coordinator(Tag::ws_ready, {});
         // Compute, steal and answer until terminate.
         for (;;) {
             serve();
@@ -138,7 +138,7 @@ public:
             (void)_context.compute(item);
         }
         // Second round: no request of ours is in flight any more; answer others' until released.
-        _context.send_to_coordinator(tag_of(StealTag::quiet), {});
+        _context.send_to_coordinator(Tag::ws_quiet, {});
         _quiet_sent = true;
         while (!_released) {
             handle(_context.wait());
@@ -168,7 +168,7 @@ private:
                 }
             }
         }
-        _context.send_to_worker(_victims.next(), tag_of(StealTag::steal_request), {});
+        _context.send_to_worker(_victims.next(), Tag::ws_steal_request, {});
         _awaiting_reply = true;
         while (_awaiting_reply) {
             handle(_context.wait());
@@ -176,48 +176,48 @@ private:
     }
 
     void handle(const Message& message) {
-        switch (static_cast<StealTag>(message.tag)) {
-            case StealTag::steal_request:
+        switch (static_cast<Tag>(message.tag)) {
+            case Tag::ws_steal_request:
                 answer(message.source);
                 return;
-            case StealTag::steal_reply: {
+            case Tag::ws_steal_reply: {
                 if (!_awaiting_reply || !_own.empty()) {
                     protocol_bug("an unexpected steal reply");
                 }
-                Reader reader(message.payload);
-                const Range stolen = get_range(reader);
-                const auto victim_kept = reader.get<std::uint64_t>();
+                const StealReply reply = StealReply::decode(message.payload);
+                const Range stolen = reply.stolen;
+                const auto victim_kept = reply.kept;
                 if (stolen.end() > _context.items() || stolen.end() < stolen.first) {
                     protocol_bug("a stolen range outside the items");
                 }
                 _awaiting_reply = false;
                 _own = stolen;
                 if (!stolen.empty()) {
-                    _context.trace(TraceKind::steal, stolen, message.source, _context.rank());
+                    _context.trace(TraceKind::steal, stolen, _context.layout().rank_of(message.source),
+                                   _context.layout().rank_of(_context.rank()));
                 }
                 _victims.record(message.source, stolen.count, victim_kept);
                 return;
             }
-            case StealTag::terminate:
+            case Tag::ws_terminate:
                 if (!_own.empty()) {
                     protocol_bug("terminate while items were left");
                 }
                 _terminated = true;
                 return;
-            case StealTag::start:
+            case Tag::ws_start:
                 if (_started) {
                     protocol_bug("a second start");
                 }
                 _started = true;
                 return;
-            case StealTag::release:
+            case Tag::ws_release:
                 if (!_quiet_sent) {
                     protocol_bug("release before quiet");
                 }
                 _released = true;
                 return;
-            case StealTag::ready:
-            case StealTag::quiet:
+            default:
                 break;
         }
         protocol_bug("tag " + std::to_string(message.tag));
@@ -227,14 +227,12 @@ private:
     void answer(int thief) {
         const StealSplit split = split_back_half(_own);
         _own = split.kept;
-        Writer writer;
-        put_range(writer, split.stolen).put<std::uint64_t>(split.kept.count);
-        _context.send_to_worker(thief, tag_of(StealTag::steal_reply), std::move(writer).take());
+        _context.send_to_worker(thief, Tag::ws_steal_reply, StealReply{split.stolen, split.kept.count}.encode());
     }
 
     [[noreturn]] void protocol_bug(const std::string& what) const {
-        throw TransportError("work_stealing on rank " + std::to_string(_context.rank()) + " got " + what +
-                             ": libwq bug");
+        throw ProtocolError("work_stealing on worker " + std::to_string(_context.rank()) + " got " + what +
+                             " (a libwq bug)");
     }
 
     WorkerContext& _context;

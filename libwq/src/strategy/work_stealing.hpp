@@ -9,7 +9,7 @@ namespace wq::detail {
 /// Receiver-initiated work stealing over ranges: every rank starts with its static block, computes it
 /// from the front one item at a time, and a rank that has run dry takes the back half of another
 /// rank's remaining range. Rank 0's coordinator detects termination by credit recovery.
-class WorkStealing final : public Strategy {
+class WorkStealing final : public StrategyImpl {
 public:
     /// Computes, steals and answers steal requests until the coordinator releases this rank.
     void work(WorkerContext& context) override;
@@ -17,30 +17,8 @@ public:
     [[nodiscard]] std::unique_ptr<CoordinatorRole> coordinator_role() const override;
 };
 
-/// The messages of work_stealing, all empty but steal_reply:
-///   ready         (worker -> coordinator: this rank's work() has begun, so the engine's go is out of
-///                  its mailbox and peers may send to it);
-///   start         (coordinator -> every worker: every rank is ready, stealing may begin);
-///   steal_request (thief -> victim worker), answered by exactly one
-///   steal_reply   (victim -> thief worker: the stolen Range, maybe empty, then the std::uint64_t number
-///                  of items the victim kept);
-///   terminate     (coordinator -> every worker: all items are computed);
-///   quiet         (worker -> coordinator: "I have seen terminate and have no request in flight,
-///                  and I send none any more");
-///   release       (coordinator -> every worker: every rank is quiet, so no request is in flight
-///                  anywhere and a worker may return).
-enum class StealTag : int {
-    ready = strategy_tag_base,
-    start,
-    steal_request,
-    steal_reply,
-    terminate,
-    quiet,
-    release,
-};
-
-/// The message tag of `tag`.
-[[nodiscard]] constexpr int tag_of(StealTag tag) noexcept { return static_cast<int>(tag); }
+// The messages of work_stealing are the ws_ tags of messages.hpp; work_stealing.cpp says when each
+// is sent.
 
 /// A victim's not-started range after a steal.
 struct StealSplit {

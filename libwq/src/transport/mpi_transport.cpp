@@ -1,10 +1,17 @@
+// MpiTransport: every MPI call non-blocking, completed by MPI_Test under a sleeping back-off. The
+// header says why; MPI calls made here: MPI_Comm_dup (through Boost.MPI), MPI_Query_thread,
+// MPI_Isend, MPI_Improbe + MPI_Imrecv or MPI_Iprobe + MPI_Irecv, MPI_Test, MPI_Cancel.
+
 #include <algorithm>
 #include <climits>
+#include <cstdlib>
 #include <string>
-#include <thread>
+#include <string_view>
 
 #include <wq/error.hpp>
 #include <wq/mpi_transport.hpp>
+
+#include "../util/backoff.hpp"
 
 namespace wq {
 namespace {
@@ -20,20 +27,29 @@ void check_mpi(int code, const char* what) {
                          " failed: " + std::string(text.data(), static_cast<std::size_t>(length)));
 }
 
+MpiTransport::Probe choose_probe(MpiTransport::Probe asked) {
+    if (asked != MpiTransport::Probe::automatic)
+        return asked;
+    const char* env = std::getenv("WQ_MPI_PROBE");
+    const std::string_view value = env != nullptr ? env : "";
+    if (value.empty() || value == "matched")
+        return MpiTransport::Probe::matched;
+    if (value == "plain")
+        return MpiTransport::Probe::plain;
+    throw ConfigError("WQ_MPI_PROBE is '" + std::string(value) + "'; expected 'matched' or 'plain'");
+}
+
 }  // namespace
 
-MpiTransport::MpiTransport(const boost::mpi::communicator& comm)
+MpiTransport::MpiTransport(const boost::mpi::communicator& comm, Probe probe)
     : _comms{boost::mpi::communicator(comm, boost::mpi::comm_duplicate),
              boost::mpi::communicator(comm, boost::mpi::comm_duplicate)},
       _rank(comm.rank()),
-      _size(comm.size()) {
+      _size(comm.size()),
+      _probe(choose_probe(probe)) {
     int provided = MPI_THREAD_SINGLE;
     check_mpi(MPI_Query_thread(&provided), "MPI_Query_thread");
-    if (provided < MPI_THREAD_MULTIPLE) {
-        throw TransportError(
-            "libwq needs MPI initialised with MPI_THREAD_MULTIPLE (boost::mpi::environment env(argc, argv, "
-            "boost::mpi::threading::multiple)), because rank 0 runs its coordinator on a second thread");
-    }
+    _threads = provided >= MPI_THREAD_MULTIPLE;
     // Errors come back as codes, which check_mpi() turns into exceptions, instead of aborting the job.
     for (auto& c : _comms)
         MPI_Comm_set_errhandler(MPI_Comm(c), MPI_ERRORS_RETURN);
@@ -43,32 +59,46 @@ MpiTransport::~MpiTransport() {
     // After a normal run every send has been received. After an aborted one a send may never be
     // matched: give it a moment, then cancel it rather than hang in the destructor.
     std::lock_guard lock(_send_mutex);
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::milliseconds(500);
-    while (!_pending.empty() && std::chrono::steady_clock::now() < deadline) {
-        reap_completed_sends();
-        std::this_thread::yield();
-    }
+    detail::Backoff backoff;
+    const auto deadline = backoff.start() + std::chrono::milliseconds(500);
+    while (!reap_completed_sends() && detail::Backoff::Clock::now() < deadline)
+        backoff.pause();
     for (auto& pending : _pending) {
         MPI_Cancel(&pending.request);
-        MPI_Wait(&pending.request, MPI_STATUS_IGNORE);
+        int done = 0;
+        // A cancelled request completes at once; a send that cannot be cancelled any more completes
+        // when its receiver takes it, which may be never: stop looking after a while.
+        for (int tries = 0; tries < 1000 && done == 0; ++tries) {
+            MPI_Test(&pending.request, &done, MPI_STATUS_IGNORE);
+            if (done == 0)
+                backoff.pause();
+        }
+    }
+    for (auto& inbox : _inboxes) {
+        if (inbox.receiving) {
+            MPI_Cancel(&inbox.request);
+            int done = 0;
+            MPI_Test(&inbox.request, &done, MPI_STATUS_IGNORE);
+        }
     }
 }
 
-void MpiTransport::reap_completed_sends() {
+bool MpiTransport::reap_completed_sends() {
     std::erase_if(_pending, [](PendingSend& pending) {
         int done = 0;
-        MPI_Test(&pending.request, &done, MPI_STATUS_IGNORE);
+        check_mpi(MPI_Test(&pending.request, &done, MPI_STATUS_IGNORE), "MPI_Test");
         return done != 0;
     });
+    return _pending.empty();
 }
 
 void MpiTransport::send(int dest, Mailbox box, int tag, Bytes payload) {
     if (payload.size() > static_cast<std::size_t>(INT_MAX)) {
         throw TransportError("a message of " + std::to_string(payload.size()) +
-                             " bytes is larger than MPI can send at once");
+                             " bytes is larger than MPI can send at once (2 GiB)");
     }
     std::lock_guard lock(_send_mutex);
-    reap_completed_sends();
+    (void)reap_completed_sends();
     PendingSend& pending = _pending.emplace_back(PendingSend{MPI_REQUEST_NULL, std::move(payload)});
     check_mpi(MPI_Isend(pending.payload.data(), static_cast<int>(pending.payload.size()), MPI_BYTE, dest, tag,
                         MPI_Comm(_comms[static_cast<std::size_t>(box)]), &pending.request),
@@ -76,53 +106,68 @@ void MpiTransport::send(int dest, Mailbox box, int tag, Bytes payload) {
     ++_messages_sent;
 }
 
-std::optional<Message> MpiTransport::try_receive(Mailbox box) {
-    MPI_Comm comm = MPI_Comm(_comms[static_cast<std::size_t>(box)]);
-    // Matched probe: the message found is the one received, even if another thread probes the same
-    // communicator (it does not, by the Transport contract, but this costs nothing).
+std::optional<Message> MpiTransport::complete_receive(Inbox& inbox) {
+    int done = 0;
+    check_mpi(MPI_Test(&inbox.request, &done, MPI_STATUS_IGNORE), "MPI_Test");
+    if (done == 0)
+        return std::nullopt;
+    inbox.receiving = false;
+    return std::move(inbox.message);
+}
+
+std::optional<Message> MpiTransport::start_receive(Inbox& inbox, MPI_Comm comm) {
     int found = 0;
-    MPI_Message handle = MPI_MESSAGE_NULL;
     MPI_Status status;
-    check_mpi(MPI_Improbe(MPI_ANY_SOURCE, MPI_ANY_TAG, comm, &found, &handle, &status), "MPI_Improbe");
+    MPI_Message handle = MPI_MESSAGE_NULL;
+    if (_probe == Probe::matched) {
+        check_mpi(MPI_Improbe(MPI_ANY_SOURCE, MPI_ANY_TAG, comm, &found, &handle, &status), "MPI_Improbe");
+    } else {
+        check_mpi(MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, comm, &found, &status), "MPI_Iprobe");
+    }
     if (found == 0)
         return std::nullopt;
     int count = 0;
-    MPI_Get_count(&status, MPI_BYTE, &count);
-    Message message{status.MPI_SOURCE, status.MPI_TAG, Bytes(static_cast<std::size_t>(count))};
-    check_mpi(MPI_Mrecv(message.payload.data(), count, MPI_BYTE, &handle, MPI_STATUS_IGNORE), "MPI_Mrecv");
-    return message;
+    check_mpi(MPI_Get_count(&status, MPI_BYTE, &count), "MPI_Get_count");
+    inbox.message = Message{status.MPI_SOURCE, status.MPI_TAG, Bytes(static_cast<std::size_t>(count))};
+    if (_probe == Probe::matched) {
+        check_mpi(MPI_Imrecv(inbox.message.payload.data(), count, MPI_BYTE, &handle, &inbox.request),
+                  "MPI_Imrecv");
+    } else {
+        // The first message from this source with this tag is the one probed: one reader per
+        // communicator, and MPI does not let messages from one sender overtake each other.
+        check_mpi(MPI_Irecv(inbox.message.payload.data(), count, MPI_BYTE, status.MPI_SOURCE, status.MPI_TAG,
+                            comm, &inbox.request),
+                  "MPI_Irecv");
+    }
+    inbox.receiving = true;
+    return complete_receive(inbox);
+}
+
+std::optional<Message> MpiTransport::try_receive(Mailbox box) {
+    const auto index = static_cast<std::size_t>(box);
+    Inbox& inbox = _inboxes[index];
+    if (inbox.receiving)
+        return complete_receive(inbox);
+    return start_receive(inbox, MPI_Comm(_comms[index]));
 }
 
 std::optional<Message> MpiTransport::receive_for(Mailbox box, std::chrono::microseconds timeout) {
-    // A blocking MPI_Recv spins a whole core (PLATFORM.md), which on rank 0 would starve the worker
-    // beside the coordinator. Probe instead: for the first 100 us back to back, yielding the core
-    // between probes (a reply is usually that close, and the shortest sleep Linux gives is ~60 us),
-    // then with a sleep that doubles from 10 us to 200 us, which costs a few percent of a core.
-    using clock = std::chrono::steady_clock;
-    const auto start = clock::now();
-    const auto deadline = start + timeout;
-    const auto spin_until = start + std::chrono::microseconds(100);
-    auto pause = std::chrono::microseconds(10);
+    detail::Backoff backoff;
+    const auto deadline = backoff.start() + timeout;
     for (;;) {
         if (auto message = try_receive(box))
             return message;
-        const auto now = clock::now();
-        if (now >= deadline)
+        if (detail::Backoff::Clock::now() >= deadline)
             return std::nullopt;
-        if (now < spin_until) {
-            std::this_thread::yield();
-            continue;
-        }
-        std::this_thread::sleep_for(pause);
-        pause = std::min(pause * 2, std::chrono::microseconds(200));
+        backoff.pause();
     }
 }
 
 void MpiTransport::flush() {
     std::lock_guard lock(_send_mutex);
-    for (auto& pending : _pending)
-        check_mpi(MPI_Wait(&pending.request, MPI_STATUS_IGNORE), "MPI_Wait");
-    _pending.clear();
+    detail::Backoff backoff;
+    while (!reap_completed_sends())
+        backoff.pause();
 }
 
 std::uint64_t MpiTransport::messages_sent() const {

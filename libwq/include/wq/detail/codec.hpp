@@ -1,14 +1,22 @@
 #pragma once
 /// @file
-/// Encoding a chunk's results for the trip to rank 0. Trivially copyable results, and vectors of
+/// Encoding results for the trip to rank 0, one item at a time, so that a worker knows at every item
+/// how many bytes it holds (Options::max_message_bytes). Trivially copyable results, and vectors of
 /// them (an image row, a histogram), are copied as raw bytes; anything else goes through
-/// Boost.Serialization's binary archive, so any serialisable type works.
+/// Boost.Serialization's binary archive, one archive per item, so any serialisable type works.
+///
+/// The bytes of n items are the concatenation of each item's encoding:
+///   raw:           the value's bytes (sizeof(R));
+///   raw_vectors:   u64 element count, then the elements' bytes;
+///   boost_archive: u64 archive size, then a binary archive (no header) of the value.
 
 #include <cstdint>
 #include <cstring>
 #include <span>
 #include <sstream>
+#include <string>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include <boost/archive/binary_iarchive.hpp>
@@ -32,82 +40,100 @@ inline constexpr Encoding encoding_of = std::is_trivially_copyable_v<R>  ? Encod
                                         : is_vector_of_trivial<R>::value ? Encoding::raw_vectors
                                                                          : Encoding::boost_archive;
 
-/// Encodes the results of one chunk.
+/// Appends the encodings of results, one at a time.
 template <class R>
-Bytes encode_results(const std::vector<R>& results) {
-    Bytes bytes;
-    if constexpr (encoding_of<R> == Encoding::raw) {
-        bytes.resize(results.size() * sizeof(R));
-        if (!results.empty())
-            std::memcpy(bytes.data(), results.data(), bytes.size());
-    } else if constexpr (encoding_of<R> == Encoding::raw_vectors) {
-        using T = typename R::value_type;
-        std::size_t total = 0;
-        for (const auto& r : results)
-            total += sizeof(std::uint64_t) + r.size() * sizeof(T);
-        bytes.resize(total);
-        std::byte* out = bytes.data();
-        for (const auto& r : results) {
-            const std::uint64_t length = r.size();
-            std::memcpy(out, &length, sizeof length);
-            out += sizeof length;
-            if (length != 0)
-                std::memcpy(out, r.data(), r.size() * sizeof(T));
-            out += r.size() * sizeof(T);
+class ResultEncoder {
+public:
+    /// Appends `result`'s encoding.
+    void add(const R& result) {
+        if constexpr (encoding_of<R> == Encoding::raw) {
+            append(&result, sizeof(R));
+        } else if constexpr (encoding_of<R> == Encoding::raw_vectors) {
+            const std::uint64_t length = result.size();
+            append(&length, sizeof length);
+            append(result.data(), result.size() * sizeof(typename R::value_type));
+        } else {
+            std::ostringstream stream(std::ios::binary);
+            {
+                boost::archive::binary_oarchive archive(stream, boost::archive::no_header);
+                archive << result;
+            }
+            const std::string text = std::move(stream).str();
+            const std::uint64_t length = text.size();
+            append(&length, sizeof length);
+            append(text.data(), text.size());
         }
-    } else {
-        std::ostringstream stream(std::ios::binary);
-        {
-            boost::archive::binary_oarchive archive(stream, boost::archive::no_header);
-            archive << results;
-        }
-        const std::string text = std::move(stream).str();
-        bytes.resize(text.size());
-        std::memcpy(bytes.data(), text.data(), text.size());
+        ++_count;
     }
-    return bytes;
-}
+    /// Bytes encoded so far.
+    [[nodiscard]] std::size_t bytes() const noexcept { return _bytes.size(); }
+    /// Results encoded so far.
+    [[nodiscard]] std::size_t count() const noexcept { return _count; }
+    /// The bytes so far; the encoder starts again empty.
+    [[nodiscard]] Bytes take() {
+        _count = 0;
+        return std::exchange(_bytes, Bytes{});
+    }
 
-/// Decodes the results of a chunk of `count` items.
-template <class R>
-std::vector<R> decode_results(std::span<const std::byte> bytes, std::size_t count) {
-    const auto corrupt = [] {
-        return TransportError("a result message does not decode to its range: protocol bug");
-    };
-    std::vector<R> results;
-    if constexpr (encoding_of<R> == Encoding::raw) {
-        if (bytes.size() != count * sizeof(R))
+private:
+    void append(const void* data, std::size_t size) {
+        const auto* begin = static_cast<const std::byte*>(data);
+        _bytes.insert(_bytes.end(), begin, begin + size);
+    }
+    Bytes _bytes;
+    std::size_t _count = 0;
+};
+
+/// Decodes the results of `count` items and hands each to `take(k, R&&)`, k = 0..count-1. Throws
+/// ProtocolError if the bytes are not exactly `count` encodings.
+template <class R, class Take>
+void decode_results(std::span<const std::byte> bytes, std::size_t count, Take&& take) {
+    const auto corrupt = [] { return ProtocolError("a result message does not decode to its range"); };
+    const auto get_length = [&] {
+        std::uint64_t length = 0;
+        if (bytes.size() < sizeof length)
             throw corrupt();
-        results.resize(count);
-        if (count != 0)
-            std::memcpy(results.data(), bytes.data(), bytes.size());
-    } else if constexpr (encoding_of<R> == Encoding::raw_vectors) {
-        using T = typename R::value_type;
-        results.resize(count);
-        for (auto& r : results) {
-            std::uint64_t length = 0;
-            if (bytes.size() < sizeof length)
-                throw corrupt();
-            std::memcpy(&length, bytes.data(), sizeof length);
-            bytes = bytes.subspan(sizeof length);
+        std::memcpy(&length, bytes.data(), sizeof length);
+        bytes = bytes.subspan(sizeof length);
+        return length;
+    };
+    if constexpr (encoding_of<R> == Encoding::raw) {
+        if (bytes.size() / sizeof(R) != count || bytes.size() % sizeof(R) != 0)
+            throw corrupt();
+    }
+    for (std::size_t k = 0; k < count; ++k) {
+        R result{};
+        if constexpr (encoding_of<R> == Encoding::raw) {
+            std::memcpy(&result, bytes.data() + k * sizeof(R), sizeof(R));
+        } else if constexpr (encoding_of<R> == Encoding::raw_vectors) {
+            using T = typename R::value_type;
+            const std::uint64_t length = get_length();
             if (bytes.size() / sizeof(T) < length)
                 throw corrupt();
-            r.resize(length);
+            result.resize(length);
             if (length != 0)
-                std::memcpy(r.data(), bytes.data(), length * sizeof(T));
+                std::memcpy(result.data(), bytes.data(), length * sizeof(T));
             bytes = bytes.subspan(length * sizeof(T));
+        } else {
+            const std::uint64_t length = get_length();
+            if (bytes.size() < length)
+                throw corrupt();
+            std::istringstream stream(std::string(reinterpret_cast<const char*>(bytes.data()), length),
+                                      std::ios::binary);
+            try {
+                boost::archive::binary_iarchive archive(stream, boost::archive::no_header);
+                archive >> result;
+            } catch (const boost::archive::archive_exception&) {
+                throw corrupt();
+            }
+            bytes = bytes.subspan(length);
         }
+        take(k, std::move(result));
+    }
+    if constexpr (encoding_of<R> != Encoding::raw) {
         if (!bytes.empty())
             throw corrupt();
-    } else {
-        std::istringstream stream(std::string(reinterpret_cast<const char*>(bytes.data()), bytes.size()),
-                                  std::ios::binary);
-        boost::archive::binary_iarchive archive(stream, boost::archive::no_header);
-        archive >> results;
-        if (results.size() != count)
-            throw corrupt();
     }
-    return results;
 }
 
 }  // namespace wq::detail

@@ -22,8 +22,21 @@ struct RangeTiming {
     std::vector<double>* item_s = nullptr;
 };
 
-/// Computes the items of a range and returns their encoded results (empty when there are none).
-using ComputeFn = std::function<Bytes(Range, RangeTiming&)>;
+/// Where a compute function puts the encoded results of a range: in pieces, in item order, that
+/// together cover the range, each as small as max_bytes() allows (at least one item a piece).
+class PieceSink {
+public:
+    virtual ~PieceSink() = default;
+    /// The bound on a piece's bytes (Options::max_message_bytes).
+    [[nodiscard]] virtual std::size_t max_bytes() const = 0;
+    /// Takes the encoded results of `range` (empty bytes for a body without results).
+    virtual void piece(Range range, Bytes bytes) = 0;
+    /// Called after each call of the body: where an inline coordinator does its work.
+    virtual void between_items() {}
+};
+
+/// Computes the items of a range and hands their encoded results to the sink.
+using ComputeFn = std::function<void(Range, RangeTiming&, PieceSink&)>;
 /// On rank 0: receives the encoded results of a range. Called from one thread at a time.
 using DeliverFn = std::function<void(Range, std::span<const std::byte>)>;
 

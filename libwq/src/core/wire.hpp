@@ -1,8 +1,9 @@
 #pragma once
-/// @file
-/// Packing libwq's own small messages (ranges, counters, texts) into bytes. Both ends run the same
-/// binary on the same kind of machine, so values travel in native byte order.
+// Internal: packing libwq's own small messages (ranges, counters, texts) into bytes, for
+// messages.hpp. Both ends run the same binary on the same kind of machine, so values travel in
+// native byte order. A Reader checks every size and throws ProtocolError on a short message.
 
+#include <cstdint>
 #include <cstring>
 #include <span>
 #include <string>
@@ -33,13 +34,18 @@ public:
         _bytes.insert(_bytes.end(), bytes.begin(), bytes.end());
         return *this;
     }
+    /// Reserves room for `count` more bytes (a message whose size is known up front).
+    Writer& reserve(std::size_t count) {
+        _bytes.reserve(_bytes.size() + count);
+        return *this;
+    }
     [[nodiscard]] Bytes take() && { return std::move(_bytes); }
 
 private:
     Bytes _bytes;
 };
 
-/// Reads back what a Writer wrote, in the same order; a short message is a protocol bug.
+/// Reads back what a Writer wrote, in the same order; a short message is a ProtocolError.
 class Reader {
 public:
     explicit Reader(std::span<const std::byte> bytes) : _bytes(bytes) {}
@@ -59,13 +65,26 @@ public:
         _bytes = _bytes.subspan(length);
         return text;
     }
+    /// The next `count` bytes.
+    std::span<const std::byte> get_bytes(std::size_t count) {
+        need(count);
+        const auto bytes = _bytes.first(count);
+        _bytes = _bytes.subspan(count);
+        return bytes;
+    }
     /// Whatever has not been read yet.
     [[nodiscard]] std::span<const std::byte> rest() const noexcept { return _bytes; }
+    /// Throws ProtocolError unless everything was read: a message longer than its format is as
+    /// wrong as a shorter one.
+    void expect_end() const {
+        if (!_bytes.empty())
+            throw ProtocolError("a libwq message is longer than its format");
+    }
 
 private:
     void need(std::size_t count) const {
         if (_bytes.size() < count)
-            throw TransportError("a libwq message is shorter than its format: protocol bug");
+            throw ProtocolError("a libwq message is shorter than its format");
     }
     std::span<const std::byte> _bytes;
 };

@@ -1,5 +1,4 @@
 #pragma once
-/// @file
 /// A seeded pseudo-random permutation of 0..n-1 evaluated one position at a time, in O(1) memory:
 /// a balanced Feistel network over the smallest even number of bits that covers n, with cycle walking
 /// to stay inside 0..n-1 (Black & Rogaway, "Ciphers with Arbitrary Finite Domains", CT-RSA 2002).
@@ -8,6 +7,8 @@
 
 #include <cstddef>
 #include <cstdint>
+
+#include "../util/splitmix64.hpp"
 
 namespace wq::detail {
 
@@ -42,13 +43,7 @@ private:
         }
         return (left << _half_bits) | right;
     }
-    // splitmix64's finaliser (Steele, Lea & Flood 2014) as the round function.
-    static std::uint64_t mix(std::uint64_t z) {
-        z += 0x9e3779b97f4a7c15ULL;
-        z = (z ^ (z >> 30U)) * 0xbf58476d1ce4e5b9ULL;
-        z = (z ^ (z >> 27U)) * 0x94d049bb133111ebULL;
-        return z ^ (z >> 31U);
-    }
+    static std::uint64_t mix(std::uint64_t z) { return splitmix64(z); }  // the round function
     static constexpr std::uint64_t rounds =
         6;  // Luby-Rackoff needs 4 for security; 6 mixes small domains better
     std::uint64_t _items;

@@ -1,0 +1,212 @@
+#include "coordinator.hpp"
+
+#include <algorithm>
+#include <exception>
+
+#include "handshake.hpp"
+
+namespace wq::detail {
+
+Coordinator::Coordinator(Transport& transport, std::size_t items, const Options& options,
+                         const DeliverFn& deliver, WorkerLayout layout)
+    : _transport(transport),
+      _items(items),
+      _options(options),
+      _deliver(deliver),
+      _layout(layout),
+      _context(transport, items, options, layout),
+      _hellos(static_cast<std::size_t>(transport.size())),
+      _done(static_cast<std::size_t>(transport.size()), false),
+      _seen(items, false) {
+    _outcome.report.ranks.resize(static_cast<std::size_t>(transport.size()));
+}
+
+void Coordinator::run() {
+    while (!finished())
+        handle(_transport.receive(Mailbox::coordinator));
+}
+
+bool Coordinator::pump() {
+    bool any = false;
+    while (!finished()) {
+        auto message = _transport.try_receive(Mailbox::coordinator);
+        if (!message)
+            break;
+        any = true;
+        handle(std::move(*message));
+    }
+    return any;
+}
+
+CoordinatorOutcome Coordinator::take_outcome() { return std::move(_outcome); }
+
+void Coordinator::handle(Message message) {
+    if (_phase == Phase::handshake) {
+        on_hello(message);
+        return;
+    }
+    if (_phase == Phase::finished) {
+        throw ProtocolError("the coordinator got " + tag_name(message.tag) + " from rank " +
+                            std::to_string(message.source) + " after the run ended");
+    }
+    try {
+        switch (static_cast<Tag>(message.tag)) {
+            case Tag::result:
+                on_result(message);
+                break;
+            case Tag::done:
+                on_done(message);
+                break;
+            case Tag::error: {
+                Failure failure = Failure::decode(message.payload);
+                begin_abort(failure.origin, std::move(failure.text));
+                break;
+            }
+            default:
+                on_strategy_message(std::move(message));
+        }
+    } catch (const std::exception& e) {
+        begin_abort(0, e.what());
+    }
+    if (_done_count == _transport.size())
+        finish();
+}
+
+// Collects every rank's hello and answers go, or config_error to all.
+void Coordinator::on_hello(const Message& message) {
+    if (message.tag != tag_value(Tag::hello)) {
+        throw ProtocolError("rank " + std::to_string(message.source) + " sent " + tag_name(message.tag) +
+                            " before the run started: are two runs mixed up?");
+    }
+    auto& hello = _hellos[static_cast<std::size_t>(message.source)];
+    if (hello)
+        throw ProtocolError("rank " + std::to_string(message.source) + " said hello twice");
+    hello = Hello::decode(message.payload);
+    if (++_hello_count < _transport.size())
+        return;
+
+    std::vector<Hello> hellos;
+    for (auto& h : _hellos)
+        hellos.push_back(std::move(*h));
+    _outcome.config_problem = check_hellos(hellos);
+    _context.start_clock();  // the coordinator's origin of the trace's time base
+    for (int rank = 0; rank < _transport.size(); ++rank) {
+        if (_outcome.config_problem.empty()) {
+            _transport.send(rank, Mailbox::worker, tag_value(Tag::go), {});
+        } else {
+            _transport.send(rank, Mailbox::worker, tag_value(Tag::config_error),
+                            ConfigProblem{_outcome.config_problem}.encode());
+        }
+    }
+    if (!_outcome.config_problem.empty()) {
+        _phase = Phase::finished;
+        return;
+    }
+    start_run();
+}
+
+void Coordinator::start_run() {
+    _phase = Phase::running;
+    _start = Clock::now();
+    try {
+        _role = make_strategy(*_options.strategy.kind())->coordinator_role();
+        if (_role)
+            _role->start(_context);
+    } catch (const std::exception& e) {
+        begin_abort(0, e.what());
+    }
+}
+
+void Coordinator::on_result(const Message& message) {
+    if (_aborting)
+        return;
+    const ResultPiece piece = ResultPiece::decode(message.payload);
+    const Range range = piece.range;
+    if (range.end() > _items) {
+        throw ProtocolError("rank " + std::to_string(message.source) + " sent results for items outside 0.." +
+                            std::to_string(_items));
+    }
+    for (std::size_t item = range.first; item < range.end(); ++item) {
+        if (_seen[item])
+            throw ProtocolError("item " + std::to_string(item) + " was computed twice");
+        _seen[item] = true;
+    }
+    _delivered += range.count;
+    if (_deliver)
+        _deliver(range, piece.results);
+    if (_role)
+        _role->on_result(_context, _layout.worker_of(message.source), range, piece.note);
+    if (_options.on_progress)
+        report_progress();
+}
+
+// Calls on_progress at most once per interval, and for the last result.
+void Coordinator::report_progress() {
+    const auto now = Clock::now();
+    if (_delivered != _items && _last_progress &&
+        std::chrono::duration<double>(now - *_last_progress).count() < _options.progress_interval_s) {
+        return;
+    }
+    _last_progress = now;
+    _options.on_progress(_delivered, _items);
+}
+
+// A rank's statistics, and the events and costs it recorded.
+void Coordinator::on_done(const Message& message) {
+    const auto source = static_cast<std::size_t>(message.source);
+    if (_done[source])
+        throw ProtocolError("rank " + std::to_string(message.source) + " said done twice");
+    _done[source] = true;
+    ++_done_count;
+    Done done = Done::decode(message.payload);
+    _outcome.report.ranks[source] = done.stats;
+    auto& events = _outcome.report.events;
+    events.insert(events.end(), done.events.begin(), done.events.end());
+    if (!done.costs.empty())
+        _outcome.report.costs.resize(_items);
+    for (const MeasuredCost& cost : done.costs) {
+        if (cost.item >= _items)
+            throw ProtocolError("rank " + std::to_string(message.source) + " sent a cost for an item outside the run");
+        _outcome.report.costs[cost.item] = ItemCost{message.source, cost.seconds};
+    }
+}
+
+void Coordinator::on_strategy_message(Message message) {
+    if (_aborting)
+        return;  // the strategy is over; its late messages need no answer
+    if (!is_strategy_tag(message.tag) || !_role) {
+        throw ProtocolError("the coordinator got an unexpected " + tag_name(message.tag) + " from rank " +
+                            std::to_string(message.source));
+    }
+    message.source = _layout.worker_of(message.source);
+    _role->handle(_context, message);
+}
+
+void Coordinator::begin_abort(int origin, std::string text) {
+    if (_aborting)
+        return;
+    _aborting = true;
+    _outcome.error_origin = origin;
+    _outcome.error_text = std::move(text);
+    const Bytes abort = Failure{origin, _outcome.error_text}.encode();
+    for (int rank = 0; rank < _transport.size(); ++rank)
+        _transport.send(rank, Mailbox::worker, tag_value(Tag::abort), abort);
+}
+
+void Coordinator::finish() {
+    if (!_aborting && _delivered != _items) {
+        _outcome.error_origin = 0;
+        _outcome.error_text = "libwq bug: " + std::to_string(_delivered) + " of " + std::to_string(_items) +
+                              " items were computed";
+    }
+    for (int rank = 0; rank < _transport.size(); ++rank)
+        _transport.send(rank, Mailbox::worker, tag_value(Tag::bye), {});
+    _outcome.report.wall_s = std::chrono::duration<double>(Clock::now() - _start).count();
+    std::vector<TraceEvent>& events = _outcome.report.events;
+    events.insert(events.end(), _context.events().begin(), _context.events().end());
+    std::stable_sort(events.begin(), events.end(),
+                     [](const TraceEvent& a, const TraceEvent& b) { return a.start_ns < b.start_ns; });
+    _phase = Phase::finished;
+}
+
+}  // namespace wq::detail

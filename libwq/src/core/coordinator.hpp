@@ -1,0 +1,74 @@
+#pragma once
+// Internal: the coordinator on rank 0. It runs the handshake, collects every result (delivering it
+// to the sink), serves the strategy's coordinator role, ends the run with `bye`, and turns an error
+// anywhere into an abort everywhere. It is a state machine fed one message at a time, so that the
+// same code runs on a thread of its own (run()) or on rank 0's calling thread between its items
+// (pump()).
+
+#include <chrono>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "run_context.hpp"
+
+namespace wq::detail {
+
+/// How a run ended, as the coordinator saw it.
+struct CoordinatorOutcome {
+    std::string config_problem;  ///< Non-empty: the run never started.
+    int error_origin = -1;       ///< >= 0: the run was aborted because of an error on this rank.
+    std::string error_text;
+    RunReport report;
+};
+
+class Coordinator final : public CoordinatorPump {
+public:
+    Coordinator(Transport& transport, std::size_t items, const Options& options, const DeliverFn& deliver,
+                WorkerLayout layout);
+
+    /// Receives and handles messages until the run is over (the coordinator's own thread).
+    void run();
+    /// Handles what is in the mailbox now, without waiting (an inline coordinator).
+    bool pump() override;
+    /// True once `bye` (or `config_error`) has gone out to every rank.
+    [[nodiscard]] bool finished() const noexcept { return _phase == Phase::finished; }
+    /// The outcome; call once, when finished.
+    [[nodiscard]] CoordinatorOutcome take_outcome();
+
+private:
+    enum class Phase { handshake, running, finished };
+    using Clock = std::chrono::steady_clock;
+
+    void handle(Message message);
+    void on_hello(const Message& message);
+    void start_run();
+    void on_result(const Message& message);
+    void on_done(const Message& message);
+    void on_strategy_message(Message message);
+    void report_progress();
+    void begin_abort(int origin, std::string text);
+    void finish();
+
+    Transport& _transport;
+    std::size_t _items;
+    const Options& _options;
+    const DeliverFn& _deliver;
+    WorkerLayout _layout;
+    CoordinatorContext _context;
+    Phase _phase = Phase::handshake;
+    std::vector<std::optional<Hello>> _hellos;
+    int _hello_count = 0;
+    std::unique_ptr<CoordinatorRole> _role;
+    std::vector<bool> _done;
+    int _done_count = 0;
+    std::vector<bool> _seen;  // items whose results arrived
+    std::size_t _delivered = 0;
+    Clock::time_point _start;
+    std::optional<Clock::time_point> _last_progress;
+    bool _aborting = false;
+    CoordinatorOutcome _outcome;
+};
+
+}  // namespace wq::detail

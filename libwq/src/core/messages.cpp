@@ -1,0 +1,259 @@
+// The encoders and decoders of messages.hpp.
+
+#include "messages.hpp"
+
+#include <limits>
+
+#include <wq/error.hpp>
+
+namespace wq::detail {
+namespace {
+
+Writer& put_range(Writer& writer, Range range) {
+    return writer.put<std::uint64_t>(range.first).put<std::uint64_t>(range.count);
+}
+
+Range get_range(Reader& reader) {
+    Range range;
+    range.first = reader.get<std::uint64_t>();
+    range.count = reader.get<std::uint64_t>();
+    if (range.count > std::numeric_limits<std::size_t>::max() - range.first)
+        throw ProtocolError("a libwq message holds a range that wraps around");
+    return range;
+}
+
+// An array of trivially copyable values: u64 count, then the values' bytes.
+template <class T>
+void put_array(Writer& writer, const std::vector<T>& values) {
+    writer.put<std::uint64_t>(values.size());
+    writer.put_bytes(std::as_bytes(std::span(values)));
+}
+
+template <class T>
+std::vector<T> get_array(Reader& reader) {
+    const auto count = reader.get<std::uint64_t>();
+    if (count > reader.rest().size() / sizeof(T))
+        throw ProtocolError("a libwq message is shorter than the array it announces");
+    std::vector<T> values;
+    values.reserve(count);
+    for (std::uint64_t i = 0; i < count; ++i)
+        values.push_back(reader.get<T>());
+    return values;
+}
+
+// A count that the rest of the message must be able to hold, at `least` bytes per entry.
+std::uint64_t get_count(Reader& reader, std::size_t least) {
+    const auto count = reader.get<std::uint64_t>();
+    if (count > reader.rest().size() / least)
+        throw ProtocolError("a libwq message is shorter than the list it announces");
+    return count;
+}
+
+}  // namespace
+
+std::string tag_name(int tag) {
+    switch (static_cast<Tag>(tag)) {
+        case Tag::hello: return "hello";
+        case Tag::go: return "go";
+        case Tag::config_error: return "config_error";
+        case Tag::result: return "result";
+        case Tag::done: return "done";
+        case Tag::error: return "error";
+        case Tag::abort: return "abort";
+        case Tag::bye: return "bye";
+        case Tag::mw_request: return "mw_request";
+        case Tag::mw_chunk: return "mw_chunk";
+        case Tag::ws_ready: return "ws_ready";
+        case Tag::ws_start: return "ws_start";
+        case Tag::ws_steal_request: return "ws_steal_request";
+        case Tag::ws_steal_reply: return "ws_steal_reply";
+        case Tag::ws_terminate: return "ws_terminate";
+        case Tag::ws_quiet: return "ws_quiet";
+        case Tag::ws_release: return "ws_release";
+        case Tag::ad_release: return "ad_release";
+        case Tag::ad_released: return "ad_released";
+        case Tag::ad_items: return "ad_items";
+        case Tag::ad_stop: return "ad_stop";
+    }
+    return "tag " + std::to_string(tag);
+}
+
+void expect_empty(std::span<const std::byte> payload, Tag tag) {
+    if (!payload.empty())
+        throw ProtocolError("a libwq " + tag_name(tag_value(tag)) + " message should be empty");
+}
+
+Bytes Hello::encode() const {
+    Writer writer;
+    writer.put_string(problem);
+    writer.put<std::uint64_t>(settings.size());
+    for (const auto& s : settings)
+        writer.put_string(s.key).put_string(s.value);
+    return std::move(writer).take();
+}
+
+Hello Hello::decode(std::span<const std::byte> payload) {
+    Reader reader(payload);
+    Hello hello{reader.get_string(), {}};
+    const auto count = get_count(reader, 2 * sizeof(std::uint64_t));
+    for (std::uint64_t i = 0; i < count; ++i) {
+        Setting s;
+        s.key = reader.get_string();
+        s.value = reader.get_string();
+        hello.settings.push_back(std::move(s));
+    }
+    reader.expect_end();
+    return hello;
+}
+
+Bytes ConfigProblem::encode() const {
+    Writer writer;
+    writer.put_string(text);
+    return std::move(writer).take();
+}
+
+ConfigProblem ConfigProblem::decode(std::span<const std::byte> payload) {
+    Reader reader(payload);
+    ConfigProblem problem{reader.get_string()};
+    reader.expect_end();
+    return problem;
+}
+
+Bytes ResultPiece::encode(Range range, std::span<const std::byte> note, std::span<const std::byte> results) {
+    Writer writer;
+    writer.reserve(3 * sizeof(std::uint64_t) + note.size() + results.size());
+    put_range(writer, range).put<std::uint64_t>(note.size()).put_bytes(note).put_bytes(results);
+    return std::move(writer).take();
+}
+
+ResultPiece ResultPiece::decode(std::span<const std::byte> payload) {
+    Reader reader(payload);
+    ResultPiece piece;
+    piece.range = get_range(reader);
+    piece.note = reader.get_bytes(reader.get<std::uint64_t>());
+    piece.results = reader.rest();
+    return piece;
+}
+
+Bytes Done::encode() const {
+    Writer writer;
+    const RankStats& s = stats;
+    writer.put(s.rank).put<std::uint64_t>(s.items).put<std::uint64_t>(s.chunks).put(s.busy_s).put(s.idle_s);
+    writer.put(s.messages).put(s.result_bytes).put(s.largest_message_bytes).put(s.peak_rss_bytes).put(s.wall_s);
+    put_array(writer, events);
+    put_array(writer, costs);
+    return std::move(writer).take();
+}
+
+Done Done::decode(std::span<const std::byte> payload) {
+    Reader reader(payload);
+    Done done;
+    RankStats& s = done.stats;
+    s.rank = reader.get<int>();
+    s.items = reader.get<std::uint64_t>();
+    s.chunks = reader.get<std::uint64_t>();
+    s.busy_s = reader.get<double>();
+    s.idle_s = reader.get<double>();
+    s.messages = reader.get<std::uint64_t>();
+    s.result_bytes = reader.get<std::uint64_t>();
+    s.largest_message_bytes = reader.get<std::uint64_t>();
+    s.peak_rss_bytes = reader.get<std::uint64_t>();
+    s.wall_s = reader.get<double>();
+    done.events = get_array<TraceEvent>(reader);
+    done.costs = get_array<MeasuredCost>(reader);
+    reader.expect_end();
+    return done;
+}
+
+Bytes Failure::encode() const {
+    Writer writer;
+    writer.put(origin).put_string(text);
+    return std::move(writer).take();
+}
+
+Failure Failure::decode(std::span<const std::byte> payload) {
+    Reader reader(payload);
+    Failure failure;
+    failure.origin = reader.get<int>();
+    failure.text = reader.get_string();
+    reader.expect_end();
+    return failure;
+}
+
+Bytes ChunkAsk::encode() const {
+    Writer writer;
+    writer.put<std::uint64_t>(last.items).put(last.busy_s).put(last.sum_sq_item_s);
+    return std::move(writer).take();
+}
+
+ChunkAsk ChunkAsk::decode(std::span<const std::byte> payload) {
+    Reader reader(payload);
+    ChunkAsk ask;
+    ask.last.items = reader.get<std::uint64_t>();
+    ask.last.busy_s = reader.get<double>();
+    ask.last.sum_sq_item_s = reader.get<double>();
+    reader.expect_end();
+    return ask;
+}
+
+Bytes ChunkGrant::encode() const {
+    Writer writer;
+    put_range(writer, range);
+    return std::move(writer).take();
+}
+
+ChunkGrant ChunkGrant::decode(std::span<const std::byte> payload) {
+    Reader reader(payload);
+    ChunkGrant grant{get_range(reader)};
+    reader.expect_end();
+    return grant;
+}
+
+Bytes StealReply::encode() const {
+    Writer writer;
+    put_range(writer, stolen).put<std::uint64_t>(kept);
+    return std::move(writer).take();
+}
+
+StealReply StealReply::decode(std::span<const std::byte> payload) {
+    Reader reader(payload);
+    StealReply reply;
+    reply.stolen = get_range(reader);
+    reply.kept = reader.get<std::uint64_t>();
+    reader.expect_end();
+    return reply;
+}
+
+Bytes ReleaseAsk::encode() const {
+    Writer writer;
+    writer.put<std::uint64_t>(count);
+    return std::move(writer).take();
+}
+
+ReleaseAsk ReleaseAsk::decode(std::span<const std::byte> payload) {
+    Reader reader(payload);
+    ReleaseAsk ask{reader.get<std::uint64_t>()};
+    reader.expect_end();
+    return ask;
+}
+
+Bytes RangeList::encode() const {
+    Writer writer;
+    writer.put<std::uint64_t>(ranges.size());
+    for (const Range& range : ranges)
+        put_range(writer, range);
+    return std::move(writer).take();
+}
+
+RangeList RangeList::decode(std::span<const std::byte> payload) {
+    Reader reader(payload);
+    RangeList list;
+    const auto count = get_count(reader, 2 * sizeof(std::uint64_t));
+    list.ranges.reserve(count);
+    for (std::uint64_t i = 0; i < count; ++i)
+        list.ranges.push_back(get_range(reader));
+    reader.expect_end();
+    return list;
+}
+
+}  // namespace wq::detail

@@ -1,0 +1,196 @@
+#pragma once
+// Internal: the whole wire format of libwq in one place. Every message of the engine and of every
+// strategy is a struct here with its encode() and decode(), and every tag is in the one registry
+// below, so that a reviewer sees the protocol at once.
+//
+// The order of an engine run, whatever the strategy:
+//   1. every rank's worker sends `hello` (its configuration) to the coordinator on rank 0, which
+//      answers every rank with `go`, or with `config_error` if the configurations disagree or one is
+//      invalid (then the run ends on all ranks with wq::ConfigError);
+//   2. the strategy runs; workers send `result` pieces for what they computed to the coordinator;
+//      a piece may carry a note for the strategy's coordinator (master_worker's next request);
+//   3. each worker sends `done` (its statistics) when it has finished, and waits for `bye`;
+//   4. the coordinator sends `bye` to all when every rank is done.
+// On an error, the rank that saw it sends `error`; the coordinator sends `abort` to every rank, which
+// stops computing, sends `done` unless it has, and waits for `bye` as above. Because every message is
+// answered or expected, no message is left unreceived when a run ends, and the transport can be used
+// for the next run. The strategies' own orders are described in their files.
+//
+// Every decode() checks sizes and throws ProtocolError on a truncated or malformed payload.
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <wq/range.hpp>
+#include <wq/stats.hpp>
+#include <wq/trace.hpp>
+#include <wq/transport.hpp>
+
+#include "wire.hpp"
+
+namespace wq::detail {
+
+/// Every message tag of libwq. The engine's are below 100; each strategy has its own hundred.
+enum class Tag : int {
+    // The engine.
+    hello = 1,         ///< worker -> coordinator: Hello.
+    go = 2,            ///< coordinator -> worker: empty; configurations agree, start.
+    config_error = 3,  ///< coordinator -> worker: ConfigProblem.
+    result = 4,        ///< worker -> coordinator: ResultPiece.
+    done = 5,          ///< worker -> coordinator: Done.
+    error = 6,         ///< worker -> coordinator: Failure (the body's exception).
+    abort = 7,         ///< coordinator -> worker: Failure (origin and text of the error).
+    bye = 8,           ///< coordinator -> worker: empty; the run is over.
+
+    // master_worker (master_worker.cpp).
+    mw_request = 100,  ///< worker -> master: ChunkAsk, alone (the first 1 + prefetch requests).
+    mw_chunk = 101,    ///< master -> worker: ChunkGrant, the next chunk or "no more".
+
+    // work_stealing (work_stealing.cpp); all empty but ws_steal_reply.
+    ws_ready = 200,          ///< worker -> coordinator: this rank's strategy has begun.
+    ws_start = 201,          ///< coordinator -> worker: every rank is ready; stealing may begin.
+    ws_steal_request = 202,  ///< thief -> victim worker.
+    ws_steal_reply = 203,    ///< victim -> thief: StealReply.
+    ws_terminate = 204,      ///< coordinator -> worker: every item is computed.
+    ws_quiet = 205,          ///< worker -> coordinator: seen terminate, no request in flight.
+    ws_release = 206,        ///< coordinator -> worker: every rank is quiet; return.
+
+    // adaptive (adaptive.cpp).
+    ad_release = 300,   ///< coordinator -> worker: ReleaseAsk, give up at most k tail items.
+    ad_released = 301,  ///< worker -> coordinator: RangeList, the ranges given up (maybe none).
+    ad_items = 302,     ///< coordinator -> worker: RangeList, to append to the rank's vector.
+    ad_stop = 303,      ///< coordinator -> worker: empty; every item was delivered.
+};
+
+/// The tag as the transport carries it.
+[[nodiscard]] constexpr int tag_value(Tag tag) noexcept { return static_cast<int>(tag); }
+/// True for the tags of strategies, which the engine passes on to them.
+[[nodiscard]] constexpr bool is_strategy_tag(int tag) noexcept { return tag >= 100; }
+/// The tag's name in error messages ("mw_chunk", or the number of an unknown tag).
+[[nodiscard]] std::string tag_name(int tag);
+
+/// Throws ProtocolError unless an empty message is empty.
+void expect_empty(std::span<const std::byte> payload, Tag tag);
+
+// ---- The engine's messages. ------------------------------------------------------------------------
+
+/// One entry of the configuration a rank announces.
+struct Setting {
+    std::string key;
+    std::string value;
+};
+
+/// hello: what this rank found wrong on its own ("" if nothing), and its configuration.
+struct Hello {
+    std::string problem;
+    std::vector<Setting> settings;
+
+    [[nodiscard]] Bytes encode() const;
+    [[nodiscard]] static Hello decode(std::span<const std::byte> payload);
+};
+
+/// config_error: the sentence every rank throws as wq::ConfigError.
+struct ConfigProblem {
+    std::string text;
+
+    [[nodiscard]] Bytes encode() const;
+    [[nodiscard]] static ConfigProblem decode(std::span<const std::byte> payload);
+};
+
+/// result: the encoded results of `range` (wq/detail/codec.hpp), and a note for the strategy's
+/// coordinator (empty if none). Decoded as views into the received payload: no copy of the results.
+struct ResultPiece {
+    Range range;
+    std::span<const std::byte> note;
+    std::span<const std::byte> results;
+
+    /// The message, built with one copy of `results`.
+    [[nodiscard]] static Bytes encode(Range range, std::span<const std::byte> note,
+                                      std::span<const std::byte> results);
+    [[nodiscard]] static ResultPiece decode(std::span<const std::byte> payload);
+};
+
+/// An item's measured time, as a worker records it for Options::record_costs.
+struct MeasuredCost {
+    std::uint64_t item = 0;
+    double seconds = 0.0;
+};
+
+/// done: the rank's statistics, then its trace events and item costs (both empty unless asked for).
+struct Done {
+    RankStats stats;
+    std::vector<TraceEvent> events;
+    std::vector<MeasuredCost> costs;
+
+    [[nodiscard]] Bytes encode() const;
+    [[nodiscard]] static Done decode(std::span<const std::byte> payload);
+};
+
+/// error and abort: the rank where it happened and what it said.
+struct Failure {
+    int origin = -1;
+    std::string text;
+
+    [[nodiscard]] Bytes encode() const;
+    [[nodiscard]] static Failure decode(std::span<const std::byte> payload);
+};
+
+// ---- master_worker. --------------------------------------------------------------------------------
+
+/// What a worker measured over one chunk, for the adaptive chunk policies.
+struct ChunkTiming {
+    std::size_t items = 0;  ///< 0: no chunk measured (a worker's first requests).
+    double busy_s = 0.0;
+    double sum_sq_item_s = 0.0;  ///< < 0: unknown (a range body timed as a whole).
+};
+
+/// mw_request, and the note on a chunk's last result piece: "one more chunk, please", with the
+/// measurements of the chunk just computed.
+struct ChunkAsk {
+    ChunkTiming last;
+
+    [[nodiscard]] Bytes encode() const;
+    [[nodiscard]] static ChunkAsk decode(std::span<const std::byte> payload);
+};
+
+/// mw_chunk: the answer to one ChunkAsk; an empty range means every item has been handed out.
+struct ChunkGrant {
+    Range range;
+
+    [[nodiscard]] Bytes encode() const;
+    [[nodiscard]] static ChunkGrant decode(std::span<const std::byte> payload);
+};
+
+// ---- work_stealing. --------------------------------------------------------------------------------
+
+/// ws_steal_reply: the stolen range (maybe empty) and how many items the victim kept.
+struct StealReply {
+    Range stolen;
+    std::uint64_t kept = 0;
+
+    [[nodiscard]] Bytes encode() const;
+    [[nodiscard]] static StealReply decode(std::span<const std::byte> payload);
+};
+
+// ---- adaptive. -------------------------------------------------------------------------------------
+
+/// ad_release: give up at most `count` items from the tail of your vector.
+struct ReleaseAsk {
+    std::uint64_t count = 0;
+
+    [[nodiscard]] Bytes encode() const;
+    [[nodiscard]] static ReleaseAsk decode(std::span<const std::byte> payload);
+};
+
+/// ad_released and ad_items: a list of ranges.
+struct RangeList {
+    std::vector<Range> ranges;
+
+    [[nodiscard]] Bytes encode() const;
+    [[nodiscard]] static RangeList decode(std::span<const std::byte> payload);
+};
+
+}  // namespace wq::detail

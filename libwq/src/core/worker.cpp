@@ -1,0 +1,169 @@
+// The worker side of a run, on every computing rank: computing ranges and sending their results in
+// pieces, and the mailbox as a strategy sees it (control messages handled, an inline coordinator
+// given its turns).
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "../util/backoff.hpp"
+#include "run_context.hpp"
+
+namespace wq::detail {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// The longest an inline coordinator sleeps while rank 0 waits: other ranks' requests wait this long
+// at most for it to look.
+constexpr std::chrono::microseconds kInlineWaitMax{200};
+
+}  // namespace
+
+// Sends a range's pieces to the coordinator as the compute function makes them. It holds back one
+// piece, so that the last one can carry the strategy's note: a worker holds at most two pieces'
+// results (this one and the one being made).
+class WorkerContext::ResultSender final : public PieceSink {
+public:
+    explicit ResultSender(WorkerContext& context) : _context(context) {}
+
+    [[nodiscard]] std::size_t max_bytes() const override { return _context._options.max_message_bytes; }
+
+    void piece(Range range, Bytes bytes) override {
+        if (_held)
+            send(*_held, {});
+        _held = Held{range, std::move(bytes)};
+    }
+
+    void between_items() override { _context.pump_coordinator(); }
+
+    // Sends the piece held back, with `note`.
+    void finish(std::span<const std::byte> note) {
+        if (_held)
+            send(*_held, note);
+        _held.reset();
+    }
+
+private:
+    struct Held {
+        Range range;
+        Bytes bytes;
+    };
+
+    void send(const Held& held, std::span<const std::byte> note) {
+        Bytes message = ResultPiece::encode(held.range, note, held.bytes);
+        RankStats& stats = _context._stats;
+        stats.result_bytes += held.bytes.size();
+        stats.largest_message_bytes = std::max<std::uint64_t>(stats.largest_message_bytes, message.size());
+        _context.send_to_coordinator(Tag::result, std::move(message));
+    }
+
+    WorkerContext& _context;
+    std::optional<Held> _held;
+};
+
+WorkerContext::WorkerContext(Transport& transport, std::size_t items, const Options& options,
+                             const ComputeFn& compute, WorkerLayout layout, CoordinatorPump* pump)
+    : _transport(transport),
+      _items(items),
+      _options(options),
+      _compute(compute),
+      _layout(layout),
+      _pump(pump),
+      _trace(options.trace, transport.rank(), 0) {
+    _stats.rank = transport.rank();
+}
+
+ChunkTiming WorkerContext::compute(Range range, const NoteFn& note) {
+    const auto start = Clock::now();
+    RangeTiming timing;
+    if (_options.record_costs) {
+        _item_s.clear();
+        timing.item_s = &_item_s;
+    }
+    ResultSender sender(*this);
+    try {
+        _compute(range, timing, sender);
+    } catch (const std::exception& e) {
+        report_error(e.what());
+        throw Unwind{};
+    } catch (...) {
+        report_error("the body threw an exception that is not a std::exception");
+        throw Unwind{};
+    }
+    ChunkTiming chunk{range.count, std::chrono::duration<double>(Clock::now() - start).count(), 0.0};
+    // Range bodies timed as a whole: assume equal items, the least variance the total allows.
+    chunk.sum_sq_item_s = timing.sum_sq_item_s >= 0.0
+                              ? timing.sum_sq_item_s
+                              : static_cast<double>(range.count) *
+                                    std::pow(chunk.busy_s / static_cast<double>(std::max<std::size_t>(range.count, 1)), 2);
+    const Bytes note_bytes = note ? note(chunk) : Bytes{};
+    sender.finish(note_bytes);
+
+    const auto end = Clock::now();
+    _trace.record(TraceKind::chunk, start, end, range, -1, -1);
+    for (std::size_t k = 0; k < _item_s.size(); ++k)
+        _costs.push_back(MeasuredCost{range.first + k, _item_s[k]});
+    _item_s.clear();
+    _stats.items += range.count;
+    _stats.chunks += 1;
+    _stats.busy_s += chunk.busy_s;
+    pump_coordinator();
+    return chunk;
+}
+
+std::optional<Message> WorkerContext::filter(Message message) {
+    if (message.tag == tag_value(Tag::abort)) {
+        if (!_abort_seen) {
+            _abort_seen = true;
+            const Failure failure = Failure::decode(message.payload);
+            _abort_text = "rank " + std::to_string(failure.origin) + ": " + failure.text;
+        }
+        throw Unwind{};
+    }
+    if (!is_strategy_tag(message.tag))
+        throw ProtocolError("unexpected " + tag_name(message.tag) + " in a worker's mailbox");
+    message.source = _layout.worker_of(message.source);
+    return message;
+}
+
+std::optional<Message> WorkerContext::poll() {
+    pump_coordinator();
+    auto message = _transport.try_receive(Mailbox::worker);
+    if (!message)
+        return std::nullopt;
+    return filter(std::move(*message));
+}
+
+Message WorkerContext::next_message() {
+    if (!_pump)
+        return _transport.receive(Mailbox::worker);
+    Backoff backoff(kInlineWaitMax);
+    for (;;) {
+        if (_pump->pump())
+            backoff.reset();
+        if (auto message = _transport.try_receive(Mailbox::worker))
+            return std::move(*message);
+        backoff.pause();
+    }
+}
+
+Message WorkerContext::wait() {
+    for (;;) {
+        if (auto message = filter(next_message()))
+            return std::move(*message);
+    }
+}
+
+void WorkerContext::report_error(std::string_view text) {
+    if (_error_reported)
+        return;
+    _error_reported = true;
+    send_to_coordinator(Tag::error, Failure{_transport.rank(), std::string(text)}.encode());
+}
+
+void unexpected_message(std::string_view who, const Message& message) {
+    throw ProtocolError(std::string(who) + " got an unexpected " + tag_name(message.tag));
+}
+
+}  // namespace wq::detail
