@@ -14,6 +14,7 @@ add_library(wq
   src/core/trace.cpp
   src/transport/inprocess_transport.cpp
   src/transport/mpi_transport.cpp
+  src/transport/mpi_threading.cpp
   src/strategy/registry.cpp
   src/strategy/static_block.cpp
   src/strategy/static_cyclic.cpp

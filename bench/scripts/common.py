@@ -164,8 +164,9 @@ class Run:
 
 
 def run_pathtracer(exe: Path, image, strategy="serial", chunk=None, ranks=None, threads=1, extra=(),
-                   trace=None, costs=None, output=None) -> Run:
-    """Runs one render and returns its Run. ranks=None: a plain process (the serial reference)."""
+                   trace=None, costs=None, output=None, cpu=None) -> Run:
+    """Runs one render and returns its Run. ranks=None: a plain process (the serial reference);
+    cpu: pin it to that core (taskset)."""
     load_before = wait_for_quiet()
     with tempfile.TemporaryDirectory() as tmp:
         stats_path = Path(tmp) / "stats.json"
@@ -181,6 +182,8 @@ def run_pathtracer(exe: Path, image, strategy="serial", chunk=None, ranks=None, 
             cmd += ["--output", str(output)]
         if ranks is not None:
             cmd = [shutil.which("mpirun") or "mpirun", "-np", str(ranks), "--oversubscribe", "--bind-to", "none", *cmd]
+        elif cpu is not None:
+            cmd = ["taskset", "-c", str(cpu), *cmd]
         busy0, ours0, t0 = _cpu_busy_s(), _children_cpu_s(), time.monotonic()
         done = subprocess.run(cmd, env=mpi_env(threads), capture_output=True, text=True, timeout=3600)
         wall = time.monotonic() - t0
@@ -232,7 +235,7 @@ class Measurement:
 
 
 def _run_config(exe, image, config, reference_checksum, more):
-    kwargs = {k: config[k] for k in ("strategy", "chunk", "ranks", "threads") if k in config}
+    kwargs = {k: config[k] for k in ("strategy", "chunk", "ranks", "threads", "cpu") if k in config}
     run = run_pathtracer(exe, image, extra=config.get("extra", ()), **kwargs, **(more or {}))
     if reference_checksum is not None and run.checksum != reference_checksum:
         sys.exit(f"CHECKSUM MISMATCH: {describe(config)} gave {run.checksum}, the serial image {reference_checksum}")
@@ -283,6 +286,8 @@ def measure(exe, image, config, runs, reference_checksum=None, max_extra=None, f
 
 def describe(config):
     text = config.get("strategy", "serial")
+    if config.get("cpu") is not None:
+        text += f"@cpu{config['cpu']}"
     if config.get("chunk"):
         text += "/" + config["chunk"]
     if config.get("ranks"):
@@ -291,6 +296,23 @@ def describe(config):
     if config.get("extra"):
         text += " " + " ".join(config["extra"])
     return text
+
+
+def core_speeds(exe, rounds=3):
+    """Seconds of a small serial render (128x96 at 64 spp) pinned to each core, medians of `rounds`,
+    alternating cores. On a VM the cores need not be equally fast (here one was ~20 % slower than the
+    other at times, from load on the host that nothing inside the VM shows), which caps what two
+    ranks can reach: 1 + fast/slow instead of 2."""
+    image = ["--width", "128", "--height", "96", "--spp", "64"]
+    times = {c: [] for c in range(CORES)}
+    for _ in range(rounds):
+        for c in range(CORES):
+            times[c].append(run_pathtracer(exe, image, cpu=c).makespan_s)
+    medians = {c: median(t) for c, t in times.items()}
+    fastest = min(medians.values())
+    return {"seconds": {str(c): round(t, 4) for c, t in medians.items()},
+            "relative_speed": {str(c): round(fastest / t, 3) for c, t in medians.items()},
+            "capacity_cores": round(sum(fastest / t for t in medians.values()), 3)}
 
 
 # ---- Reading --trace and --costs -----------------------------------------------------------------

@@ -5,9 +5,10 @@
                             [--max-ranks 4] [--skip PART,...]
 
 Parts (each can be skipped with --skip):
-  sweep    serial reference and OpenMP (serial strategy, 1 and 2 threads); every strategy, and
-           master_worker with every chunk policy, at 1 and 2 ranks; every strategy (master_worker with
-           fac2) at 3..--max-ranks ranks, oversubscribed on this 2-core machine and marked so.
+  sweep    serial reference and OpenMP (serial strategy, 1 and 2 threads); every strategy at 1 and 2
+           ranks, master_worker with every chunk policy at 2 ranks (at 1 rank with ss, fac2 and af,
+           or all with --all-policies); every strategy (master_worker with fac2) at 3..--max-ranks
+           ranks, oversubscribed on this 2-core machine and marked so.
            The first 2-rank run of each strategy records --trace (Gantt charts), a 1-rank and a 2-rank
            run record --costs (the cost map), when the pathtracer has those options.
   slowed   2 ranks, rank 1 slowed 3x (slowed_rank.py) at 256x192, 64 spp.
@@ -46,15 +47,22 @@ def label_of(strategy, policy):
     return strategy + (f"/{policy}" if policy else "")
 
 
-def sweep_configs(ranks):
+# At one rank a chunk policy changes only how many messages rank 0 sends itself; these three span
+# the range (one row per chunk, the default, the adaptive one). --all-policies measures all of them.
+ONE_RANK_POLICIES = ["ss", DEFAULT_CHUNK, "af"]
+
+
+def sweep_configs(ranks, all_policies=False):
     """(strategy, chunk policy name, --chunk argument) at a rank count: every chunk policy of
-    master_worker at 1 to `cores` ranks, its default beyond; wf gets equal weights."""
+    master_worker at 2 to `cores` ranks (at 1 rank ONE_RANK_POLICIES, or all), its default beyond;
+    wf gets equal weights."""
     configs = []
     for strategy in STRATEGIES:
         if strategy != "master_worker":
             configs.append((strategy, None, None))
         elif ranks <= CORES:
-            configs += [(strategy, c, chunk_spec(c, ranks)) for c in CHUNK_POLICIES]
+            policies = CHUNK_POLICIES if ranks > 1 or all_policies else ONE_RANK_POLICIES
+            configs += [(strategy, c, chunk_spec(c, ranks)) for c in policies]
         else:
             configs.append((strategy, DEFAULT_CHUNK, DEFAULT_CHUNK))
     return configs
@@ -62,14 +70,18 @@ def sweep_configs(ranks):
 
 def run_sweep(exe, args, out, raw, features):
     image = ["--width", str(args.width), "--height", str(args.height), "--spp", str(args.spp)]
+    prefetch = ["--prefetch", str(args.prefetch)] if args.prefetch is not None else []
     log(f"== sweep: {args.width}x{args.height} at {args.spp} spp, {args.runs} run(s) each, round-robin")
-    # Config 0, the serial renderer on one thread, is the reference of every checksum and time.
-    configs = [{"strategy": "serial", "threads": t} for t in range(1, CORES + 1)]
-    labels = [f"openmp/{t}t" for t in range(1, CORES + 1)]
+    # Configs 0..cores-1: the serial renderer on one thread pinned to each core; the fastest core's
+    # median is the reference time, config 0's image the reference of every checksum. Then OpenMP.
+    configs = [{"strategy": "serial", "threads": 1, "cpu": c} for c in range(CORES)]
+    labels = [f"serial@cpu{c}" for c in range(CORES)]
+    configs += [{"strategy": "serial", "threads": t} for t in range(2, CORES + 1)]
+    labels += [f"openmp/{t}t" for t in range(2, CORES + 1)]
     first_run_extra = {0: {"output": raw / "image.png"}}
     traces, costs = {}, {}
     for ranks in range(1, args.max_ranks + 1):
-        for strategy, policy, chunk in sweep_configs(ranks):
+        for strategy, policy, chunk in sweep_configs(ranks, args.all_policies or args.quick):
             label = label_of(strategy, policy)
             name = f"{label}_np{ranks}".replace("/", "_")
             extra = {}
@@ -80,7 +92,7 @@ def run_sweep(exe, args, out, raw, features):
                 extra["costs"] = costs[ranks] = raw / f"costs_{name}.csv"
             if extra:
                 first_run_extra[len(configs)] = extra
-            configs.append({"strategy": strategy, "chunk": chunk, "ranks": ranks, "threads": 1})
+            configs.append({"strategy": strategy, "chunk": chunk, "ranks": ranks, "threads": 1, "extra": prefetch})
             labels.append(label)
 
     def progress(i, m):
@@ -89,8 +101,9 @@ def run_sweep(exe, args, out, raw, features):
             + ("  NOISY" if m.noisy else ""))
 
     measurements = measure_all(exe, image, configs, args.runs, first_run_extra=first_run_extra, progress=progress)
-    serial = measurements[0]
-    reference = serial.runs[0].checksum
+    reference = measurements[0].runs[0].checksum
+    pinned = measurements[:CORES]
+    serial = min(pinned, key=lambda m: m.median_s)
     serial_s = serial.median_s
     openmp, rows = [], []
     for label, m in zip(labels, measurements):
@@ -100,8 +113,11 @@ def run_sweep(exe, args, out, raw, features):
         row.update(label=label, ranks=ranks or 1, oversubscribed=(ranks or 1) > CORES, speedup=serial_s / m.median_s,
                    efficiency=serial_s / (m.median_s * workers),
                    efficiency_per_rank=serial_s / (m.median_s * (ranks or threads)))
+        if m.config.get("cpu") is not None and m is not serial:
+            continue  # the slower core's serial time is in serial_per_core_s
         (rows if ranks else openmp).append(row)
     data = {"image": image, "cores": CORES, "serial_s": serial_s, "serial_runs_s": [r.makespan_s for r in serial.runs],
+            "serial_per_core_s": {str(m.config["cpu"]): m.median_s for m in pinned},
             "serial_noisy": serial.noisy, "checksum": reference, "openmp": openmp, "rows": rows,
             "traces": {k: str(v) for k, v in traces.items()}, "costs": {k: str(v) for k, v in costs.items()}}
     write_json(out / "sweep.json", data)
@@ -138,8 +154,10 @@ def sweep_plots(data, out, raw):
 def sweep_tables(data):
     serial_s = data["serial_s"]
     ranks = sorted({r["ranks"] for r in data["rows"]})
-    lines = [f"Serial {serial_s:.3f} s ({' '.join(data['image'])}, 1 thread). Time in s (median), speedup, "
-             "efficiency = serial / (time x min(P, cores)); * = oversubscribed, (n) = noisy.", "",
+    per_core = ", ".join(f"core {c}: {t:.3f} s" for c, t in data.get("serial_per_core_s", {}).items())
+    lines = [f"Serial {serial_s:.3f} s ({' '.join(data['image'])}, 1 thread, pinned, the faster core; {per_core}). "
+             "Time in s (median), speedup, efficiency = serial / (time x min(P, cores)); * = oversubscribed, "
+             "(n) = noisy.", "",
              "| configuration | " + " | ".join(f"P={p}{'*' if p > CORES else ''}" for p in ranks) + " |",
              "|---|" + "---:|" * len(ranks)]
     labels = []
@@ -154,7 +172,8 @@ def sweep_tables(data):
                          f"{row['median_s']:.2f} / {row['speedup']:.2f}x / {row['efficiency']:.2f}" + (" (n)" if row["noisy"] else ""))
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     for row in data["openmp"]:
-        lines.append(f"| OpenMP, serial strategy, {row['threads']} thread(s) | {row['median_s']:.2f} / "
+        what = "serial, 1 thread (the reference)" if row["threads"] == 1 else f"OpenMP, {row['threads']} threads"
+        lines.append(f"| {what} | {row['median_s']:.2f} / "
                      f"{row['speedup']:.2f}x / {row['efficiency']:.2f} |" + " |" * (len(ranks) - 1))
     two = [r for r in data["rows"] if r["ranks"] == 2]
     if two:
@@ -232,9 +251,12 @@ def main():
     parser.add_argument("--height", type=int)
     parser.add_argument("--spp", type=int)
     parser.add_argument("--max-ranks", type=int, default=4)
+    parser.add_argument("--all-policies", action="store_true",
+                        help="every chunk policy also at 1 rank (default there: ss, fac2, af; adds ~4 minutes)")
     parser.add_argument("--skip", default="", help="comma-separated parts to skip: sweep, slowed, micro")
     parser.add_argument("--out", help="results folder (default bench/results, --quick bench/results/quick)")
     parser.add_argument("--verbose", action="store_true", help="log every run")
+    parser.add_argument("--prefetch", type=int, help="master_worker's --prefetch for every run (default: the pathtracer's)")
     parser.add_argument("--mpi-env", action="append", default=[], metavar="KEY=VALUE",
                         help="extra environment for every run, for what-if experiments (recorded in machine.json)")
     args = parser.parse_args()
@@ -264,18 +286,26 @@ def main():
     started = time.monotonic()
     info = machine()
     info["build"] = str(build)
+    info["prefetch"] = args.prefetch
     info["load_at_start_cores"] = round(common.foreign_cores(), 2)
     write_json(out / "machine.json", info)
     log(f"machine: {info['cpu']}, {info['cores']} cores; {info['mpi']}; build {build}")
 
-    tables = [f"# Benchmark tables ({info['date']}, {info['cpu']}, {info['cores']} cores)", ""]
+    info["core_speeds_start"] = common.core_speeds(exe, 1 if quick else 3)
+    log(f"core speeds: {info['core_speeds_start']['relative_speed']} (capacity {info['core_speeds_start']['capacity_cores']} cores)")
+    write_json(out / "machine.json", info)
+    tables = [f"# Benchmark tables ({info['date']}, {info['cpu']}, {info['cores']} cores)", "",
+              f"Core speeds at the start (serial 128x96 at 64 spp pinned to each core, relative to the fastest): "
+              f"{info['core_speeds_start']['relative_speed']}, i.e. {info['core_speeds_start']['capacity_cores']} "
+              "cores' worth of compute.", ""]
     if "sweep" not in skip:
         data = run_sweep(exe, args, out, raw, features)
         sweep_plots(data, out, raw)
         tables += ["## Strategy sweep", "", sweep_tables(data), ""]
     if "slowed" not in skip:
         w, h, spp = (64, 48, 8) if quick else (256, 192, 64)
-        data, traces = slowed_rank.run(exe, w, h, spp, args.runs, 3.0, out, trace="--trace" in features, trace_dir=raw)
+        data, traces = slowed_rank.run(exe, w, h, spp, args.runs, 3.0, out, trace="--trace" in features, trace_dir=raw,
+                                       prefetch=args.prefetch)
         slowed_rank.plots(data, traces, out)
         tables += [f"## Slowed rank ({w}x{h} at {spp} spp, 2 ranks, --slowdown 1=3)", "", slowed_rank.table(data), ""]
     if "micro" not in skip:
@@ -283,6 +313,10 @@ def main():
         if render:
             write_json(out / "render_bench_summary.json", render)
         tables += ["## Microbenchmarks", "", micro_tables(rows, render), ""]
+    info["core_speeds_end"] = common.core_speeds(exe, 1 if quick else 3)
+    write_json(out / "machine.json", info)
+    tables.append(f"Core speeds at the end: {info['core_speeds_end']['relative_speed']} "
+                  f"({info['core_speeds_end']['capacity_cores']} cores' worth).")
     elapsed = time.monotonic() - started
     tables.append(f"Report took {elapsed / 60:.1f} min.")
     (out / "tables.md").write_text("\n".join(tables) + "\n")

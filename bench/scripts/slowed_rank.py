@@ -16,7 +16,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from common import (CHUNK_POLICIES, RAW, RESULTS, chunk_spec, describe, find_build, find_pathtracer, log,
+from common import (CHUNK_POLICIES, CORES, RAW, RESULTS, chunk_spec, describe, find_build, find_pathtracer, log,
                     measure_all, pathtracer_options, snapshot, write_csv, write_json)
 
 COLUMNS = ["label", "strategy", "chunk", "median_s", "ideal_s", "relative_to_ideal", "target", "meets_target",
@@ -36,13 +36,14 @@ def configs_of(factor):
     return out
 
 
-def run(exe, width, height, spp, runs, factor=3.0, out_dir=RESULTS, trace=False, trace_dir=RAW):
+def run(exe, width, height, spp, runs, factor=3.0, out_dir=RESULTS, trace=False, trace_dir=RAW, prefetch=None):
     """Measures every configuration; returns (serial Measurement, rows)."""
     image = ["--width", str(width), "--height", str(height), "--spp", str(spp)]
     log(f"== slowed rank: {width}x{height} at {spp} spp, 2 ranks, rank 1 slowed {factor:g}x, {runs} run(s) each")
-    slowdown = ["--slowdown", f"1={factor:g}"]
-    configs = [{"strategy": "serial", "threads": 1}]
-    labels = ["serial"]
+    slowdown = ["--slowdown", f"1={factor:g}"] + (["--prefetch", str(prefetch)] if prefetch is not None else [])
+    # The serial reference on each core, pinned; the faster core's median is the reference time.
+    configs = [{"strategy": "serial", "threads": 1, "cpu": c} for c in range(CORES)]
+    labels = [f"serial@cpu{c}" for c in range(CORES)]
     traces, first_run_extra = [], {}
     for strategy, chunk in configs_of(factor):
         label = strategy + (f"/{chunk}" if chunk else "")
@@ -56,13 +57,13 @@ def run(exe, width, height, spp, runs, factor=3.0, out_dir=RESULTS, trace=False,
     measurements = measure_all(exe, image, configs, runs, first_run_extra=first_run_extra,
                                progress=lambda i, m: log(f"   {describe(m.config):<50} {m.median_s:7.3f} s"
                                                          + ("  NOISY" if m.noisy else "")))
-    serial = measurements[0]
-    reference = serial.runs[0].checksum
+    reference = measurements[0].runs[0].checksum
+    serial = min(measurements[:CORES], key=lambda m: m.median_s)
     serial_s = serial.median_s
     ideal_s = serial_s / (1.0 + 1.0 / factor)
     log(f"   serial {serial_s:.3f} s, ideal for 2 ranks {ideal_s:.3f} s")
     rows = []
-    for label, m in zip(labels[1:], measurements[1:]):
+    for label, m in zip(labels[CORES:], measurements[CORES:]):
         strategy = m.config["strategy"]
         row = m.summary()
         row.update(label=label, ideal_s=ideal_s, relative_to_ideal=m.median_s / ideal_s,
@@ -71,6 +72,7 @@ def run(exe, width, height, spp, runs, factor=3.0, out_dir=RESULTS, trace=False,
         row.pop("extra", None)
         rows.append(row)
     data = {"image": image, "factor": factor, "slow_rank": 1, "ranks": 2, "serial_s": serial_s,
+            "serial_per_core_s": {str(m.config["cpu"]): m.median_s for m in measurements[:CORES]},
             "serial_runs_s": [r.makespan_s for r in serial.runs], "serial_noisy": serial.noisy,
             "ideal_s": ideal_s, "checksum": reference, "rows": rows}
     write_json(Path(out_dir) / "slowed_rank.json", data)
@@ -111,10 +113,12 @@ def main():
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--factor", type=float, default=3.0)
     parser.add_argument("--out", default=str(RESULTS))
+    parser.add_argument("--prefetch", type=int, help="master_worker's --prefetch (default: the pathtracer's)")
     args = parser.parse_args()
     exe = snapshot(find_pathtracer(find_build(args.build)), Path(args.out) / "raw" / "bin")
     has_trace = "--trace" in pathtracer_options(exe)
-    data, traces = run(exe, args.width, args.height, args.spp, args.runs, args.factor, Path(args.out), trace=has_trace)
+    data, traces = run(exe, args.width, args.height, args.spp, args.runs, args.factor, Path(args.out), trace=has_trace,
+                       prefetch=args.prefetch)
     print(table(data))
     plots(data, traces, Path(args.out))
     missed = [r["label"] for r in data["rows"] if r["meets_target"] is False]

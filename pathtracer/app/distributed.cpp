@@ -12,7 +12,8 @@ namespace pt::app {
 
 std::optional<Framebuffer> render_distributed(wq::Transport& transport, const Scene& scene,
                                               const RenderSettings& settings, const wq::Options& options,
-                                              int threads, wq::RunReport& report) {
+                                              const wq::testing::Heterogeneity& heterogeneity, int threads,
+                                              wq::RunReport& report) {
     const auto width = static_cast<std::size_t>(settings.width);
     std::optional<Framebuffer> image;
     if (transport.rank() == 0)
@@ -42,8 +43,9 @@ std::optional<Framebuffer> render_distributed(wq::Transport& transport, const Sc
     const auto store_row = [&](std::size_t row, std::vector<Vec3>&& pixels) {
         std::copy(pixels.begin(), pixels.end(), image->row(static_cast<int>(row)).begin());
     };
-    report =
-        wq::map_to(transport, static_cast<std::size_t>(settings.height), render_chunk, store_row, options);
+    report = wq::map_to(transport, static_cast<std::size_t>(settings.height),
+                        wq::testing::with_heterogeneity(render_chunk, heterogeneity, transport.rank()), store_row,
+                        options);
     return image;
 }
 

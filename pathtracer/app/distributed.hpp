@@ -10,15 +10,18 @@
 
 #include <wq/options.hpp>
 #include <wq/stats.hpp>
+#include <wq/testing.hpp>
 #include <wq/transport.hpp>
 
 namespace pt::app {
 
 /// Renders `settings` on every rank of `transport` with the libwq strategy of `options`; each rank
-/// uses `threads` OpenMP threads. Collective. Rank 0 returns the image, the other ranks nothing;
-/// `report` receives the run's statistics. Throws what wq::map_to() throws.
+/// uses `threads` OpenMP threads and is made as slow as `heterogeneity` says. Collective. Rank 0
+/// returns the image, the other ranks nothing; `report` receives the run's statistics. Throws what
+/// wq::map_to() throws.
 std::optional<Framebuffer> render_distributed(wq::Transport& transport, const Scene& scene,
                                               const RenderSettings& settings, const wq::Options& options,
-                                              int threads, wq::RunReport& report);
+                                              const wq::testing::Heterogeneity& heterogeneity, int threads,
+                                              wq::RunReport& report);
 
 }  // namespace pt::app

@@ -31,8 +31,10 @@
 
 #include <wq/chunk_policy.hpp>
 #include <wq/error.hpp>
+#include <wq/mpi_threading.hpp>
 #include <wq/mpi_transport.hpp>
 #include <wq/options.hpp>
+#include <wq/testing.hpp>
 
 #include "distributed.hpp"
 #include "observability.hpp"
@@ -48,6 +50,15 @@ constexpr int kExitUsage = 2;
 constexpr double kProgressLineSeconds = 2.0;
 
 void print_error(const std::string& message) { std::cerr << "pathtracer: " << message << '\n'; }
+
+/// libwq's messages as a sentence: capital first letter, full stop.
+std::string as_sentence(std::string text) {
+    if (!text.empty())
+        text[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(text[0])));
+    if (!text.empty() && text.back() != '.')
+        text += '.';
+    return text;
+}
 
 /// Every rank learns every rank's problem (empty: none), so that all exit alike and rank 0 can say
 /// what went wrong even when only another rank saw it.
@@ -91,23 +102,35 @@ wq::Options wq_options(const pt::app::Options& options, int ranks) {
         wq.chunk = options.chunk;
     wq.prefetch = options.prefetch;
     wq.seed = options.seed;
-    wq.random_delay_s = options.random_delay_s;
-    wq.delay_seed = options.delay_seed;
+    wq.coordinator = wq::parse_coordinator_mode(options.coordinator);
     wq.trace = options.trace.has_value();
     wq.record_costs = options.costs.has_value();
+    const int workers = wq.coordinator == wq::CoordinatorMode::dedicated ? ranks - 1 : ranks;
     try {
-        (void)wq::make_chunk_policy(wq.chunk, ranks);
-        wq.slowdown = wq::parse_slowdown(options.slowdown, ranks);
+        if (workers < 1)
+            throw wq::ConfigError("--coordinator dedicated needs at least 2 ranks (rank 0 renders nothing)");
+        (void)wq.chunk.make(workers);
     } catch (const wq::ConfigError& e) {
-        std::string text = e.what();
-        if (!text.empty())
-            text[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(text[0])));
-        throw pt::app::UsageError(text + ".");
+        throw pt::app::UsageError(as_sentence(e.what()));
     }
     const pt::RenderSettings& s = options.render;
     wq.fingerprint =
         std::to_string(s.width) + "x" + std::to_string(s.height) + " spp " + std::to_string(s.spp);
     return wq;
+}
+
+/// The injected heterogeneity of --slowdown, --random-delay and --delay-seed.
+wq::testing::Heterogeneity heterogeneity_of(const pt::app::Options& options, int ranks) {
+    wq::testing::Heterogeneity h;
+    h.random_delay_s = options.random_delay_s;
+    h.delay_seed = options.delay_seed;
+    try {
+        h.slowdown = wq::testing::parse_slowdown(options.slowdown, ranks);
+        h.validate(ranks);
+    } catch (const wq::ConfigError& e) {
+        throw pt::app::UsageError(as_sentence(e.what()));
+    }
+    return h;
 }
 
 /// Writes what rank 0 was asked to write.
@@ -136,11 +159,15 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
     // Bad input: every rank parses the same command line, and all agree before anything runs.
     std::optional<pt::app::Options> parsed;
     wq::Options wq;
+    wq::testing::Heterogeneity heterogeneity;
     std::string problem;
     try {
         parsed = pt::app::parse_options(argc, argv);
         if (!parsed->help) {
             wq = wq_options(*parsed, world.size());
+            heterogeneity = heterogeneity_of(*parsed, world.size());
+            if (!heterogeneity.none())
+                wq.fingerprint += " " + heterogeneity.describe();
             if (world.rank() == 0) {  // only rank 0 writes files
                 if (parsed->output)
                     pt::app::check_output_path(*parsed->output);
@@ -200,7 +227,8 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
         }
         try {
             wq::MpiTransport transport(world);
-            image = pt::app::render_distributed(transport, scene, options.render, wq, threads, report);
+            image = pt::app::render_distributed(transport, scene, options.render, wq, heterogeneity, threads,
+                                                report);
             if (progress)
                 progress->finish();
         } catch (const wq::ConfigError& e) {
@@ -230,8 +258,12 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    // Full thread support: libwq runs its coordinator on a thread beside rank 0's worker.
-    boost::mpi::environment env(argc, argv, boost::mpi::threading::multiple);
+    // Full thread support unless --threading says otherwise: libwq then runs its coordinator on a
+    // thread beside rank 0's worker (with less, between rank 0's rows). A bad level is reported by
+    // the option parser below, once every rank can agree on the error.
+    const auto level = wq::parse_threading(wq::threading_argument(argc, argv).value_or("multiple"),
+                                           boost::mpi::threading::multiple);
+    boost::mpi::environment env(argc, argv, level);
     const boost::mpi::communicator world;
     try {
         return run(world, argc, argv);

@@ -12,6 +12,8 @@
 #include <pt/image_io.hpp>
 #include <unistd.h>
 
+#include <wq/error.hpp>
+#include <wq/mpi_threading.hpp>
 #include <wq/options.hpp>
 
 namespace po = boost::program_options;
@@ -56,7 +58,13 @@ po::options_description describe() {
         "(default fac2)");
     add("prefetch", po::value<int>()->value_name("N"),
         "chunk requests a master_worker worker keeps in flight while it computes (default 1)");
-    add("seed", po::value<std::uint64_t>()->value_name("N"), "seed of the random strategy's permutation");
+    add("seed", po::value<std::uint64_t>()->value_name("N"),
+        "seed of the random strategy's permutation and of work_stealing's victim choice");
+    add("coordinator", po::value<std::string>()->value_name("MODE"),
+        "where rank 0's coordinator runs: auto (thread if MPI allows it, else inline), thread (beside rank "
+        "0's worker), inline (on rank 0's thread between its rows) or dedicated (rank 0 renders nothing)");
+    add("threading", po::value<std::string>()->value_name("LEVEL"),
+        "the MPI threading level to ask for: multiple (default), serialized, funneled or single");
     add("stats", po::value<std::string>()->value_name("FILE.json"),
         "write one JSON object per rank: rank, items, chunks, busy_s, idle_s, messages, peak_rss_bytes, "
         "wall_s");
@@ -178,6 +186,24 @@ Options parse_options(int argc, const char* const* argv) {
     options.prefetch = checked_int(vm, "prefetch", options.prefetch, 0, 64);
     if (vm.count("seed") != 0)
         options.seed = vm["seed"].as<std::uint64_t>();
+    if (vm.count("coordinator") != 0) {
+        options.coordinator = vm["coordinator"].as<std::string>();
+        try {
+            (void)wq::parse_coordinator_mode(options.coordinator);
+        } catch (const wq::ConfigError&) {
+            throw UsageError("Unknown --coordinator '" + options.coordinator +
+                             "' (expected one of: auto, thread, inline, dedicated).");
+        }
+    }
+    if (vm.count("threading") != 0) {
+        options.threading = vm["threading"].as<std::string>();
+        try {
+            (void)wq::parse_threading(options.threading);
+        } catch (const wq::ConfigError&) {
+            throw UsageError("Unknown --threading '" + options.threading +
+                             "' (expected one of: multiple, serialized, funneled, single).");
+        }
+    }
     if (vm.count("stats") != 0) {
         options.stats = vm["stats"].as<std::string>();
         if (options.stats->empty())

@@ -13,8 +13,15 @@ std::string stats_json(const wq::RunReport& report) {
                          {"busy_s", r.busy_s},
                          {"idle_s", r.idle_s},
                          {"messages", r.messages},
+                         {"result_bytes", r.result_bytes},
+                         {"largest_message_bytes", r.largest_message_bytes},
                          {"peak_rss_bytes", r.peak_rss_bytes},
                          {"wall_s", r.wall_s}});
+    }
+    // Where rank 0's coordinator ran, and what it cost, with rank 0's entry.
+    if (!ranks.empty()) {
+        ranks[0]["coordinator"] = std::string(wq::coordinator_mode_name(report.coordinator));
+        ranks[0]["coordinator_cpu_s"] = report.coordinator_cpu_s;
     }
     return ranks.dump(2) + "\n";
 }

@@ -58,7 +58,7 @@ template <class Body>
 requires(ItemBody<Body> || RangeBody<Body>) auto with_heterogeneity(Body body, Heterogeneity heterogeneity,
                                                                     int rank) {
     heterogeneity.validate(rank + 1);
-    const auto call = [body = std::move(body), h = std::move(heterogeneity), rank](auto argument,
+    auto call = [body = std::move(body), h = std::move(heterogeneity), rank](auto argument,
                                                                                    Range range) mutable {
         using R = std::invoke_result_t<Body&, decltype(argument)>;
         const auto start = std::chrono::steady_clock::now();

@@ -31,6 +31,7 @@
 #include <wq/chunk_policy.hpp>
 #include <wq/error.hpp>
 #include <wq/inprocess_transport.hpp>
+#include <wq/mpi_threading.hpp>
 #include <wq/mpi_transport.hpp>
 #include <wq/options.hpp>
 #include <wq/range.hpp>
