@@ -1,7 +1,7 @@
 # wq_add_mpi_test: register one MPI program as ctest tests at several rank counts.
 #
 #   wq_add_mpi_test(NAME <name> TARGET <executable target> RANKS <k>...
-#                   [TIMEOUT <seconds>] [THREADS <n>] [ARGS <arg>...])
+#                   [TIMEOUT <seconds>] [THREADS <n>] [ARGS <arg>...] [ENVIRONMENT <VAR=value>...])
 #
 # Adds one test per rank count k, named <name>.np<k>, that runs
 #   ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} k ${MPIEXEC_PREFLAGS} <flags> <exe> ${MPIEXEC_POSTFLAGS} <args>
@@ -13,7 +13,7 @@
 #   TIMEOUT      <seconds>, default 120.
 #   ENVIRONMENT  OMP_NUM_THREADS=<n> (default 1), GTEST_COLOR=no (mpirun gives ranks a pty, so
 #                GoogleTest would colour ctest's log) and the Open MPI settings of scripts/lib.sh,
-#                so that a bare `ctest` works as root and in containers too.
+#                so that a bare `ctest` works as root and in containers too; then ENVIRONMENT's.
 #   LABELS       mpi and np<k>: `ctest -L mpi`, `ctest -L np4`.
 include_guard(GLOBAL)
 
@@ -50,7 +50,7 @@ set(WQ_MPI_TEST_ENVIRONMENT
     OMPI_MCA_orte_tmpdir_base=${WQ_MPI_TMPDIR})
 
 function(wq_add_mpi_test)
-  cmake_parse_arguments(PARSE_ARGV 0 arg "" "NAME;TARGET;TIMEOUT;THREADS" "RANKS;ARGS")
+  cmake_parse_arguments(PARSE_ARGV 0 arg "" "NAME;TARGET;TIMEOUT;THREADS" "RANKS;ARGS;ENVIRONMENT")
   if(arg_UNPARSED_ARGUMENTS)
     message(FATAL_ERROR "wq_add_mpi_test: unknown arguments: ${arg_UNPARSED_ARGUMENTS}")
   endif()
@@ -93,6 +93,6 @@ function(wq_add_mpi_test)
       PROPERTIES PROCESSORS ${processors}
                  TIMEOUT ${arg_TIMEOUT}
                  LABELS "mpi;np${ranks}"
-                 ENVIRONMENT "OMP_NUM_THREADS=${arg_THREADS};GTEST_COLOR=no;${WQ_MPI_TEST_ENVIRONMENT}")
+                 ENVIRONMENT "OMP_NUM_THREADS=${arg_THREADS};GTEST_COLOR=no;${WQ_MPI_TEST_ENVIRONMENT};${arg_ENVIRONMENT}")
   endforeach()
 endfunction()

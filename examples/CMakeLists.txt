@@ -17,4 +17,11 @@ if(WQ_BUILD_TESTS)
   wq_add_mpi_test(NAME example_sweep TARGET wq_sweep RANKS 1 2 3 4 TIMEOUT 120 ARGS --points 2000 --check)
   wq_add_mpi_test(NAME example_sweep_cyclic TARGET wq_sweep RANKS 2 TIMEOUT 120
                   ARGS --points 2000 --strategy static_cyclic --check)
+  # Below MPI_THREAD_MULTIPLE the coordinator runs inline on rank 0's thread; or rank 0 only coordinates.
+  wq_add_mpi_test(NAME example_mandelbrot_funneled TARGET wq_mandelbrot RANKS 1 3 TIMEOUT 120
+                  ARGS --width 301 --height 199 --threading funneled --check)
+  wq_add_mpi_test(NAME example_sweep_single TARGET wq_sweep RANKS 2 4 TIMEOUT 120
+                  ARGS --points 2000 --threading single --strategy work_stealing --check)
+  wq_add_mpi_test(NAME example_sweep_dedicated TARGET wq_sweep RANKS 2 3 TIMEOUT 120
+                  ARGS --points 2000 --coordinator dedicated --strategy adaptive --check)
 endif()

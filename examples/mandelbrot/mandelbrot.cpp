@@ -19,6 +19,7 @@
 #include <wq/wq.hpp>
 
 #include "../common/wq_errors.hpp"
+#include "../common/wq_flags.hpp"
 
 namespace {
 
@@ -51,11 +52,11 @@ std::vector<std::uint16_t> mandelbrot_row(const Settings& s, std::size_t row) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    boost::mpi::environment env(argc, argv, boost::mpi::threading::multiple);
+    boost::mpi::environment env(argc, argv, wq_examples::WqFlags::threading_level(argc, argv));
     const boost::mpi::communicator world;
     namespace po = boost::program_options;
     Settings settings;
-    wq::Options options;
+    wq_examples::WqFlags flags;
     std::string output;
     po::options_description description("wq_mandelbrot: a Mandelbrot image over MPI with libwq");
     description.add_options()("help", "show this help")(
@@ -64,10 +65,9 @@ int main(int argc, char** argv) {
         "image height in pixels (the items)")("max-iter",
                                               po::value(&settings.max_iter)->default_value(settings.max_iter),
                                               "iterations before a point counts as inside")(
-        "strategy", po::value(&options.strategy)->default_value(options.strategy), "libwq strategy")(
-        "chunk", po::value(&options.chunk)->default_value(options.chunk), "chunk policy of master_worker")(
         "output", po::value(&output), "write the image as a PGM file")(
         "check", "compare the result with a serial computation on rank 0; exit 1 if they differ");
+    flags.add_to(description);
     po::variables_map vm;
     try {
         po::store(po::parse_command_line(argc, argv, description), vm);
@@ -86,6 +86,7 @@ int main(int argc, char** argv) {
         return 0;
     }
     return wq_examples::exit_status_of("wq_mandelbrot", world, [&] {
+        const wq::Options options = flags.options();
         wq::MpiTransport transport(world);
         const auto height = static_cast<std::size_t>(settings.height);
         const auto rows = wq::map(

@@ -18,6 +18,7 @@
 #include <wq/wq.hpp>
 
 #include "../common/wq_errors.hpp"
+#include "../common/wq_flags.hpp"
 
 namespace {
 
@@ -57,19 +58,18 @@ Point lyapunov_at(std::size_t index, std::size_t points) {
 }  // namespace
 
 int main(int argc, char** argv) {
-    boost::mpi::environment env(argc, argv, boost::mpi::threading::multiple);
+    boost::mpi::environment env(argc, argv, wq_examples::WqFlags::threading_level(argc, argv));
     const boost::mpi::communicator world;
     namespace po = boost::program_options;
     std::size_t points = 5000;
-    wq::Options options;
+    wq_examples::WqFlags flags;
     std::string output;
     po::options_description description("wq_sweep: the logistic map's Lyapunov exponent over r in [2.5, 4]");
     description.add_options()("help", "show this help")("points", po::value(&points)->default_value(points),
                                                         "number of values of r (the items), at least 2")(
-        "strategy", po::value(&options.strategy)->default_value(options.strategy), "libwq strategy")(
-        "chunk", po::value(&options.chunk)->default_value(options.chunk), "chunk policy of master_worker")(
         "output", po::value(&output), "write r,lyapunov,iterations as CSV")(
         "check", "compare with a serial computation and known values on rank 0; exit 1 if wrong");
+    flags.add_to(description);
     po::variables_map vm;
     try {
         po::store(po::parse_command_line(argc, argv, description), vm);
@@ -87,6 +87,7 @@ int main(int argc, char** argv) {
         return 0;
     }
     return wq_examples::exit_status_of("wq_sweep", world, [&] {
+        const wq::Options options = flags.options();
         wq::MpiTransport transport(world);
         const auto sweep = wq::map(
             transport, points, [&](std::size_t i) { return lyapunov_at(i, points); }, options);

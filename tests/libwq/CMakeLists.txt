@@ -4,9 +4,24 @@ add_executable(inprocess_strategy_test inprocess_strategy_test.cpp)
 target_link_libraries(inprocess_strategy_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
 gtest_discover_tests(inprocess_strategy_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
+# The engine: coordinator modes, result pieces, one message per chunk, strategies and policies as objects.
+add_executable(engine_test engine_test.cpp)
+target_link_libraries(engine_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
+gtest_discover_tests(engine_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
 add_executable(mpi_strategy_test mpi_strategy_test.cpp)
 target_link_libraries(mpi_strategy_test PRIVATE wq::wq wq::mpi_gtest_main wq_warnings)
 wq_add_mpi_test(NAME mpi_strategy TARGET mpi_strategy_test RANKS 1 2 3 4 TIMEOUT 300)
+# Below MPI_THREAD_MULTIPLE the coordinator runs inline; with single, found by plain probes too.
+wq_add_mpi_test(NAME mpi_strategy_funneled TARGET mpi_strategy_test RANKS 1 2 3 4 TIMEOUT 300
+                ARGS --mpi-threading=funneled)
+wq_add_mpi_test(NAME mpi_strategy_single TARGET mpi_strategy_test RANKS 1 2 3 4 TIMEOUT 300
+                ARGS --mpi-threading=single ENVIRONMENT WQ_MPI_PROBE=plain)
+
+# No thread of libwq spins while it waits: the coordinator thread's CPU time under rendezvous traffic.
+add_executable(mpi_waiting_test mpi_waiting_test.cpp)
+target_link_libraries(mpi_waiting_test PRIVATE wq::wq wq::mpi_gtest_main wq_warnings)
+wq_add_mpi_test(NAME mpi_waiting TARGET mpi_waiting_test RANKS 2 TIMEOUT 120)
 
 # Strategy tests that reach into the strategies' internal headers.
 foreach(test adaptive_test work_stealing_test)

@@ -20,12 +20,14 @@
 
 #include <gtest/gtest.h>
 
+#include <wq/testing.hpp>
 #include <wq/wq.hpp>
 
 namespace {
 
 using namespace std::chrono_literals;
-namespace adaptive = wq::detail::adaptive;
+using wq::detail::Tag;
+using wq::detail::tag_value;
 
 // Runs `body` on its own thread and waits at most `limit`. On time-out the thread is left behind
 // (std::async's future would wait for it in its destructor and hang the test), so `body` must own
@@ -53,21 +55,23 @@ std::uint64_t value_of(std::size_t item) { return item * 2654435761ULL; }
 // Runs adaptive over `items` items at `ranks` ranks with `body_wait` of sleep per item (if any), then
 // a second short run on the same transports, which fails if the first left a message unreceived.
 std::shared_ptr<Outcome> run_adaptive(int ranks, std::size_t items, wq::Options options,
-                                      std::chrono::microseconds body_wait = 0us) {
+                                      std::chrono::microseconds body_wait = 0us,
+                                      const wq::testing::Heterogeneity& heterogeneity = {}) {
     auto outcome = std::make_shared<Outcome>(items);
     options.strategy = "adaptive";
-    const bool finished = finishes_within(60s, [outcome, ranks, items, options, body_wait] {
+    const bool finished = finishes_within(60s, [outcome, ranks, items, options, body_wait, heterogeneity] {
         wq::run_in_process(ranks, [&](wq::Transport& transport) {
             wq::RunReport report;
-            auto values = wq::map(
-                transport, items,
-                [&](std::size_t item) {
-                    outcome->computed[item].fetch_add(1);
-                    if (body_wait > 0us)
-                        std::this_thread::sleep_for(body_wait);
-                    return value_of(item);
-                },
-                options, &report);
+            auto values = wq::map(transport, items,
+                                  wq::testing::with_heterogeneity(
+                                      [&](std::size_t item) {
+                                          outcome->computed[item].fetch_add(1);
+                                          if (body_wait > 0us)
+                                              std::this_thread::sleep_for(body_wait);
+                                          return value_of(item);
+                                      },
+                                      heterogeneity, transport.rank()),
+                                  options, &report);
             if (transport.rank() == 0) {
                 outcome->results = std::move(values);
                 outcome->report = std::move(report);
@@ -107,20 +111,20 @@ TEST(AdaptiveTest, every_item_exactly_once_under_random_delays_and_slow_ranks) {
         for (int ranks = 1; ranks <= 16; ++ranks) {
             const auto p = static_cast<std::size_t>(ranks);
             for (std::size_t items : {std::size_t{0}, std::size_t{1}, p - 1, p, std::size_t{1000}}) {
-                wq::Options options;
-                options.random_delay_s = delay_s(random);
-                options.delay_seed = random();
+                wq::testing::Heterogeneity heterogeneity;
+                heterogeneity.random_delay_s = delay_s(random);
+                heterogeneity.delay_seed = random();
                 // Every other round one rank is 2..8 times slower; its body then takes a little time
                 // for the factor to act on.
                 auto body_wait = 0us;
                 if (round % 2 == 1 && ranks > 1) {
-                    options.slowdown.assign(p, 1.0);
-                    options.slowdown[random() % p] = 2.0 + static_cast<double>(random() % 7);
+                    heterogeneity.slowdown.assign(p, 1.0);
+                    heterogeneity.slowdown[random() % p] = 2.0 + static_cast<double>(random() % 7);
                     body_wait = 10us;
                 }
                 const std::string where = "round " + std::to_string(round) + " P=" + std::to_string(ranks) +
-                                          " N=" + std::to_string(items);
-                const auto outcome = run_adaptive(ranks, items, options, body_wait);
+                                          " N=" + std::to_string(items) + " " + heterogeneity.describe();
+                const auto outcome = run_adaptive(ranks, items, wq::Options{}, body_wait, heterogeneity);
                 ASSERT_TRUE(outcome) << where;
                 expect_exactly_once(*outcome, ranks, items, where);
                 ++runs;
@@ -139,9 +143,9 @@ bool busy_within(const wq::RunReport& report, double fraction) {
 
 TEST(AdaptiveTest, slow_rank_gives_its_tail_to_the_fast_rank_until_both_are_equally_busy) {
     constexpr std::size_t items = 200;
-    wq::Options options;
-    options.slowdown = {1.0, 4.0};
-    const auto outcome = run_adaptive(2, items, options, 200us);
+    wq::testing::Heterogeneity heterogeneity;
+    heterogeneity.slowdown = {1.0, 4.0};
+    const auto outcome = run_adaptive(2, items, wq::Options{}, 200us, heterogeneity);
     ASSERT_TRUE(outcome);
     expect_exactly_once(*outcome, 2, items, "adaptive");
     const auto& report = outcome->report;
@@ -156,10 +160,13 @@ TEST(AdaptiveTest, slow_rank_gives_its_tail_to_the_fast_rank_until_both_are_equa
     // The same run with static blocks fails both properties, so they say something.
     wq::RunReport fixed;
     wq::run_in_process(2, [&](wq::Transport& transport) {
-        wq::Options static_options = options;
+        wq::Options static_options;
         static_options.strategy = "static_block";
         const auto report_here = wq::for_each(
-            transport, items, [](std::size_t) { std::this_thread::sleep_for(200us); }, static_options);
+            transport, items,
+            wq::testing::with_heterogeneity([](std::size_t) { std::this_thread::sleep_for(200us); }, heterogeneity,
+                                            transport.rank()),
+            static_options);
         if (transport.rank() == 0)
             fixed = report_here;
     });
@@ -170,11 +177,11 @@ TEST(AdaptiveTest, slow_rank_gives_its_tail_to_the_fast_rank_until_both_are_equa
 TEST(AdaptiveTest, ranks_without_initial_work_terminate) {
     for (int ranks : {2, 5, 16}) {
         for (std::size_t items = 0; items < static_cast<std::size_t>(ranks); ++items) {
-            wq::Options options;
-            options.random_delay_s = 50e-6;
-            options.delay_seed = items;
+            wq::testing::Heterogeneity heterogeneity;
+            heterogeneity.random_delay_s = 50e-6;
+            heterogeneity.delay_seed = items;
             const std::string where = "P=" + std::to_string(ranks) + " N=" + std::to_string(items);
-            const auto outcome = run_adaptive(ranks, items, options, 100us);
+            const auto outcome = run_adaptive(ranks, items, wq::Options{}, 100us, heterogeneity);
             ASSERT_TRUE(outcome) << where;
             expect_exactly_once(*outcome, ranks, items, where);
             // Blocks of at most one item: nothing can move, and the ranks past N compute nothing.
@@ -195,12 +202,14 @@ public:
         : _world(2), _coordinator(_world, 0), _worker(_world, 1), _items(items), _body(std::move(body)) {
         _options.strategy = "adaptive";
         _thread = std::thread([this] {
-            const wq::detail::ComputeFn compute = [this](wq::Range range, wq::detail::RangeTiming&) {
+            const wq::detail::ComputeFn compute = [this](wq::Range range, wq::detail::RangeTiming&,
+                                                         wq::detail::PieceSink& sink) {
                 for (std::size_t item = range.first; item < range.end(); ++item)
                     _body(item);
-                return wq::Bytes{};
+                sink.piece(range, {});
             };
-            wq::detail::WorkerContext context(_worker, _items, _options, compute);
+            wq::detail::WorkerContext context(_worker, _items, _options, compute, wq::detail::WorkerLayout{0, 2},
+                                              nullptr);
             wq::detail::Adaptive().work(context);
         });
     }
@@ -211,8 +220,8 @@ public:
     ScriptedWorker(const ScriptedWorker&) = delete;
     ScriptedWorker& operator=(const ScriptedWorker&) = delete;
 
-    void send(int tag, wq::Bytes payload) {
-        _coordinator.send(1, wq::Mailbox::worker, tag, std::move(payload));
+    void send(Tag tag, wq::Bytes payload) {
+        _coordinator.send(1, wq::Mailbox::worker, tag_value(tag), std::move(payload));
     }
     // The next message from the worker, waiting at most 10 s for it.
     wq::Message next() {
@@ -223,18 +232,17 @@ public:
     }
     wq::Range next_result() {
         const wq::Message message = next();
-        EXPECT_EQ(message.tag, wq::detail::tag_result);
-        wq::detail::Reader reader(message.payload);
-        return wq::detail::get_range(reader);
+        EXPECT_EQ(message.tag, tag_value(Tag::result));
+        return wq::detail::ResultPiece::decode(message.payload).range;
     }
     std::vector<wq::Range> next_released() {
         const wq::Message message = next();
-        EXPECT_EQ(message.tag, adaptive::tag_released);
-        return adaptive::decode_ranges(message.payload);
+        EXPECT_EQ(message.tag, tag_value(Tag::ad_released));
+        return wq::detail::RangeList::decode(message.payload).ranges;
     }
     // Tells the worker to stop, waits for it, and checks that no message was left in any mailbox.
     void finish() {
-        send(adaptive::tag_stop, {});
+        send(Tag::ad_stop, {});
         _thread.join();
         EXPECT_FALSE(_coordinator.try_receive(wq::Mailbox::coordinator).has_value());
         EXPECT_FALSE(_worker.try_receive(wq::Mailbox::worker).has_value());
@@ -255,7 +263,7 @@ TEST(AdaptiveTest, release_request_reaching_a_rank_that_has_just_finished_is_ans
     EXPECT_EQ(worker.next_result(), (wq::Range{2, 1}));
     EXPECT_EQ(worker.next_result(), (wq::Range{3, 1}));
     // The rank has finished its block and waits: the request finds nothing to give, and is answered.
-    worker.send(adaptive::tag_release, adaptive::encode_release(5));
+    worker.send(Tag::ad_release, wq::detail::ReleaseAsk{5}.encode());
     EXPECT_TRUE(worker.next_released().empty());
     worker.finish();
 }
@@ -273,8 +281,8 @@ TEST(AdaptiveTest, release_request_in_mid_item_gives_up_only_unstarted_items_fro
         }
     });
     started.get_future().wait();
-    worker.send(adaptive::tag_release, adaptive::encode_release(3));
-    worker.send(adaptive::tag_items, adaptive::encode_ranges({wq::Range{0, 2}}));
+    worker.send(Tag::ad_release, wq::detail::ReleaseAsk{3}.encode());
+    worker.send(Tag::ad_items, wq::detail::RangeList{{wq::Range{0, 2}}}.encode());
     requested.set_value();
     // Item 5 had started, 6..9 had not: the last three leave, item 6 stays, the handed items follow.
     EXPECT_EQ(worker.next_result(), (wq::Range{5, 1}));
@@ -291,14 +299,14 @@ TEST(AdaptiveTest, release_request_in_mid_item_gives_up_only_unstarted_items_fro
 class ScriptedCoordinator {
 public:
     explicit ScriptedCoordinator(std::size_t items)
-        : _world(2), _rank0(_world, 0), _rank1(_world, 1), _context(_rank0, items, _options) {
+        : _world(2), _rank0(_world, 0), _rank1(_world, 1), _context(_rank0, items, _options, wq::detail::WorkerLayout{0, 2}) {
         _options.strategy = "adaptive";
         _role = wq::detail::Adaptive().coordinator_role();
         _role->start(_context);
     }
-    void result(int source, std::size_t item) { _role->on_result(_context, source, wq::Range{item, 1}); }
+    void result(int source, std::size_t item) { _role->on_result(_context, source, wq::Range{item, 1}, {}); }
     void released(int source, const std::vector<wq::Range>& ranges) {
-        _role->handle(_context, wq::Message{source, adaptive::tag_released, adaptive::encode_ranges(ranges)});
+        _role->handle(_context, wq::Message{source, tag_value(Tag::ad_released), wq::detail::RangeList{ranges}.encode()});
     }
     // What the coordinator sent to rank `rank`'s worker since the last call.
     std::vector<wq::Message> sent_to(int rank) {
@@ -330,9 +338,8 @@ std::size_t drain_rank0_until_release(ScriptedCoordinator& coordinator) {
     EXPECT_EQ(to_rank1.size(), 1U);
     if (to_rank1.empty())
         return 0;
-    EXPECT_EQ(to_rank1[0].tag, adaptive::tag_release);
-    wq::detail::Reader reader(to_rank1[0].payload);
-    const auto k = reader.get<std::uint64_t>();
+    EXPECT_EQ(to_rank1[0].tag, tag_value(Tag::ad_release));
+    const auto k = wq::detail::ReleaseAsk::decode(to_rank1[0].payload).count;
     EXPECT_GE(k, 1U);
     EXPECT_LE(k, 9U) << "one item of rank 1 may have started";
     return k;
@@ -347,8 +354,8 @@ TEST(AdaptiveTest, idle_rank_gets_the_released_tail) {
     std::vector<std::size_t> handed(2, 0);
     for (int rank : {0, 1}) {
         for (const auto& message : coordinator.sent_to(rank)) {
-            ASSERT_EQ(message.tag, adaptive::tag_items) << "rank " << rank;
-            for (const auto& range : adaptive::decode_ranges(message.payload)) {
+            ASSERT_EQ(message.tag, tag_value(Tag::ad_items)) << "rank " << rank;
+            for (const auto& range : wq::detail::RangeList::decode(message.payload).ranges) {
                 EXPECT_GE(range.first, 20 - k);
                 EXPECT_LE(range.end(), 20U);
                 handed[static_cast<std::size_t>(rank)] += range.count;
@@ -369,7 +376,7 @@ TEST(AdaptiveTest, release_answer_arriving_after_stop_is_consumed_quietly) {
     for (int rank : {0, 1}) {
         const auto messages = coordinator.sent_to(rank);
         ASSERT_EQ(messages.size(), 1U) << "rank " << rank;
-        EXPECT_EQ(messages[0].tag, adaptive::tag_stop);
+        EXPECT_EQ(messages[0].tag, tag_value(Tag::ad_stop));
     }
     EXPECT_NO_THROW(coordinator.released(1, {}));
     EXPECT_TRUE(coordinator.sent_to(0).empty());
@@ -381,7 +388,7 @@ TEST(AdaptiveTest, no_items_stops_at_once) {
     for (int rank : {0, 1}) {
         const auto messages = coordinator.sent_to(rank);
         ASSERT_EQ(messages.size(), 1U);
-        EXPECT_EQ(messages[0].tag, adaptive::tag_stop);
+        EXPECT_EQ(messages[0].tag, tag_value(Tag::ad_stop));
     }
 }
 

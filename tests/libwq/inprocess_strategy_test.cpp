@@ -1,6 +1,7 @@
 // Every strategy and chunk policy on the in-process transport (ranks as threads): every item is
 // computed exactly once and every result reaches rank 0 at the right index, at 1..16 ranks, for the
-// awkward item counts, with random per-item delays that reorder the work.
+// awkward item counts, with random per-item delays that reorder the work, and with the coordinator
+// on its own thread, inline on a transport that allows one thread only, and on a rank of its own.
 
 #include <atomic>
 #include <chrono>
@@ -12,6 +13,7 @@
 
 #include <gtest/gtest.h>
 
+#include <wq/testing.hpp>
 #include <wq/wq.hpp>
 
 namespace {
@@ -35,36 +37,60 @@ std::vector<Case> all_cases() {
     return cases;
 }
 
+// Where the coordinator runs, and whether the transport allows a second thread.
+struct Placement {
+    wq::CoordinatorMode mode;
+    bool threads;  // the in-process transport's thread support
+};
+
+const Placement kPlacements[] = {{wq::CoordinatorMode::thread, true},
+                                 {wq::CoordinatorMode::automatic, false},  // inline: one thread only
+                                 {wq::CoordinatorMode::dedicated, true}};
+
+std::string describe(const Placement& placement) {
+    return std::string(wq::coordinator_mode_name(placement.mode)) + (placement.threads ? "" : " (one thread)");
+}
+
 // Runs a map over `items` items at `ranks` ranks and checks exactly-once and placement.
-void check_exactly_once(const Case& c, int ranks, std::size_t items, bool delays, std::uint64_t seed) {
+void check_exactly_once(const Case& c, int ranks, std::size_t items, bool delays, std::uint64_t seed,
+                        Placement placement = kPlacements[0]) {
+    if (placement.mode == wq::CoordinatorMode::dedicated && ranks < 2)
+        return;
     std::vector<std::atomic<int>> computed(items);
     std::vector<std::uint64_t> results;
     wq::RunReport report;
-    wq::run_in_process(ranks, [&](wq::Transport& transport) {
-        wq::Options options;
-        options.strategy = c.strategy;
-        options.chunk = c.chunk;
-        if (delays) {
-            options.random_delay_s = 200e-6;
-            options.delay_seed = seed;
-        }
-        wq::RunReport local;
-        auto values = wq::map(
-            transport, items,
-            [&](std::size_t item) {
-                computed[item].fetch_add(1);
-                return std::uint64_t{item * 2654435761ULL};
-            },
-            options, &local);
-        if (transport.rank() == 0) {
-            results = std::move(values);
-            report = std::move(local);
-        } else {
-            EXPECT_TRUE(values.empty()) << "only rank 0 holds results";
-        }
-    });
-    const std::string where =
-        c.strategy + "/" + c.chunk + " P=" + std::to_string(ranks) + " N=" + std::to_string(items);
+    wq::run_in_process(
+        ranks,
+        [&](wq::Transport& transport) {
+            wq::Options options;
+            options.strategy = c.strategy;
+            options.chunk = c.chunk;
+            options.coordinator = placement.mode;
+            wq::testing::Heterogeneity heterogeneity;
+            if (delays) {
+                heterogeneity.random_delay_s = 200e-6;
+                heterogeneity.delay_seed = seed;
+            }
+            wq::RunReport local;
+            auto values = wq::map(transport, items,
+                                  wq::testing::with_heterogeneity(
+                                      [&](std::size_t item) {
+                                          computed[item].fetch_add(1);
+                                          return std::uint64_t{item * 2654435761ULL};
+                                      },
+                                      heterogeneity, transport.rank()),
+                                  options, &local);
+            if (transport.rank() == 0) {
+                results = std::move(values);
+                report = std::move(local);
+            } else {
+                EXPECT_TRUE(values.empty()) << "only rank 0 holds results";
+            }
+        },
+        placement.threads);
+    const std::string where = c.strategy + "/" + c.chunk + " P=" + std::to_string(ranks) +
+                              " N=" + std::to_string(items) + " coordinator " + describe(placement) +
+                              (delays ? " delay seed " + std::to_string(seed) : "");
     ASSERT_EQ(results.size(), items) << where;
     for (std::size_t item = 0; item < items; ++item) {
         ASSERT_EQ(computed[item].load(), 1) << where << " item " << item;
@@ -75,15 +101,24 @@ void check_exactly_once(const Case& c, int ranks, std::size_t items, bool delays
     for (const auto& r : report.ranks)
         total += r.items;
     EXPECT_EQ(total, items) << where;
+    const wq::CoordinatorMode expected = placement.mode == wq::CoordinatorMode::automatic
+                                             ? (placement.threads ? wq::CoordinatorMode::thread : wq::CoordinatorMode::inline_)
+                                             : placement.mode;
+    EXPECT_EQ(report.coordinator, expected) << where;
+    if (placement.mode == wq::CoordinatorMode::dedicated) {
+        EXPECT_EQ(report.ranks[0].items, 0U) << where << ": a dedicated coordinator computes nothing";
+    }
 }
 
 class InProcessStrategy : public ::testing::TestWithParam<Case> {};
 
 TEST_P(InProcessStrategy, every_item_exactly_once_at_awkward_sizes) {
-    for (int ranks : {1, 2, 3, 4, 7}) {
-        for (std::size_t items :
-             {std::size_t{0}, std::size_t{1}, std::size_t(ranks - 1), std::size_t(ranks), std::size_t{97}}) {
-            check_exactly_once(GetParam(), ranks, items, false, 0);
+    for (const Placement& placement : kPlacements) {
+        for (int ranks : {1, 2, 3, 4, 7}) {
+            for (std::size_t items :
+                 {std::size_t{0}, std::size_t{1}, std::size_t(ranks - 1), std::size_t(ranks), std::size_t{97}}) {
+                check_exactly_once(GetParam(), ranks, items, false, 0, placement);
+            }
         }
     }
 }
@@ -91,6 +126,14 @@ TEST_P(InProcessStrategy, every_item_exactly_once_at_awkward_sizes) {
 TEST_P(InProcessStrategy, every_item_exactly_once_with_random_delays_up_to_16_ranks) {
     for (int ranks = 1; ranks <= 16; ++ranks) {
         check_exactly_once(GetParam(), ranks, 60, true, static_cast<std::uint64_t>(ranks));
+    }
+}
+
+TEST_P(InProcessStrategy, every_item_exactly_once_with_random_delays_inline_and_dedicated) {
+    for (const Placement& placement : {kPlacements[1], kPlacements[2]}) {
+        for (int ranks : {2, 3, 5, 8}) {
+            check_exactly_once(GetParam(), ranks, 60, true, static_cast<std::uint64_t>(ranks) * 31, placement);
+        }
     }
 }
 
@@ -236,11 +279,11 @@ TEST(Results, range_body_and_non_trivial_results_round_trip) {
 }
 
 TEST(Slowdown, parses_and_rejects) {
-    EXPECT_EQ(wq::parse_slowdown("1=3", 2), (std::vector<double>{1.0, 3.0}));
-    EXPECT_EQ(wq::parse_slowdown("0=2,2=1.5", 3), (std::vector<double>{2.0, 1.0, 1.5}));
-    EXPECT_TRUE(wq::parse_slowdown("", 2).empty());
+    EXPECT_EQ(wq::testing::parse_slowdown("1=3", 2), (std::vector<double>{1.0, 3.0}));
+    EXPECT_EQ(wq::testing::parse_slowdown("0=2,2=1.5", 3), (std::vector<double>{2.0, 1.0, 1.5}));
+    EXPECT_TRUE(wq::testing::parse_slowdown("", 2).empty());
     for (const char* bad : {"1", "=3", "1=", "x=3", "1=0.5", "2=3", "1=3x", "-1=2"}) {
-        EXPECT_THROW((void)wq::parse_slowdown(bad, 2), wq::ConfigError) << bad;
+        EXPECT_THROW((void)wq::testing::parse_slowdown(bad, 2), wq::ConfigError) << bad;
     }
 }
 

@@ -1,14 +1,18 @@
-// Every strategy over the Boost.MPI transport, run at 1, 2, 3 and 4 ranks: every item is computed
-// exactly once and lands at its index on rank 0; an exception on one rank ends the run on all;
-// ranks with different configurations are detected.
+// Every strategy over the Boost.MPI transport, run at 1, 2, 3 and 4 ranks and at every MPI threading
+// level (CMakeLists.txt registers it with --mpi-threading): every item is computed exactly once and
+// lands at its index on rank 0, wherever the coordinator runs; an exception on one rank ends the run
+// on all; ranks with different configurations are detected.
 
 #include <chrono>
+#include <cstdlib>
 #include <functional>
+#include <string_view>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include <boost/mpi/collectives.hpp>
+#include <boost/mpi/environment.hpp>
 #include <gtest/gtest.h>
 #include <wq_test_support.hpp>
 
@@ -31,12 +35,14 @@ std::vector<std::pair<std::string, std::string>> strategy_and_policies() {
 }
 
 // Counts, over all ranks, how often each item was computed, and checks the results on rank 0.
-void check_exactly_once(const std::string& strategy, const std::string& chunk, std::size_t items) {
+void check_exactly_once(const std::string& strategy, const std::string& chunk, std::size_t items,
+                        wq::CoordinatorMode mode = wq::CoordinatorMode::automatic) {
     const boost::mpi::communicator world;
     wq::MpiTransport transport(world);
     wq::Options options;
     options.strategy = strategy;
     options.chunk = chunk;
+    options.coordinator = mode;
     std::vector<int> computed(items, 0);
     const auto results = wq::map(
         transport, items,
@@ -89,6 +95,35 @@ TEST(MpiStrategies, hundred_thousand_empty_items) {
             EXPECT_EQ(reported, 100000U) << strategy << "/" << chunk;
         }
     }
+}
+
+// The coordinator modes this MPI allows: on a thread only with MPI_THREAD_MULTIPLE; inline always;
+// dedicated from 2 ranks on.
+TEST(MpiStrategies, every_item_exactly_once_wherever_the_coordinator_runs) {
+    const boost::mpi::communicator world;
+    std::vector<wq::CoordinatorMode> modes = {wq::CoordinatorMode::inline_};
+    if (wq::MpiTransport(world).supports_threads())
+        modes.push_back(wq::CoordinatorMode::thread);
+    if (world.size() >= 2)
+        modes.push_back(wq::CoordinatorMode::dedicated);
+    for (const auto mode : modes) {
+        for (const auto& [strategy, chunk] : strategy_and_policies())
+            check_exactly_once(strategy, chunk, 101, mode);
+    }
+}
+
+TEST(MpiTransport, threading_level_and_probe_are_what_was_asked_for) {
+    const boost::mpi::communicator world;
+    wq::MpiTransport transport(world);
+    EXPECT_EQ(transport.supports_threads(),
+              boost::mpi::environment::thread_level() == boost::mpi::threading::multiple);
+    const char* probe = std::getenv("WQ_MPI_PROBE");
+    const bool plain = probe != nullptr && std::string_view(probe) == "plain";
+    EXPECT_EQ(transport.probe(), plain ? wq::MpiTransport::Probe::plain : wq::MpiTransport::Probe::matched);
+    wq::RunReport report;
+    (void)wq::map(transport, 10, [](std::size_t item) { return item; }, wq::Options{}, &report);
+    EXPECT_EQ(report.coordinator,
+              transport.supports_threads() ? wq::CoordinatorMode::thread : wq::CoordinatorMode::inline_);
 }
 
 TEST(MpiErrors, exception_on_the_last_rank_ends_the_run_on_all) {

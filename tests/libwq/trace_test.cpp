@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include <wq/trace.hpp>
+#include <wq/testing.hpp>
 #include <wq/wq.hpp>
 
 namespace {
@@ -32,7 +33,8 @@ struct Observed {
 
 // Runs a map over `items` items at `ranks` in-process ranks with `options` (and a sleep of `wait`
 // per item, so that a slowdown has something to act on), and returns what rank 0 saw.
-Observed run_map(int ranks, std::size_t items, wq::Options options, std::chrono::microseconds wait = 0us) {
+Observed run_map(int ranks, std::size_t items, wq::Options options, std::chrono::microseconds wait = 0us,
+                 const wq::testing::Heterogeneity& heterogeneity = {}) {
     Observed run;
     std::mutex mutex;
     wq::run_in_process(ranks, [&](wq::Transport& transport) {
@@ -47,14 +49,15 @@ Observed run_map(int ranks, std::size_t items, wq::Options options, std::chrono:
             }
         };
         wq::RunReport report;
-        (void)wq::map(
-            transport, items,
-            [&](std::size_t item) {
-                if (wait > 0us)
-                    std::this_thread::sleep_for(wait);
-                return item;
-            },
-            mine, &report);
+        (void)wq::map(transport, items,
+                      wq::testing::with_heterogeneity(
+                          [&](std::size_t item) {
+                              if (wait > 0us)
+                                  std::this_thread::sleep_for(wait);
+                              return item;
+                          },
+                          heterogeneity, rank),
+                      mine, &report);
         if (rank == 0)
             run.report = std::move(report);
     });
@@ -137,8 +140,9 @@ TEST(TraceTest, chunk_events_cover_every_item_exactly_once_for_every_strategy) {
                 wq::Options options;
                 options.strategy = strategy;
                 options.trace = true;
-                options.random_delay_s = 20e-6;
-                const Observed run = run_map(ranks, items, options);
+                wq::testing::Heterogeneity delays;
+                delays.random_delay_s = 20e-6;
+                const Observed run = run_map(ranks, items, options, 0us, delays);
                 const std::string what = where(strategy, ranks, items);
                 expect_chunks_cover(run.report, items, what);
                 expect_trace_file_covers(run.report, items, what);
@@ -190,9 +194,10 @@ TEST(TraceTest, work_stealing_records_who_stole_what_from_whom) {
     wq::Options options;
     options.strategy = "work_stealing";
     options.trace = true;
-    options.slowdown = {1.0, 8.0};  // rank 0 runs dry long before rank 1 and steals from it
+    wq::testing::Heterogeneity slow;
+    slow.slowdown = {1.0, 8.0};  // rank 0 runs dry long before rank 1 and steals from it
     const std::size_t items = 200;
-    const Observed run = run_map(2, items, options, 100us);
+    const Observed run = run_map(2, items, options, 100us, slow);
     std::size_t steals = 0;
     for (const wq::TraceEvent& e : run.report.events) {
         if (e.kind != wq::TraceKind::steal)
@@ -218,9 +223,10 @@ TEST(TraceTest, adaptive_records_each_reassignment_from_the_slow_rank) {
     wq::Options options;
     options.strategy = "adaptive";
     options.trace = true;
-    options.slowdown = {1.0, 8.0};
+    wq::testing::Heterogeneity slow;
+    slow.slowdown = {1.0, 8.0};
     const std::size_t items = 200;
-    const Observed run = run_map(2, items, options, 100us);
+    const Observed run = run_map(2, items, options, 100us, slow);
     std::size_t moved = 0;
     for (const wq::TraceEvent& e : run.report.events) {
         if (e.kind != wq::TraceKind::reassign)
@@ -286,16 +292,18 @@ TEST(CostsTest, one_cost_per_item_on_the_rank_that_computed_it) {
     }
 }
 
-TEST(CostsTest, exclude_the_injected_slowdown) {
+// A slowdown is part of the body (wq::testing wraps it), so an item's cost includes it.
+TEST(CostsTest, include_what_a_body_wrapper_adds) {
     wq::Options options;
     options.strategy = "static_block";
     options.record_costs = true;
-    options.slowdown = {1.0, 20.0};
-    const Observed run = run_map(2, 10, options, 1000us);
+    wq::testing::Heterogeneity slow;
+    slow.slowdown = {1.0, 20.0};
+    const Observed run = run_map(2, 10, options, 1000us, slow);
     ASSERT_EQ(run.report.costs.size(), 10u);
     for (std::size_t item = 5; item < 10; ++item) {
         EXPECT_EQ(run.report.costs[item].rank, 1);
-        EXPECT_LT(run.report.costs[item].seconds, 10e-3) << "the body's 1 ms, not the slowed-down 20 ms";
+        EXPECT_GE(run.report.costs[item].seconds, 20e-3) << "the body's 1 ms, slowed down 20 times";
     }
 }
 

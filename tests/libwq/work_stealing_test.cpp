@@ -20,6 +20,7 @@
 #include <gtest/gtest.h>
 
 #include <wq/inprocess_transport.hpp>
+#include <wq/testing.hpp>
 #include <wq/wq.hpp>
 
 #include "strategy/steal_victim.hpp"
@@ -29,8 +30,8 @@ namespace {
 using namespace std::chrono_literals;
 using wq::Mailbox;
 using wq::Range;
-using wq::detail::StealTag;
-using wq::detail::tag_of;
+using wq::detail::Tag;
+using wq::detail::tag_value;
 using wq::detail::VictimSelector;
 
 // Runs `fn` on its own thread and waits at most `limit`. A run that hangs cannot be stopped from
@@ -174,9 +175,7 @@ public:
         if (!_running.valid()) {
             return;
         }
-        wq::detail::Writer writer;
-        writer.put(0).put_string("the script failed");
-        at(0).send(_worker, Mailbox::worker, wq::detail::tag_abort, std::move(writer).take());
+        at(0).send(_worker, Mailbox::worker, tag_value(Tag::abort), wq::detail::Failure{0, "the script failed"}.encode());
         if (_running.wait_for(10s) == std::future_status::timeout) {
             std::abort();
         }
@@ -185,13 +184,15 @@ public:
     // Runs the worker as the engine does after `go`.
     void start_worker() {
         _running = std::async(std::launch::async, [this] {
-            const wq::detail::ComputeFn compute = [this](Range range, wq::detail::RangeTiming&) {
+            const wq::detail::ComputeFn compute = [this](Range range, wq::detail::RangeTiming&,
+                                                         wq::detail::PieceSink& sink) {
                 for (std::size_t item = range.first; item < range.end(); ++item) {
                     _computed[item].fetch_add(1);
                 }
-                return wq::Bytes{};
+                sink.piece(range, {});
             };
-            wq::detail::WorkerContext context(at(_worker), _items, _options, compute);
+            wq::detail::WorkerContext context(at(_worker), _items, _options, compute,
+                                              wq::detail::WorkerLayout{0, _world.size()}, nullptr);
             try {
                 wq::detail::WorkStealing().work(context);
             } catch (const wq::detail::Unwind&) {
@@ -232,15 +233,14 @@ public:
         return std::move(*message);
     }
     void expect_reply(int thief, Range stolen, std::uint64_t kept) {
-        const wq::Message message = expect(thief, Mailbox::worker, tag_of(StealTag::steal_reply));
-        wq::detail::Reader reader(message.payload);
-        EXPECT_EQ(wq::detail::get_range(reader), stolen) << "reply to rank " << thief;
-        EXPECT_EQ(reader.get<std::uint64_t>(), kept) << "reply to rank " << thief;
+        const wq::Message message = expect(thief, Mailbox::worker, tag_value(Tag::ws_steal_reply));
+        const auto reply = wq::detail::StealReply::decode(message.payload);
+        EXPECT_EQ(reply.stolen, stolen) << "reply to rank " << thief;
+        EXPECT_EQ(reply.kept, kept) << "reply to rank " << thief;
     }
     void expect_result(Range range) {
-        const wq::Message message = expect(0, Mailbox::coordinator, wq::detail::tag_result);
-        wq::detail::Reader reader(message.payload);
-        EXPECT_EQ(wq::detail::get_range(reader), range);
+        const wq::Message message = expect(0, Mailbox::coordinator, tag_value(Tag::result));
+        EXPECT_EQ(wq::detail::ResultPiece::decode(message.payload).range, range);
     }
     // The next steal request of the worker, to any scripted rank; returns the rank it asked.
     int expect_request() {
@@ -251,7 +251,7 @@ public:
                     continue;
                 }
                 if (auto message = at(rank).try_receive(Mailbox::worker)) {
-                    if (message->tag != tag_of(StealTag::steal_request) || message->source != _worker) {
+                    if (message->tag != tag_value(Tag::ws_steal_request) || message->source != _worker) {
                         fail("expected a steal request, got tag " + std::to_string(message->tag));
                     }
                     return rank;
@@ -267,11 +267,10 @@ public:
     }
 
     // Rank `from` sends `tag` to the worker (from rank 0, it plays the coordinator).
-    void send(int from, StealTag tag) { at(from).send(_worker, Mailbox::worker, tag_of(tag), {}); }
+    void send(int from, Tag tag) { at(from).send(_worker, Mailbox::worker, tag_value(tag), {}); }
     void reply(int from, Range stolen, std::uint64_t kept) {
-        wq::detail::Writer writer;
-        wq::detail::put_range(writer, stolen).put<std::uint64_t>(kept);
-        at(from).send(_worker, Mailbox::worker, tag_of(StealTag::steal_reply), std::move(writer).take());
+        at(from).send(_worker, Mailbox::worker, tag_value(Tag::ws_steal_reply),
+                      wq::detail::StealReply{stolen, kept}.encode());
     }
 
     // Every mailbox of the world is empty: nothing of the run is left for the next one.
@@ -302,10 +301,10 @@ TEST(WorkStealingProtocol, victim_splits_for_two_thieves_and_answers_after_termi
     within(60s, "the scripted run", [] {
         Script script(3, 1, 30);  // rank 1 owns items 10..19
         // Both requests are waiting before rank 1 starts: it answers them before its first item.
-        script.send(0, StealTag::steal_request);
-        script.send(2, StealTag::steal_request);
+        script.send(0, Tag::ws_steal_request);
+        script.send(2, Tag::ws_steal_request);
         script.start_worker();
-        (void)script.expect(0, Mailbox::coordinator, tag_of(StealTag::ready));
+        (void)script.expect(0, Mailbox::coordinator, tag_value(Tag::ws_ready));
         script.expect_reply(0, Range{15, 5}, 5);  // the back half of 10..19
         script.expect_reply(2, Range{13, 2}, 3);  // the back half of what was left, 10..14
         for (std::size_t item = 10; item < 13; ++item) {
@@ -315,23 +314,23 @@ TEST(WorkStealingProtocol, victim_splits_for_two_thieves_and_answers_after_termi
         // Dry, but no stealing before start.
         EXPECT_TRUE(script.silent(0, Mailbox::worker, 30ms));
         EXPECT_TRUE(script.silent(2, Mailbox::worker, 0ms));
-        script.send(0, StealTag::start);
+        script.send(0, Tag::ws_start);
         for (int i = 0; i < 3; ++i) {
             script.reply(script.expect_request(), Range{}, 0);
         }
 
         // A request crossing terminate: the worker must wait for the reply before it is quiet.
         const int asked = script.expect_request();
-        script.send(0, StealTag::terminate);
+        script.send(0, Tag::ws_terminate);
         EXPECT_TRUE(script.silent(0, Mailbox::coordinator, 30ms)) << "quiet before the reply was in";
         script.reply(asked, Range{}, 0);
-        (void)script.expect(0, Mailbox::coordinator, tag_of(StealTag::quiet));
+        (void)script.expect(0, Mailbox::coordinator, tag_value(Tag::ws_quiet));
 
         // Quiet and waiting for release: it still answers, with nothing.
-        script.at(2).send(1, Mailbox::worker, tag_of(StealTag::steal_request), {});
+        script.at(2).send(1, Mailbox::worker, tag_value(Tag::ws_steal_request), {});
         script.expect_reply(2, Range{}, 0);
         EXPECT_TRUE(script.worker_running()) << "returned before release";
-        script.send(0, StealTag::release);
+        script.send(0, Tag::ws_release);
         script.finish();
         script.expect_all_mailboxes_empty();
         for (std::size_t item = 0; item < 30; ++item) {
@@ -345,17 +344,17 @@ TEST(WorkStealingProtocol, thief_computes_what_it_stole) {
     within(60s, "the scripted run", [] {
         Script script(2, 1, 2);  // rank 1 owns item 1
         script.start_worker();
-        (void)script.expect(0, Mailbox::coordinator, tag_of(StealTag::ready));
+        (void)script.expect(0, Mailbox::coordinator, tag_value(Tag::ws_ready));
         script.expect_result(Range{1, 1});
-        script.send(0, StealTag::start);
+        script.send(0, Tag::ws_start);
         EXPECT_EQ(script.expect_request(), 0);
         script.reply(0, Range{0, 1}, 0);  // rank 0 gives its lone item
         script.expect_result(Range{0, 1});
         EXPECT_EQ(script.expect_request(), 0);
-        script.send(0, StealTag::terminate);
+        script.send(0, Tag::ws_terminate);
         script.reply(0, Range{}, 0);
-        (void)script.expect(0, Mailbox::coordinator, tag_of(StealTag::quiet));
-        script.send(0, StealTag::release);
+        (void)script.expect(0, Mailbox::coordinator, tag_value(Tag::ws_quiet));
+        script.send(0, Tag::ws_release);
         script.finish();
         script.expect_all_mailboxes_empty();
         EXPECT_EQ(script.computed(0), 1);
@@ -372,24 +371,25 @@ struct Outcome {
 };
 
 // One work_stealing run (or `strategy`) of `items` items at `ranks` ranks; the body sleeps `body_sleep`
-// per item if non-zero, so that Options::slowdown has something to multiply.
+// per item if non-zero, so that a slowdown has something to multiply.
 Outcome run(int ranks, std::size_t items, wq::Options options, std::chrono::microseconds body_sleep = 0us,
-            const std::string& strategy = "work_stealing") {
+            const std::string& strategy = "work_stealing", const wq::testing::Heterogeneity& heterogeneity = {}) {
     options.strategy = strategy;
     std::vector<std::atomic<int>> computed(items);
     Outcome outcome;
     wq::run_in_process(ranks, [&](wq::Transport& transport) {
         wq::RunReport report;
-        auto values = wq::map(
-            transport, items,
-            [&](std::size_t item) {
-                computed[item].fetch_add(1);
-                if (body_sleep.count() > 0) {
-                    std::this_thread::sleep_for(body_sleep);
-                }
-                return std::uint64_t{item * 2654435761ULL};
-            },
-            options, &report);
+        auto values = wq::map(transport, items,
+                              wq::testing::with_heterogeneity(
+                                  [&](std::size_t item) {
+                                      computed[item].fetch_add(1);
+                                      if (body_sleep.count() > 0) {
+                                          std::this_thread::sleep_for(body_sleep);
+                                      }
+                                      return std::uint64_t{item * 2654435761ULL};
+                                  },
+                                  heterogeneity, transport.rank()),
+                              options, &report);
         if (transport.rank() != 0) {
             return;
         }
@@ -431,18 +431,20 @@ TEST(WorkStealingRuns, every_item_exactly_once_over_many_seeded_runs) {
                 const std::uint64_t seed = round * 1000 + p * 10 + (items % 7);
                 wq::Options options;
                 options.seed = seed;
-                options.random_delay_s = 20e-6 * static_cast<double>(1 + seed % 5);
-                options.delay_seed = seed * 7919;
+                wq::testing::Heterogeneity heterogeneity;
+                heterogeneity.random_delay_s = 20e-6 * static_cast<double>(1 + seed % 5);
+                heterogeneity.delay_seed = seed * 7919;
                 auto body_sleep = 0us;
                 if (ranks > 1 && seed % 3 == 0) {  // one slow rank, 2x to 8x
-                    options.slowdown.assign(p, 1.0);
-                    options.slowdown[seed % p] = static_cast<double>(2 + seed % 7);
+                    heterogeneity.slowdown.assign(p, 1.0);
+                    heterogeneity.slowdown[seed % p] = static_cast<double>(2 + seed % 7);
                     body_sleep = 10us;
                 }
                 const std::string where = "P=" + std::to_string(ranks) + " N=" + std::to_string(items) +
-                                          " seed=" + std::to_string(seed);
+                                          " seed=" + std::to_string(seed) + " " + heterogeneity.describe();
                 Outcome outcome;
-                within(60s, where, [&] { outcome = run(ranks, items, options, body_sleep); });
+                within(60s, where,
+                       [&] { outcome = run(ranks, items, options, body_sleep, "work_stealing", heterogeneity); });
                 expect_exactly_once(outcome, ranks, items, where);
                 if (HasFatalFailure()) {
                     return;
@@ -459,16 +461,16 @@ TEST(WorkStealingRuns, every_item_exactly_once_over_many_seeded_runs) {
 // (b) P=2, rank 1 50x slower. With 2 items the steal request reaches rank 1 while it computes its
 // last item (nothing left to give); with 4 items, while it computes item 2, so rank 0 gets item 3.
 TEST(WorkStealingRuns, steal_arrives_while_the_victim_computes_its_last_items) {
-    wq::Options options;
-    options.slowdown = {1.0, 50.0};
+    wq::testing::Heterogeneity slow;
+    slow.slowdown = {1.0, 50.0};
     Outcome two;
-    within(60s, "P=2 N=2", [&] { two = run(2, 2, options, 1000us); });
+    within(60s, "P=2 N=2", [&] { two = run(2, 2, wq::Options{}, 1000us, "work_stealing", slow); });
     expect_exactly_once(two, 2, 2, "N=2");
     EXPECT_EQ(two.report.ranks[0].items, 1U);
     EXPECT_EQ(two.report.ranks[1].items, 1U);
 
     Outcome four;
-    within(60s, "P=2 N=4", [&] { four = run(2, 4, options, 1000us); });
+    within(60s, "P=2 N=4", [&] { four = run(2, 4, wq::Options{}, 1000us, "work_stealing", slow); });
     expect_exactly_once(four, 2, 4, "N=4");
     EXPECT_EQ(four.report.ranks[0].items, 3U)
         << "rank 0 should have stolen item 3 while rank 1 computed item 2";
@@ -480,12 +482,13 @@ TEST(WorkStealingRuns, ranks_without_initial_work) {
     for (int ranks = 2; ranks <= 12; ++ranks) {
         for (std::size_t items = 0; items < static_cast<std::size_t>(ranks); ++items) {
             wq::Options options;
-            options.random_delay_s = 50e-6;
-            options.delay_seed = items;
             options.seed = static_cast<std::uint64_t>(ranks);
+            wq::testing::Heterogeneity delays;
+            delays.random_delay_s = 50e-6;
+            delays.delay_seed = items;
             const std::string where = "P=" + std::to_string(ranks) + " N=" + std::to_string(items);
             Outcome outcome;
-            within(60s, where, [&] { outcome = run(ranks, items, options); });
+            within(60s, where, [&] { outcome = run(ranks, items, options, 0us, "work_stealing", delays); });
             expect_exactly_once(outcome, ranks, items, where);
         }
     }
@@ -500,15 +503,17 @@ TEST(WorkStealingRuns, finished_ranks_still_answer_and_leave_nothing_behind) {
         wq::run_in_process(3, [&](wq::Transport& transport) {
             wq::Options options;
             options.strategy = "work_stealing";
-            options.slowdown = {1.0, 1.0, 40.0};
+            wq::testing::Heterogeneity slow;
+            slow.slowdown = {1.0, 1.0, 40.0};
             for (int repeat = 0; repeat < 3; ++repeat) {
-                wq::for_each(
-                    transport, 3,
-                    [&](std::size_t item) {
-                        computed[item].fetch_add(1);
-                        std::this_thread::sleep_for(500us);
-                    },
-                    options);
+                wq::for_each(transport, 3,
+                             wq::testing::with_heterogeneity(
+                                 [&](std::size_t item) {
+                                     computed[item].fetch_add(1);
+                                     std::this_thread::sleep_for(500us);
+                                 },
+                                 slow, transport.rank()),
+                             options);
             }
         });
         for (auto& count : computed) {
@@ -520,15 +525,15 @@ TEST(WorkStealingRuns, finished_ranks_still_answer_and_leave_nothing_behind) {
 // (e) With rank 1 five times slower, rank 0 steals from it and computes clearly more than half; the
 // same run under static_block splits 100/100, so the property tells the strategies apart.
 TEST(WorkStealingRuns, a_fast_rank_takes_work_from_a_slow_one) {
-    wq::Options options;
-    options.slowdown = {1.0, 5.0};
+    wq::testing::Heterogeneity slow;
+    slow.slowdown = {1.0, 5.0};
     Outcome stealing;
-    within(60s, "work_stealing", [&] { stealing = run(2, 200, options, 100us); });
+    within(60s, "work_stealing", [&] { stealing = run(2, 200, wq::Options{}, 100us, "work_stealing", slow); });
     expect_exactly_once(stealing, 2, 200, "work_stealing");
     EXPECT_GT(stealing.report.ranks[0].items, 130U);
 
     Outcome fixed;
-    within(60s, "static_block", [&] { fixed = run(2, 200, options, 100us, "static_block"); });
+    within(60s, "static_block", [&] { fixed = run(2, 200, wq::Options{}, 100us, "static_block", slow); });
     EXPECT_EQ(fixed.report.ranks[0].items, 100U);
 }
 

@@ -24,6 +24,11 @@ add_dependencies(cli_test pathtracer)
 add_executable(mpi_render_test mpi_render_test.cpp)
 target_link_libraries(mpi_render_test PRIVATE pt_wq wq::mpi_gtest_main $<BUILD_INTERFACE:wq_warnings>)
 wq_add_mpi_test(NAME pt.mpi_render TARGET mpi_render_test RANKS 1 2 3 4 TIMEOUT 300)
+# Below MPI_THREAD_MULTIPLE libwq coordinates on rank 0's thread, between its rows.
+wq_add_mpi_test(NAME pt.mpi_render_funneled TARGET mpi_render_test RANKS 1 2 3 4 TIMEOUT 300
+                ARGS --mpi-threading=funneled)
+wq_add_mpi_test(NAME pt.mpi_render_single TARGET mpi_render_test RANKS 1 2 3 4 TIMEOUT 300
+                ARGS --mpi-threading=single)
 
 # The program under mpirun: bad input and mismatched ranks (spawns mpiexec itself).
 pt_add_test(mpi_cli_test)
@@ -37,3 +42,13 @@ pt_add_test(observability_test nlohmann_json::nlohmann_json)
 target_compile_definitions(observability_test PRIVATE PATHTRACER_EXE="$<TARGET_FILE:pathtracer>"
                                                       MPIEXEC_EXE="${MPIEXEC_EXECUTABLE}")
 add_dependencies(observability_test pathtracer)
+
+# A worker's memory is bounded by options, not by the image (spawns mpirun -np 2 per case).
+add_executable(worker_memory_test worker_memory_test.cpp)
+target_link_libraries(worker_memory_test PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main
+                                                 $<BUILD_INTERFACE:wq_warnings>)
+target_compile_definitions(worker_memory_test PRIVATE PATHTRACER_EXE="$<TARGET_FILE:pathtracer>"
+                                                      MPIEXEC_EXE="${MPIEXEC_EXECUTABLE}")
+add_dependencies(worker_memory_test pathtracer)
+gtest_discover_tests(worker_memory_test TEST_PREFIX "pt."
+                     PROPERTIES LABELS "pathtracer;mpi" PROCESSORS 2 TIMEOUT 900)

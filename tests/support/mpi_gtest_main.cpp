@@ -1,6 +1,7 @@
 /// @file
 /// main() for GoogleTest programs run under mpirun: link `wq_mpi_gtest_main` instead of
-/// GTest::gtest_main.
+/// GTest::gtest_main. `--mpi-threading=LEVEL` (multiple, serialized, funneled, single; default
+/// multiple) chooses the MPI threading level to start with.
 ///
 /// Every rank runs the same tests. After each test the ranks agree on its outcome: a test failed if
 /// it failed on any rank, and then every rank records it as failed, so that every rank exits
@@ -13,6 +14,8 @@
 #include <cstdlib>
 #include <exception>
 #include <functional>
+#include <optional>
+#include <string_view>
 #include <random>
 #include <string>
 #include <utility>
@@ -168,15 +171,43 @@ int run_all_tests(int& argc, char** argv) {
 
 }  // namespace
 
+/// The threading level of `--mpi-threading=LEVEL` (removed from argv), multiple by default.
+static std::optional<boost::mpi::threading::level> take_threading_flag(int& argc, char** argv) {
+    constexpr std::string_view flag = "--mpi-threading=";
+    std::optional<boost::mpi::threading::level> level = boost::mpi::threading::multiple;
+    int kept = 1;
+    for (int i = 1; i < argc; ++i) {
+        const std::string_view arg = argv[i];
+        if (!arg.starts_with(flag)) {
+            argv[kept++] = argv[i];
+            continue;
+        }
+        const std::string_view name = arg.substr(flag.size());
+        level = name == "multiple"     ? std::optional(boost::mpi::threading::multiple)
+                : name == "serialized" ? std::optional(boost::mpi::threading::serialized)
+                : name == "funneled"   ? std::optional(boost::mpi::threading::funneled)
+                : name == "single"     ? std::optional(boost::mpi::threading::single)
+                                       : std::nullopt;
+        if (!level)
+            return std::nullopt;
+    }
+    argc = kept;
+    argv[argc] = nullptr;
+    return level;
+}
+
 int main(int argc, char** argv) {
     try {
-        const boost::mpi::environment env(argc, argv, boost::mpi::threading::multiple);
-        if (boost::mpi::environment::thread_level() < boost::mpi::threading::multiple) {
-            std::fprintf(stderr,
-                         "wq_mpi_gtest_main: MPI provides thread level %d, MPI_THREAD_MULTIPLE (%d) is "
-                         "required; use an MPI built with thread support\n",
-                         static_cast<int>(boost::mpi::environment::thread_level()),
-                         static_cast<int>(boost::mpi::threading::multiple));
+        const auto level = take_threading_flag(argc, argv);
+        if (!level) {
+            std::fprintf(stderr, "wq_mpi_gtest_main: --mpi-threading takes multiple, serialized, funneled or single\n");
+            return EXIT_FAILURE;
+        }
+        const boost::mpi::environment env(argc, argv, *level);
+        // A test that asks for a level must get at least it, or it would not test what it says.
+        if (boost::mpi::environment::thread_level() < *level) {
+            std::fprintf(stderr, "wq_mpi_gtest_main: MPI provides thread level %d, %d was asked for\n",
+                         static_cast<int>(boost::mpi::environment::thread_level()), static_cast<int>(*level));
             return EXIT_FAILURE;
         }
         try {
