@@ -52,12 +52,12 @@ struct Heterogeneity {
 [[nodiscard]] std::vector<double> parse_slowdown(std::string_view spec, int ranks);
 
 /// `body` (an item or a range body, with or without a result) made heterogeneous as `heterogeneity`
-/// says for rank `rank`: each call is followed by Heterogeneity::extra_s() of sleep. Validates
-/// `heterogeneity` for a run of at least rank + 1 ranks.
+/// says for rank `rank`: each call is followed by Heterogeneity::extra_s() of sleep (none where that
+/// is not a positive number). It throws nothing itself, so that it cannot fail on one rank alone:
+/// check values from a command line with Heterogeneity::validate() where all ranks agree on errors.
 template <class Body>
 requires(ItemBody<Body> || RangeBody<Body>) auto with_heterogeneity(Body body, Heterogeneity heterogeneity,
                                                                     int rank) {
-    heterogeneity.validate(rank + 1);
     auto call = [body = std::move(body), h = std::move(heterogeneity), rank](auto argument,
                                                                                    Range range) mutable {
         using R = std::invoke_result_t<Body&, decltype(argument)>;
@@ -66,7 +66,7 @@ requires(ItemBody<Body> || RangeBody<Body>) auto with_heterogeneity(Body body, H
             const double body_s =
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
             const double extra_s = h.extra_s(rank, range, body_s);
-            if (extra_s > 0.0)
+            if (extra_s > 0.0 && extra_s < 1e9)
                 std::this_thread::sleep_until(start + std::chrono::duration<double>(body_s + extra_s));
         };
         if constexpr (std::is_void_v<R>) {

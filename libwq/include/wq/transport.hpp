@@ -12,7 +12,7 @@
 
 namespace wq {
 
-/// A message's bytes. Strategies encode their small structs into it (wq/detail/wire.hpp).
+/// A message's bytes. libwq encodes its messages into it (src/core/messages.hpp).
 using Bytes = std::vector<std::byte>;
 
 /// Every rank has two mailboxes. Rank 0's coordinator (the master of master-worker, the collector of
@@ -23,7 +23,7 @@ enum class Mailbox : std::uint8_t { coordinator = 0, worker = 1 };
 /// One received message.
 struct Message {
     int source = -1;  ///< The sending rank.
-    int tag = 0;      ///< What the message is (wq/detail/protocol.hpp).
+    int tag = 0;      ///< What the message is (the tag registry of src/core/messages.hpp).
     Bytes payload;    ///< Its bytes.
 };
 

@@ -1,7 +1,7 @@
 // random: the report's random-pixel idea (section 4.2.4) done right. The report let every process
 // draw pixels from its own generator, so pixels were computed twice or not at all and a poor
 // generator striped the image. Here the ranks share one seeded permutation of the items
-// (wq/detail/permutation.hpp) and rank r computes the r-th block of it: every item exactly once,
+// (permutation.hpp) and rank r computes the r-th block of it: every item exactly once,
 // expensive regions spread over all ranks, no communication to agree on it.
 
 #include "random.hpp"

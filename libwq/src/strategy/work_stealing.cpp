@@ -24,7 +24,7 @@
 // the reply to its last request (a thief has at most one request in flight) sends `quiet`; once every
 // rank is quiet, every request ever sent has been answered and its reply consumed, and the coordinator
 // sends `release`. A worker answers requests (with nothing) until released, then returns: no message
-// of the strategy is left unreceived, as wq/detail/protocol.hpp promises. The rounds cost 5P messages
+// of the strategy is left unreceived, as core/messages.hpp promises. The rounds cost 5P messages
 // a run, beside one request and one reply per steal.
 //
 // Races, and why they are harmless:
