@@ -54,6 +54,7 @@ public:
     [[nodiscard]] std::optional<Message> try_receive(Mailbox box) override;
     [[nodiscard]] std::optional<Message> receive_for(Mailbox box, std::chrono::microseconds timeout) override;
     void flush() override {}
+    void wait_for_sends_below(std::size_t /*bytes*/) override {}
     [[nodiscard]] std::uint64_t messages_sent() const override { return _messages_sent.load(); }
 
 private:

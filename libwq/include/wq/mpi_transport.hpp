@@ -23,6 +23,12 @@
 /// receive_for()'s sleeping back-off; sends are MPI_Isend, completed by MPI_Test as later sends
 /// happen, and flush() and the destructor test with the same back-off instead of MPI_Wait. Do not
 /// "simplify" any of this into a blocking call.
+///
+/// For the same reason a mailbox keeps several receives in flight: a large result from a busy rank
+/// may take a whole item's time to complete, and the messages of every other rank (and this rank's
+/// own later small ones, in order behind it) are started and delivered meanwhile. A message is handed
+/// out when it is complete and no earlier message from its sender is still incomplete, which keeps
+/// MPI's per-sender order.
 
 #include <array>
 #include <mutex>
@@ -67,6 +73,11 @@ public:
     [[nodiscard]] std::optional<Message> try_receive(Mailbox box) override;
     [[nodiscard]] std::optional<Message> receive_for(Mailbox box, std::chrono::microseconds timeout) override;
     void flush() override;
+    void wait_for_sends_below(std::size_t bytes) override;
+    /// Keeps a few payloads to receive into: allocating and freeing a large buffer per message made
+    /// the C library return memory to the kernel and fault it in again, each time with TLB
+    /// shootdowns across the process's threads (measured: half of a waiting coordinator's CPU time).
+    void recycle(Mailbox box, Bytes&& payload) override;
     [[nodiscard]] std::uint64_t messages_sent() const override;
     /// The probe in use: Probe::matched or Probe::plain.
     [[nodiscard]] Probe probe() const noexcept { return _probe; }
@@ -76,16 +87,22 @@ private:
         MPI_Request request;
         Bytes payload;  // owned until MPI is done with it
     };
-    // One mailbox's receive: at most one is in progress, started by try_receive() and completed by a
-    // later call, so that a rendezvous message never holds the reader inside MPI.
-    struct Inbox {
+    // One receive in flight: started when its message was probed, handed out once complete.
+    struct Incoming {
         MPI_Request request = MPI_REQUEST_NULL;
         Message message;
-        bool receiving = false;
+        bool complete = false;
+    };
+    // One mailbox's receives in flight, in the order they were started (the order of each sender's
+    // messages). Only the mailbox's one reader touches it.
+    struct Inbox {
+        std::vector<Incoming> flight;
+        std::vector<int> blocked;  // scratch: senders with an incomplete receive ahead
+        std::vector<Bytes> spare;  // recycled payloads to receive into
     };
     bool reap_completed_sends();  // with _send_mutex held; true if none is left
-    std::optional<Message> start_receive(Inbox& inbox, MPI_Comm comm);
-    std::optional<Message> complete_receive(Inbox& inbox);
+    bool start_receive(Inbox& inbox, MPI_Comm comm);  // true if a message was found
+    std::optional<Message> take_complete(Inbox& inbox);
 
     std::array<boost::mpi::communicator, 2> _comms;
     std::array<Inbox, 2> _inboxes;
@@ -95,6 +112,7 @@ private:
     Probe _probe = Probe::matched;
     mutable std::mutex _send_mutex;
     std::vector<PendingSend> _pending;
+    std::size_t _pending_bytes = 0;
     std::uint64_t _messages_sent = 0;
 };
 

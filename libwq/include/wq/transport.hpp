@@ -28,7 +28,8 @@ struct Message {
 };
 
 /// Point-to-point messages between the ranks of one run. Messages from one sender to one mailbox
-/// arrive in the order they were sent (MPI's non-overtaking rule); nothing else is ordered.
+/// arrive in the order they were sent (MPI's non-overtaking rule); nothing else is ordered, and a
+/// large message from one sender must not hold up the others' (no head-of-line blocking).
 /// A transport whose supports_threads() is true allows one thread per mailbox to use it at the same
 /// time; otherwise every call must come from one thread (libwq then runs the coordinator inline).
 class Transport {
@@ -57,6 +58,15 @@ public:
     /// Waits until every message this rank sent has left its buffers (MPI: all sends completed),
     /// without spinning a core.
     virtual void flush() = 0;
+
+    /// Waits, without spinning, until the messages this rank has sent but the transport still holds
+    /// (MPI: sends not yet completed) add up to at most `bytes`: what bounds a worker's memory when it
+    /// produces results faster than the network takes them. The in-process transport holds nothing.
+    virtual void wait_for_sends_below(std::size_t bytes) = 0;
+
+    /// Gives back the payload of a message received from `box` once it has been handled, so that the
+    /// transport may receive into it again instead of allocating. Optional: the default drops it.
+    virtual void recycle(Mailbox /*box*/, Bytes&& /*payload*/) {}
 
     /// Number of messages this rank has sent through this transport.
     [[nodiscard]] virtual std::uint64_t messages_sent() const = 0;

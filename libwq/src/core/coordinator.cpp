@@ -26,6 +26,11 @@ void Coordinator::run() {
         handle(_transport.receive(Mailbox::coordinator));
 }
 
+void Coordinator::handle(Message message) {
+    handle_one(message);
+    _transport.recycle(Mailbox::coordinator, std::move(message.payload));
+}
+
 bool Coordinator::pump() {
     bool any = false;
     while (!finished()) {
@@ -40,7 +45,7 @@ bool Coordinator::pump() {
 
 CoordinatorOutcome Coordinator::take_outcome() { return std::move(_outcome); }
 
-void Coordinator::handle(Message message) {
+void Coordinator::handle_one(Message& message) {
     if (_phase == Phase::handshake) {
         on_hello(message);
         return;
@@ -63,7 +68,7 @@ void Coordinator::handle(Message message) {
                 break;
             }
             default:
-                on_strategy_message(std::move(message));
+                on_strategy_message(message);
         }
     } catch (const std::exception& e) {
         begin_abort(0, e.what());
@@ -132,9 +137,9 @@ void Coordinator::on_result(const Message& message) {
         _seen[item] = true;
     }
     _delivered += range.count;
-    if (_deliver)
+    if (_deliver && !range.empty())
         _deliver(range, piece.results);
-    if (_role)
+    if (_role && (!range.empty() || !piece.note.empty()))
         _role->on_result(_context, _layout.worker_of(message.source), range, piece.note);
     if (_options.on_progress)
         report_progress();
@@ -171,15 +176,15 @@ void Coordinator::on_done(const Message& message) {
     }
 }
 
-void Coordinator::on_strategy_message(Message message) {
+void Coordinator::on_strategy_message(const Message& message) {
     if (_aborting)
         return;  // the strategy is over; its late messages need no answer
     if (!is_strategy_tag(message.tag) || !_role) {
         throw ProtocolError("the coordinator got an unexpected " + tag_name(message.tag) + " from rank " +
                             std::to_string(message.source));
     }
-    message.source = _layout.worker_of(message.source);
-    _role->handle(_context, message);
+    const Message from_worker{_layout.worker_of(message.source), message.tag, {}};
+    _role->handle(_context, Message{from_worker.source, message.tag, message.payload});
 }
 
 void Coordinator::begin_abort(int origin, std::string text) {

@@ -41,12 +41,13 @@ private:
     enum class Phase { handshake, running, finished };
     using Clock = std::chrono::steady_clock;
 
-    void handle(Message message);
+    void handle(Message message);  // and gives the payload back to the transport
+    void handle_one(Message& message);
     void on_hello(const Message& message);
     void start_run();
     void on_result(const Message& message);
     void on_done(const Message& message);
-    void on_strategy_message(Message message);
+    void on_strategy_message(const Message& message);
     void report_progress();
     void begin_abort(int origin, std::string text);
     void finish();

@@ -18,6 +18,12 @@ using Clock = std::chrono::steady_clock;
 // at most for it to look.
 constexpr std::chrono::microseconds kInlineWaitMax{200};
 
+// A note rides on a chunk's last piece only if that piece is small: every MPI library sends small
+// messages eagerly (Open MPI's shared memory up to 4 KB), while a large one completes only when this
+// rank enters MPI again, perhaps a whole chunk later, and the note (master_worker's next request)
+// must not wait for that. A large last piece is preceded by the note alone.
+constexpr std::size_t kPiggybackBytes = 2048;
+
 }  // namespace
 
 // Sends a range's pieces to the coordinator as the compute function makes them. It holds back one
@@ -39,6 +45,10 @@ public:
 
     // Sends the piece held back, with `note`.
     void finish(std::span<const std::byte> note) {
+        if (!note.empty() && (!_held || _held->bytes.size() > kPiggybackBytes)) {
+            send(Held{Range{_held ? _held->range.first : 0, 0}, {}}, note);
+            note = {};
+        }
         if (_held)
             send(*_held, note);
         _held.reset();
@@ -51,6 +61,9 @@ private:
     };
 
     void send(const Held& held, std::span<const std::byte> note) {
+        // At most one piece in the transport besides this one: a worker that computes faster than
+        // rank 0 takes its results must not pile them up.
+        _context._transport.wait_for_sends_below(_context._options.max_message_bytes);
         Bytes message = ResultPiece::encode(held.range, note, held.bytes);
         RankStats& stats = _context._stats;
         stats.result_bytes += held.bytes.size();

@@ -72,6 +72,8 @@ public:
 
     void on_result(CoordinatorContext& context, int /*source*/, Range range,
                    std::span<const std::byte> /*note*/) override {
+        if (range.empty())
+            return;
         _returned += range.count;
         if (_returned == context.items()) {
             send_to_all(context, Tag::ws_terminate);

@@ -75,18 +75,22 @@ MpiTransport::~MpiTransport() {
         }
     }
     for (auto& inbox : _inboxes) {
-        if (inbox.receiving) {
-            MPI_Cancel(&inbox.request);
+        for (auto& incoming : inbox.flight) {
+            if (incoming.complete)
+                continue;
+            MPI_Cancel(&incoming.request);
             int done = 0;
-            MPI_Test(&inbox.request, &done, MPI_STATUS_IGNORE);
+            MPI_Test(&incoming.request, &done, MPI_STATUS_IGNORE);
         }
     }
 }
 
 bool MpiTransport::reap_completed_sends() {
-    std::erase_if(_pending, [](PendingSend& pending) {
+    std::erase_if(_pending, [this](PendingSend& pending) {
         int done = 0;
         check_mpi(MPI_Test(&pending.request, &done, MPI_STATUS_IGNORE), "MPI_Test");
+        if (done != 0)
+            _pending_bytes -= pending.payload.size();
         return done != 0;
     });
     return _pending.empty();
@@ -103,19 +107,11 @@ void MpiTransport::send(int dest, Mailbox box, int tag, Bytes payload) {
     check_mpi(MPI_Isend(pending.payload.data(), static_cast<int>(pending.payload.size()), MPI_BYTE, dest, tag,
                         MPI_Comm(_comms[static_cast<std::size_t>(box)]), &pending.request),
               "MPI_Isend");
+    _pending_bytes += pending.payload.size();
     ++_messages_sent;
 }
 
-std::optional<Message> MpiTransport::complete_receive(Inbox& inbox) {
-    int done = 0;
-    check_mpi(MPI_Test(&inbox.request, &done, MPI_STATUS_IGNORE), "MPI_Test");
-    if (done == 0)
-        return std::nullopt;
-    inbox.receiving = false;
-    return std::move(inbox.message);
-}
-
-std::optional<Message> MpiTransport::start_receive(Inbox& inbox, MPI_Comm comm) {
+bool MpiTransport::start_receive(Inbox& inbox, MPI_Comm comm) {
     int found = 0;
     MPI_Status status;
     MPI_Message handle = MPI_MESSAGE_NULL;
@@ -125,30 +121,74 @@ std::optional<Message> MpiTransport::start_receive(Inbox& inbox, MPI_Comm comm) 
         check_mpi(MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, comm, &found, &status), "MPI_Iprobe");
     }
     if (found == 0)
-        return std::nullopt;
+        return false;
     int count = 0;
     check_mpi(MPI_Get_count(&status, MPI_BYTE, &count), "MPI_Get_count");
-    inbox.message = Message{status.MPI_SOURCE, status.MPI_TAG, Bytes(static_cast<std::size_t>(count))};
+    Incoming& incoming = inbox.flight.emplace_back();
+    Bytes payload;
+    if (!inbox.spare.empty()) {
+        payload = std::move(inbox.spare.back());
+        inbox.spare.pop_back();
+    }
+    payload.resize(static_cast<std::size_t>(count));
+    incoming.message = Message{status.MPI_SOURCE, status.MPI_TAG, std::move(payload)};
     if (_probe == Probe::matched) {
-        check_mpi(MPI_Imrecv(inbox.message.payload.data(), count, MPI_BYTE, &handle, &inbox.request),
+        check_mpi(MPI_Imrecv(incoming.message.payload.data(), count, MPI_BYTE, &handle, &incoming.request),
                   "MPI_Imrecv");
     } else {
         // The first message from this source with this tag is the one probed: one reader per
         // communicator, and MPI does not let messages from one sender overtake each other.
-        check_mpi(MPI_Irecv(inbox.message.payload.data(), count, MPI_BYTE, status.MPI_SOURCE, status.MPI_TAG,
-                            comm, &inbox.request),
+        check_mpi(MPI_Irecv(incoming.message.payload.data(), count, MPI_BYTE, status.MPI_SOURCE, status.MPI_TAG,
+                            comm, &incoming.request),
                   "MPI_Irecv");
     }
-    inbox.receiving = true;
-    return complete_receive(inbox);
+    return true;
+}
+
+std::optional<Message> MpiTransport::take_complete(Inbox& inbox) {
+    inbox.blocked.clear();
+    for (auto it = inbox.flight.begin(); it != inbox.flight.end(); ++it) {
+        if (!it->complete) {
+            int done = 0;
+            check_mpi(MPI_Test(&it->request, &done, MPI_STATUS_IGNORE), "MPI_Test");
+            it->complete = done != 0;
+        }
+        const int source = it->message.source;
+        const bool behind = std::find(inbox.blocked.begin(), inbox.blocked.end(), source) != inbox.blocked.end();
+        if (it->complete && !behind) {
+            Message message = std::move(it->message);
+            inbox.flight.erase(it);
+            return message;
+        }
+        if (!it->complete && !behind)
+            inbox.blocked.push_back(source);
+    }
+    return std::nullopt;
 }
 
 std::optional<Message> MpiTransport::try_receive(Mailbox box) {
+    // Start a receive for every message that has arrived (up to a bound on what is held in flight),
+    // then hand out the first one that is complete and not behind an incomplete one of its sender.
+    constexpr std::size_t kMaxInFlight = 64;
     const auto index = static_cast<std::size_t>(box);
     Inbox& inbox = _inboxes[index];
-    if (inbox.receiving)
-        return complete_receive(inbox);
-    return start_receive(inbox, MPI_Comm(_comms[index]));
+    const MPI_Comm comm = MPI_Comm(_comms[index]);
+    while (inbox.flight.size() < kMaxInFlight && start_receive(inbox, comm)) {
+    }
+    if (inbox.flight.empty())
+        return std::nullopt;
+    return take_complete(inbox);
+}
+
+void MpiTransport::recycle(Mailbox box, Bytes&& payload) {
+    // A few buffers, the largest first to be reused; tiny ones are not worth keeping.
+    constexpr std::size_t kSpares = 4;
+    constexpr std::size_t kWorthKeeping = 4096;
+    auto& spare = _inboxes[static_cast<std::size_t>(box)].spare;
+    if (payload.capacity() < kWorthKeeping || spare.size() >= kSpares)
+        return;
+    payload.clear();
+    spare.push_back(std::move(payload));
 }
 
 std::optional<Message> MpiTransport::receive_for(Mailbox box, std::chrono::microseconds timeout) {
@@ -163,11 +203,21 @@ std::optional<Message> MpiTransport::receive_for(Mailbox box, std::chrono::micro
     }
 }
 
-void MpiTransport::flush() {
-    std::lock_guard lock(_send_mutex);
+void MpiTransport::flush() { wait_for_sends_below(0); }
+
+void MpiTransport::wait_for_sends_below(std::size_t bytes) {
+    // The lock is not held while sleeping: rank 0's other thread may need to send meanwhile (and its
+    // sends may be what the receiver of ours is waiting for).
     detail::Backoff backoff;
-    while (!reap_completed_sends())
+    for (;;) {
+        {
+            std::lock_guard lock(_send_mutex);
+            (void)reap_completed_sends();
+            if (_pending_bytes <= bytes)
+                return;
+        }
         backoff.pause();
+    }
 }
 
 std::uint64_t MpiTransport::messages_sent() const {

@@ -3,10 +3,12 @@
 // the core for a moment, then sleep for growing times. Nothing of libwq ever spins a core while it
 // waits (see wq/mpi_transport.hpp for why blocking MPI calls would).
 //
-// The figures: an answer is usually within tens of microseconds, so the first 50 us only yield (the
-// shortest sleep Linux gives is ~60 us); then sleeps double from 10 us to 1 ms. A waiter that has
-// waited long wakes 1000 times a second at ~5 us each, half a percent of a core; a wait that ends
-// early costs at most its own length again in latency.
+// The figures: an answer is often within tens of microseconds, so the first 20 us only yield; then
+// sleeps grow four-fold from 20 us to 2 ms. Every wake-up costs: measured on these (virtual) 2-core
+// machines, a sleep and its wake-up cost the sleeper 12-24 us of CPU when the other threads keep the
+// cores busy, so a waiter woken 1000 times a second used 2 % of a core. A waiter that has waited long
+// wakes 500 times a second; a message arriving then waits at most 2 ms, which the strategies hide
+// (master_worker's prefetch) or pay once per run (the final bye).
 
 #include <algorithm>
 #include <chrono>
@@ -18,10 +20,10 @@ class Backoff {
 public:
     using Clock = std::chrono::steady_clock;
 
-    /// A wait whose sleeps grow to `max_sleep` at most (1 ms unless a caller needs answers sooner).
+    /// A wait whose sleeps grow to `max_sleep` at most (2 ms unless a caller needs answers sooner).
     explicit Backoff(std::chrono::microseconds max_sleep = kDefaultMaxSleep) : _max_sleep(max_sleep) {}
 
-    /// Waits a little: yields while the wait is young, then sleeps for doubling times up to the cap.
+    /// Waits a little: yields while the wait is young, then sleeps for growing times up to the cap.
     void pause() {
         const auto now = Clock::now();
         if (now - _start < kYieldFor) {
@@ -29,7 +31,7 @@ public:
             return;
         }
         std::this_thread::sleep_for(_sleep);
-        _sleep = std::min(_sleep * 2, _max_sleep);
+        _sleep = std::min(_sleep * kGrowth, _max_sleep);
     }
     /// Something happened: the next pause starts short again.
     void reset() {
@@ -40,9 +42,10 @@ public:
     [[nodiscard]] Clock::time_point start() const { return _start; }
 
 private:
-    static constexpr std::chrono::microseconds kYieldFor{50};
-    static constexpr std::chrono::microseconds kMinSleep{10};
-    static constexpr std::chrono::microseconds kDefaultMaxSleep{1000};
+    static constexpr std::chrono::microseconds kYieldFor{20};
+    static constexpr std::chrono::microseconds kMinSleep{20};
+    static constexpr int kGrowth = 4;
+    static constexpr std::chrono::microseconds kDefaultMaxSleep{2000};
     Clock::time_point _start = Clock::now();
     std::chrono::microseconds _max_sleep;
     std::chrono::microseconds _sleep = kMinSleep;
