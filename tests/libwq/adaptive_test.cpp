@@ -206,7 +206,7 @@ public:
                                                          wq::detail::PieceSink& sink) {
                 for (std::size_t item = range.first; item < range.end(); ++item)
                     _body(item);
-                sink.piece(range, {});
+                sink.piece(range, {}, true);
             };
             wq::detail::WorkerContext context(_worker, _items, _options, compute, wq::detail::WorkerLayout{0, 2},
                                               nullptr);

@@ -189,7 +189,7 @@ public:
                 for (std::size_t item = range.first; item < range.end(); ++item) {
                     _computed[item].fetch_add(1);
                 }
-                sink.piece(range, {});
+                sink.piece(range, {}, true);
             };
             wq::detail::WorkerContext context(at(_worker), _items, _options, compute,
                                               wq::detail::WorkerLayout{0, _world.size()}, nullptr);

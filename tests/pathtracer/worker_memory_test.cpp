@@ -4,6 +4,7 @@
 // every chunk policy with default options. Without pieces, FAC2's first chunk of 2048x1536 alone is
 // 384 rows, 19 MB of results held and sent at once.
 
+#include <cstdio>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -64,6 +65,9 @@ TEST_P(WorkerMemory, grows_by_less_than_8_mb_from_256x192_to_2048x1536) {
     const double small = worker_peak_rss(c, 256, 192);
     const double large = worker_peak_rss(c, 2048, 1536);
     ASSERT_GT(small, 0.0);
+    std::printf("%s%s: rank 1 peak RSS %.1f MB at 256x192, %.1f MB at 2048x1536, growth %.1f MB\n",
+                c.strategy.c_str(), c.chunk.empty() ? "" : ("/" + c.chunk).c_str(), small / 1e6, large / 1e6,
+                (large - small) / 1e6);
     EXPECT_LT(large - small, kMaxGrowthBytes)
         << c.strategy << (c.chunk.empty() ? "" : "/" + c.chunk) << ": rank 1 peaked at " << small / 1e6
         << " MB for 256x192 and " << large / 1e6 << " MB for 2048x1536";

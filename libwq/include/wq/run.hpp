@@ -79,7 +79,7 @@ void compute_pieces(Body& body, Range range, RangeTiming& timing, PieceSink& sin
     std::size_t first = range.first;  // the first item not yet handed to the sink
     const auto flush_if_full = [&](std::size_t end) {
         if (encoder.bytes() >= sink.max_bytes()) {
-            sink.piece(Range{first, end - first}, encoder.take());
+            sink.piece(Range{first, end - first}, encoder.take(), end == range.end());
             first = end;
         }
     };
@@ -93,12 +93,14 @@ void compute_pieces(Body& body, Range range, RangeTiming& timing, PieceSink& sin
                 const double fit = bytes_per_item > 0.0 ? static_cast<double>(sink.max_bytes()) / bytes_per_item : 1.0;
                 if (fit < static_cast<double>(count))
                     count = std::max<std::size_t>(1, static_cast<std::size_t>(fit));
-                const std::vector<R> results = body(Range{first, count});
-                check_result_count(results.size(), count);
-                for (const R& result : results)
-                    encoder.add(result);
+                {  // the results are gone before the piece is sent: a worker holds one copy at a time
+                    const std::vector<R> results = body(Range{first, count});
+                    check_result_count(results.size(), count);
+                    for (const R& result : results)
+                        encoder.add(result);
+                }
                 bytes_per_item = static_cast<double>(encoder.bytes()) / static_cast<double>(count);
-                sink.piece(Range{first, count}, encoder.take());
+                sink.piece(Range{first, count}, encoder.take(), first + count == range.end());
                 first += count;
                 sink.between_items();
             }
@@ -119,7 +121,7 @@ void compute_pieces(Body& body, Range range, RangeTiming& timing, PieceSink& sin
         });
     }
     if (first < range.end())
-        sink.piece(Range{first, range.end() - first}, encoder.take());
+        sink.piece(Range{first, range.end() - first}, encoder.take(), true);
 }
 
 /// Runs a body without results over `range` and hands the sink one empty piece for it.
@@ -141,7 +143,7 @@ void compute_without_results(Body& body, Range range, RangeTiming& timing, Piece
             sink.between_items();
         });
     }
-    sink.piece(range, Bytes{});
+    sink.piece(range, Bytes{}, true);
 }
 
 }  // namespace detail

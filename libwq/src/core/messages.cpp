@@ -119,19 +119,28 @@ ConfigProblem ConfigProblem::decode(std::span<const std::byte> payload) {
     return problem;
 }
 
-Bytes ResultPiece::encode(Range range, std::span<const std::byte> note, std::span<const std::byte> results) {
-    Writer writer;
-    writer.reserve(3 * sizeof(std::uint64_t) + note.size() + results.size());
-    put_range(writer, range).put<std::uint64_t>(note.size()).put_bytes(note).put_bytes(results);
-    return std::move(writer).take();
+Bytes ResultPiece::encode(Range range, std::span<const std::byte> note, Bytes results) {
+    Writer trailer;
+    put_range(trailer, range).put<std::uint64_t>(note.size());
+    const Bytes tail = std::move(trailer).take();
+    results.insert(results.end(), note.begin(), note.end());
+    results.insert(results.end(), tail.begin(), tail.end());
+    return results;
 }
 
 ResultPiece ResultPiece::decode(std::span<const std::byte> payload) {
-    Reader reader(payload);
+    constexpr std::size_t trailer_size = 3 * sizeof(std::uint64_t);
+    if (payload.size() < trailer_size)
+        throw ProtocolError("a libwq result message is shorter than its trailer");
+    Reader trailer(payload.subspan(payload.size() - trailer_size));
     ResultPiece piece;
-    piece.range = get_range(reader);
-    piece.note = reader.get_bytes(reader.get<std::uint64_t>());
-    piece.results = reader.rest();
+    piece.range = get_range(trailer);
+    const auto note_size = trailer.get<std::uint64_t>();
+    if (note_size > payload.size() - trailer_size)
+        throw ProtocolError("a libwq result message is shorter than its note");
+    const std::size_t results_size = payload.size() - trailer_size - note_size;
+    piece.results = payload.first(results_size);
+    piece.note = payload.subspan(results_size, note_size);
     return piece;
 }
 

@@ -101,15 +101,16 @@ struct ConfigProblem {
 };
 
 /// result: the encoded results of `range` (wq/detail/codec.hpp), and a note for the strategy's
-/// coordinator (empty if none). Decoded as views into the received payload: no copy of the results.
+/// coordinator (empty if none). On the wire: the results, the note, then a trailer of u64 first,
+/// u64 count and u64 note size, so that the results' own buffer becomes the message without a copy.
+/// Decoded as views into the received payload.
 struct ResultPiece {
     Range range;
     std::span<const std::byte> note;
     std::span<const std::byte> results;
 
-    /// The message, built with one copy of `results`.
-    [[nodiscard]] static Bytes encode(Range range, std::span<const std::byte> note,
-                                      std::span<const std::byte> results);
+    /// The message: `results` with the note and the trailer appended in place.
+    [[nodiscard]] static Bytes encode(Range range, std::span<const std::byte> note, Bytes results);
     [[nodiscard]] static ResultPiece decode(std::span<const std::byte> payload);
 };
 

@@ -26,53 +26,58 @@ constexpr std::size_t kPiggybackBytes = 2048;
 
 }  // namespace
 
-// Sends a range's pieces to the coordinator as the compute function makes them. It holds back one
-// piece, so that the last one can carry the strategy's note: a worker holds at most two pieces'
-// results (this one and the one being made).
+// Sends a range's pieces to the coordinator as the compute function makes them. The last piece
+// carries the strategy's note (master_worker's next request) if it is small; before a large last
+// piece the note goes alone (kPiggybackBytes says why).
 class WorkerContext::ResultSender final : public PieceSink {
 public:
-    explicit ResultSender(WorkerContext& context) : _context(context) {}
+    ResultSender(WorkerContext& context, const NoteFn& note) : _context(context), _note(note) {}
 
     [[nodiscard]] std::size_t max_bytes() const override { return _context._options.max_message_bytes; }
 
-    void piece(Range range, Bytes bytes) override {
-        if (_held)
-            send(*_held, {});
-        _held = Held{range, std::move(bytes)};
+    void piece(Range range, Bytes bytes, bool last) override {
+        if (!last || !_note) {
+            send(range, std::move(bytes), {});
+            return;
+        }
+        _last = range;
+        _timing_pending = true;
+        _last_bytes = std::move(bytes);
     }
 
     void between_items() override { _context.pump_coordinator(); }
 
-    // Sends the piece held back, with `note`.
-    void finish(std::span<const std::byte> note) {
-        if (!note.empty() && (!_held || _held->bytes.size() > kPiggybackBytes)) {
-            send(Held{Range{_held ? _held->range.first : 0, 0}, {}}, note);
-            note = {};
+    // Sends the last piece with the note made from the chunk's `timing`.
+    void finish(const ChunkTiming& timing) {
+        if (!_timing_pending)
+            return;
+        const Bytes note = _note(timing);
+        if (_last_bytes.size() > kPiggybackBytes) {
+            send(Range{_last.first, 0}, {}, note);
+            send(_last, std::move(_last_bytes), {});
+        } else {
+            send(_last, std::move(_last_bytes), note);
         }
-        if (_held)
-            send(*_held, note);
-        _held.reset();
+        _timing_pending = false;
     }
 
 private:
-    struct Held {
-        Range range;
-        Bytes bytes;
-    };
-
-    void send(const Held& held, std::span<const std::byte> note) {
+    void send(Range range, Bytes bytes, std::span<const std::byte> note) {
         // At most one piece in the transport besides this one: a worker that computes faster than
         // rank 0 takes its results must not pile them up.
         _context._transport.wait_for_sends_below(_context._options.max_message_bytes);
-        Bytes message = ResultPiece::encode(held.range, note, held.bytes);
         RankStats& stats = _context._stats;
-        stats.result_bytes += held.bytes.size();
+        stats.result_bytes += bytes.size();
+        Bytes message = ResultPiece::encode(range, note, std::move(bytes));
         stats.largest_message_bytes = std::max<std::uint64_t>(stats.largest_message_bytes, message.size());
         _context.send_to_coordinator(Tag::result, std::move(message));
     }
 
     WorkerContext& _context;
-    std::optional<Held> _held;
+    const NoteFn& _note;
+    Range _last;  // the last piece, held until the chunk's timing is known (only with a note)
+    Bytes _last_bytes;
+    bool _timing_pending = false;
 };
 
 WorkerContext::WorkerContext(Transport& transport, std::size_t items, const Options& options,
@@ -94,7 +99,7 @@ ChunkTiming WorkerContext::compute(Range range, const NoteFn& note) {
         _item_s.clear();
         timing.item_s = &_item_s;
     }
-    ResultSender sender(*this);
+    ResultSender sender(*this, note);
     try {
         _compute(range, timing, sender);
     } catch (const std::exception& e) {
@@ -110,8 +115,7 @@ ChunkTiming WorkerContext::compute(Range range, const NoteFn& note) {
                               ? timing.sum_sq_item_s
                               : static_cast<double>(range.count) *
                                     std::pow(chunk.busy_s / static_cast<double>(std::max<std::size_t>(range.count, 1)), 2);
-    const Bytes note_bytes = note ? note(chunk) : Bytes{};
-    sender.finish(note_bytes);
+    sender.finish(chunk);
 
     const auto end = Clock::now();
     _trace.record(TraceKind::chunk, start, end, range, -1, -1);

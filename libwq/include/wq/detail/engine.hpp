@@ -29,8 +29,9 @@ public:
     virtual ~PieceSink() = default;
     /// The bound on a piece's bytes (Options::max_message_bytes).
     [[nodiscard]] virtual std::size_t max_bytes() const = 0;
-    /// Takes the encoded results of `range` (empty bytes for a body without results).
-    virtual void piece(Range range, Bytes bytes) = 0;
+    /// Takes the encoded results of `range` (empty bytes for a body without results); `last` marks
+    /// the piece that ends the range.
+    virtual void piece(Range range, Bytes bytes, bool last) = 0;
     /// Called after each call of the body: where an inline coordinator does its work.
     virtual void between_items() {}
 };
