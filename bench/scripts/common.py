@@ -231,7 +231,13 @@ class Measurement:
                 "chunks": sum(r["chunks"] for r in last.stats),
                 "messages": sum(r.get("messages", 0) for r in last.stats),
                 "per_rank": [{k: r.get(k) for k in ("rank", "items", "chunks", "busy_s", "idle_s", "wall_s",
-                                                    "messages", "peak_rss_bytes")} for r in last.stats]}
+                                                    "cpu_s", "messages", "peak_rss_bytes", "coordinator",
+                                                    "coordinator_cpu_s") if k in r} for r in last.stats]}
+
+    def median_of(self, value):
+        """The median over the (clean) runs of value(run)."""
+        runs = self.clean() if len(self.clean()) >= min(3, len(self.runs)) else self.runs
+        return median([value(r) for r in runs])
 
 
 def _run_config(exe, image, config, reference_checksum, more):

@@ -27,6 +27,7 @@
 #include <pt/image_io.hpp>
 #include <pt/render.hpp>
 #include <pt/scene.hpp>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <wq/chunk_policy.hpp>
@@ -50,6 +51,14 @@ constexpr int kExitUsage = 2;
 constexpr double kProgressLineSeconds = 2.0;
 
 void print_error(const std::string& message) { std::cerr << "pathtracer: " << message << '\n'; }
+
+/// CPU time of this process so far (all threads), in seconds.
+double process_cpu_s() {
+    rusage usage{};
+    getrusage(RUSAGE_SELF, &usage);
+    const auto seconds = [](const timeval& t) { return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec); };
+    return seconds(usage.ru_utime) + seconds(usage.ru_stime);
+}
 
 /// libwq's messages as a sentence: capital first letter, full stop.
 std::string as_sentence(std::string text) {
@@ -205,8 +214,10 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
         // The reference: rank 0 alone renders with pt::render; other ranks have nothing to do.
         if (world.rank() == 0) {
             const auto start = std::chrono::steady_clock::now();
+            const double cpu_at_start_s = process_cpu_s();
             image = pt::render(scene, options.render, threads);
             wq::RankStats stats;
+            stats.cpu_s = process_cpu_s() - cpu_at_start_s;
             stats.items = stats.chunks = static_cast<std::size_t>(options.render.height);
             stats.wall_s = stats.busy_s =
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

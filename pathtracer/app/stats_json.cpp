@@ -16,7 +16,8 @@ std::string stats_json(const wq::RunReport& report) {
                          {"result_bytes", r.result_bytes},
                          {"largest_message_bytes", r.largest_message_bytes},
                          {"peak_rss_bytes", r.peak_rss_bytes},
-                         {"wall_s", r.wall_s}});
+                         {"wall_s", r.wall_s},
+                         {"cpu_s", r.cpu_s}});
     }
     // Where rank 0's coordinator ran, and what it cost, with rank 0's entry.
     if (!ranks.empty()) {

@@ -6,6 +6,7 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,8 @@ struct Case {
     std::string strategy;
     std::string chunk;  // "" for the default
 };
+
+void PrintTo(const Case& c, std::ostream* out) { *out << c.strategy << (c.chunk.empty() ? "" : "/" + c.chunk); }
 
 std::vector<Case> all_cases() {
     std::vector<Case> cases;

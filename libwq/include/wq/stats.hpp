@@ -23,6 +23,9 @@ struct RankStats {
     std::uint64_t largest_message_bytes = 0;  ///< The largest result message this rank sent.
     std::uint64_t peak_rss_bytes = 0;  ///< Peak resident set size of the process.
     double wall_s = 0.0;  ///< Wall time of the run on this rank, from start to the end of its work.
+    /// CPU time of the whole process during the run (every thread: the worker, rank 0's coordinator,
+    /// the body's own threads, MPI's), from getrusage: what the run cost, not just how long it took.
+    double cpu_s = 0.0;
 };
 
 /// What one item cost, recorded when Options::record_costs is set.

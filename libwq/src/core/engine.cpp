@@ -31,13 +31,14 @@ std::uint64_t peak_rss_bytes() {
     return static_cast<std::uint64_t>(usage.ru_maxrss) * 1024U;  // Linux reports KiB
 }
 
-// CPU time of the calling thread, in seconds.
-double thread_cpu_s() {
+// CPU time of the calling thread (RUSAGE_THREAD) or the whole process (RUSAGE_SELF), in seconds.
+double cpu_s(int who) {
     rusage usage{};
-    getrusage(RUSAGE_THREAD, &usage);
+    getrusage(who, &usage);
     const auto seconds = [](const timeval& t) { return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec); };
     return seconds(usage.ru_utime) + seconds(usage.ru_stime);
 }
+double thread_cpu_s() { return cpu_s(RUSAGE_THREAD); }
 
 // Where rank 0's coordinator runs, as every rank can tell from the options and its transport. Only
 // rank 0's choice between thread and inline matters; dedicated changes the workers' numbering on
@@ -138,9 +139,10 @@ void work(const Options& options, WorkerContext& context) {
 
 // Done, then everything up to bye: late strategy messages and an abort that crossed our done are
 // dropped here. Returns the abort's text, if there was one.
-std::string finish(Transport& transport, WorkerContext& context, Clock::time_point start) {
+std::string finish(Transport& transport, WorkerContext& context, Clock::time_point start, double process_cpu_at_start_s) {
     RankStats& stats = context.stats();
     stats.wall_s = seconds_since(start);
+    stats.cpu_s = cpu_s(RUSAGE_SELF) - process_cpu_at_start_s;
     stats.idle_s = std::max(0.0, stats.wall_s - stats.busy_s);
     stats.messages = transport.messages_sent() + 1;  // + the done message itself
     stats.peak_rss_bytes = peak_rss_bytes();
@@ -183,9 +185,10 @@ RunReport run_erased(Transport& transport, std::size_t items, const ComputeFn& c
     WorkerContext context(transport, items, options, compute, layout, pump ? &*pump : nullptr);
     handshake(transport, items, options, context);
     const auto start = Clock::now();
+    const double process_cpu_at_start_s = cpu_s(RUSAGE_SELF);
     if (layout.worker_of(rank) >= 0)
         work(options, context);
-    std::string abort_text = finish(transport, context, start);
+    std::string abort_text = finish(transport, context, start, process_cpu_at_start_s);
 
     if (rank != 0) {
         if (!abort_text.empty())

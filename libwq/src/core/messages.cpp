@@ -148,7 +148,7 @@ Bytes Done::encode() const {
     Writer writer;
     const RankStats& s = stats;
     writer.put(s.rank).put<std::uint64_t>(s.items).put<std::uint64_t>(s.chunks).put(s.busy_s).put(s.idle_s);
-    writer.put(s.messages).put(s.result_bytes).put(s.largest_message_bytes).put(s.peak_rss_bytes).put(s.wall_s);
+    writer.put(s.messages).put(s.result_bytes).put(s.largest_message_bytes).put(s.peak_rss_bytes).put(s.wall_s).put(s.cpu_s);
     put_array(writer, events);
     put_array(writer, costs);
     return std::move(writer).take();
@@ -168,6 +168,7 @@ Done Done::decode(std::span<const std::byte> payload) {
     s.largest_message_bytes = reader.get<std::uint64_t>();
     s.peak_rss_bytes = reader.get<std::uint64_t>();
     s.wall_s = reader.get<double>();
+    s.cpu_s = reader.get<double>();
     done.events = get_array<TraceEvent>(reader);
     done.costs = get_array<MeasuredCost>(reader);
     reader.expect_end();
