@@ -21,11 +21,6 @@ Coordinator::Coordinator(Transport& transport, std::size_t items, const Options&
     _outcome.report.ranks.resize(static_cast<std::size_t>(transport.size()));
 }
 
-void Coordinator::run() {
-    while (!finished())
-        handle(_transport.receive(Mailbox::coordinator));
-}
-
 void Coordinator::handle(Message message) {
     handle_one(message);
     _transport.recycle(Mailbox::coordinator, std::move(message.payload));

@@ -2,8 +2,8 @@
 // Internal: the coordinator on rank 0. It runs the handshake, collects every result (delivering it
 // to the sink), serves the strategy's coordinator role, ends the run with `bye`, and turns an error
 // anywhere into an abort everywhere. It is a state machine fed one message at a time, so that the
-// same code runs on a thread of its own (run()) or on rank 0's calling thread between its items
-// (pump()).
+// same code runs on a thread of its own or on rank 0's calling thread between its items: whoever
+// calls pump() (engine.cpp decides who).
 
 #include <chrono>
 #include <memory>
@@ -28,12 +28,15 @@ public:
     Coordinator(Transport& transport, std::size_t items, const Options& options, const DeliverFn& deliver,
                 WorkerLayout layout);
 
-    /// Receives and handles messages until the run is over (the coordinator's own thread).
-    void run();
-    /// Handles what is in the mailbox now, without waiting (an inline coordinator).
+    /// Handles what is in the mailbox now, without waiting. Not thread-safe: one caller at a time.
     bool pump() override;
     /// True once `bye` (or `config_error`) has gone out to every rank.
     [[nodiscard]] bool finished() const noexcept { return _phase == Phase::finished; }
+    /// True when the next message is due any moment: during the handshake, and once every result is
+    /// in (only `done`s are missing) or the run is being aborted.
+    [[nodiscard]] bool answer_due() const noexcept {
+        return _phase == Phase::handshake || _delivered == _items || _aborting;
+    }
     /// The outcome; call once, when finished.
     [[nodiscard]] CoordinatorOutcome take_outcome();
 

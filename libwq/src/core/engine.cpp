@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <exception>
+#include <mutex>
 #include <optional>
 #include <thread>
 #include <utility>
@@ -14,6 +15,7 @@
 
 #include <wq/error.hpp>
 
+#include "../util/backoff.hpp"
 #include "coordinator.hpp"
 #include "handshake.hpp"
 #include "run_context.hpp"
@@ -51,37 +53,51 @@ CoordinatorMode resolve(CoordinatorMode asked, const Transport& transport) {
     return asked;
 }
 
-// An inline coordinator that also counts the time it spends, for RunReport::coordinator_cpu_s.
+// Rank 0's worker's turns at coordinating, timed for RunReport::coordinator_cpu_s: the calls that
+// handled messages (a look at an empty mailbox costs a fraction of a microsecond, and timing every
+// one would cost more than the look).
 class TimedPump final : public CoordinatorPump {
 public:
-    explicit TimedPump(Coordinator& coordinator) : _coordinator(coordinator) {}
+    explicit TimedPump(CoordinatorPump& pump) : _pump(pump) {}
     bool pump() override {
         const auto start = Clock::now();
-        const bool any = _coordinator.pump();
-        _spent_s += seconds_since(start);
+        const bool any = _pump.pump();
+        if (any)
+            _spent_s += seconds_since(start);
         return any;
     }
+    [[nodiscard]] bool needs_waiting_turns() const override { return _pump.needs_waiting_turns(); }
     [[nodiscard]] double spent_s() const { return _spent_s; }
 
 private:
-    Coordinator& _coordinator;
+    CoordinatorPump& _pump;
     double _spent_s = 0.0;
 };
 
-// The coordinator on a thread of its own; joined on destruction, so that an exception on the calling
-// thread cannot leave it running.
-class CoordinatorThread {
+// The coordinator on a thread of its own, which rank 0's worker also lends a hand between its items:
+// whichever holds the lock handles what is in the mailbox. The thread alone would answer a request
+// only when the scheduler runs it (on a busy machine, after rank 0's worker and the others' have had
+// their turn); rank 0's worker, often between items anyway, answers at once. Joined on destruction,
+// so that an exception on the calling thread cannot leave it running.
+class CoordinatorThread final : public CoordinatorPump {
 public:
     void start(Coordinator& coordinator) {
-        _thread = std::thread([this, &coordinator] {
+        _coordinator = &coordinator;
+        _thread = std::thread([this] {
             try {
-                coordinator.run();
+                run();
             } catch (...) {
                 _failure = std::current_exception();
             }
             _cpu_s = thread_cpu_s();
         });
     }
+    // Rank 0's worker: handles what is there unless the thread is at it.
+    bool pump() override {
+        const std::unique_lock lock(_mutex, std::try_to_lock);
+        return lock.owns_lock() && _coordinator->pump();
+    }
+    [[nodiscard]] bool needs_waiting_turns() const override { return false; }
     // Waits for the thread; rethrows what it threw.
     void join() {
         if (_thread.joinable())
@@ -90,12 +106,32 @@ public:
             std::rethrow_exception(std::exchange(_failure, nullptr));
     }
     [[nodiscard]] double cpu_s() const { return _cpu_s; }
-    ~CoordinatorThread() {
+    ~CoordinatorThread() override {
         if (_thread.joinable())
             _thread.join();
     }
 
 private:
+    void run() {
+        Backoff backoff;
+        for (;;) {
+            bool any = false;
+            {
+                const std::lock_guard lock(_mutex);
+                if (_coordinator->finished())
+                    return;
+                any = _coordinator->pump();
+                backoff.set_max_sleep(_coordinator->answer_due() ? kSoonMaxSleep : Backoff::kDefaultMaxSleep);
+            }
+            if (any)
+                backoff.reset();
+            else
+                backoff.pause();
+        }
+    }
+
+    Coordinator* _coordinator = nullptr;
+    std::mutex _mutex;  // held by whichever thread is coordinating
     std::thread _thread;
     std::exception_ptr _failure;
     double _cpu_s = 0.0;
@@ -106,7 +142,7 @@ void handshake(Transport& transport, std::size_t items, const Options& options, 
     transport.send(0, Mailbox::coordinator, tag_value(Tag::hello),
                    Hello{validate(options, transport), settings_of(items, options)}.encode());
     for (;;) {
-        const Message answer = context.next_message();
+        const Message answer = context.next_message(/*soon=*/true);
         if (answer.tag == tag_value(Tag::config_error))
             throw ConfigError(ConfigProblem::decode(answer.payload).text);
         if (answer.tag == tag_value(Tag::go))
@@ -150,7 +186,7 @@ std::string finish(Transport& transport, WorkerContext& context, Clock::time_poi
                    Done{stats, context.events(), context.costs()}.encode());
     std::string abort_text = context.abort_text();
     for (;;) {
-        const Message message = context.next_message();
+        const Message message = context.next_message(/*soon=*/true);
         if (message.tag == tag_value(Tag::bye))
             break;
         if (message.tag == tag_value(Tag::abort) && abort_text.empty()) {
@@ -176,10 +212,12 @@ RunReport run_erased(Transport& transport, std::size_t items, const ComputeFn& c
     CoordinatorThread coordinator_thread;
     if (rank == 0) {
         coordinator.emplace(transport, items, options, deliver, layout);
-        if (mode == CoordinatorMode::thread)
+        if (mode == CoordinatorMode::thread) {
             coordinator_thread.start(*coordinator);
-        else
+            pump.emplace(coordinator_thread);
+        } else {
             pump.emplace(*coordinator);
+        }
     }
 
     WorkerContext context(transport, items, options, compute, layout, pump ? &*pump : nullptr);
@@ -205,7 +243,9 @@ RunReport run_erased(Transport& transport, std::size_t items, const ComputeFn& c
         throw RemoteError(outcome.error_origin, outcome.error_text);
     RunReport report = std::move(outcome.report);
     report.coordinator = mode;
-    report.coordinator_cpu_s = mode == CoordinatorMode::thread      ? coordinator_thread.cpu_s()
+    // The thread's own CPU time, plus what rank 0's worker spent coordinating for it; a dedicated
+    // rank's whole; inline, the time spent coordinating between items.
+    report.coordinator_cpu_s = mode == CoordinatorMode::thread      ? coordinator_thread.cpu_s() + pump->spent_s()
                                : mode == CoordinatorMode::dedicated ? thread_cpu_s() - cpu_at_start_s
                                                                     : pump->spent_s();
     return report;

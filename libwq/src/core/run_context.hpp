@@ -37,13 +37,16 @@ struct WorkerLayout {
     [[nodiscard]] int worker_of(int rank) const noexcept { return rank - offset; }
 };
 
-/// Something that does the coordinator's work when asked: an inline coordinator, run by rank 0's
-/// worker between its items and while it waits.
+/// Something that does the coordinator's work when asked, by rank 0's worker between its items (and,
+/// when nobody else would, while it waits).
 class CoordinatorPump {
 public:
     virtual ~CoordinatorPump() = default;
     /// Handles every message now in the coordinator's mailbox; true if there was any.
     virtual bool pump() = 0;
+    /// True if the coordinator has nobody but rank 0's worker (inline, dedicated): the worker must
+    /// keep pumping while it waits. False if a thread of its own looks after it meanwhile.
+    [[nodiscard]] virtual bool needs_waiting_turns() const { return true; }
 };
 
 class WorkerContext {
@@ -102,8 +105,8 @@ public:
     /// strategy.
     std::optional<Message> filter(Message message);
     /// The next message of any kind in the worker mailbox, waiting without spinning while an inline
-    /// coordinator works.
-    Message next_message();
+    /// coordinator works; `soon`: it is due any moment (go, bye), so look more often.
+    Message next_message(bool soon = false);
 
 private:
     class ResultSender;

@@ -14,9 +14,11 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// The longest an inline coordinator sleeps while rank 0 waits: other ranks' requests wait this long
-// at most for it to look.
+// How an inline (or dedicated) coordinator waits on rank 0, where nobody else would answer other
+// ranks' requests: it yields for 200 us after each message before it sleeps (requests tend to come
+// in bursts), and sleeps 200 us at most, the longest a request then waits for it to look.
 constexpr std::chrono::microseconds kInlineWaitMax{200};
+constexpr std::chrono::microseconds kInlineYieldFor{200};
 
 // A note rides on a chunk's last piece only if that piece is small: every MPI library sends small
 // messages eagerly (Open MPI's shared memory up to 4 KB), while a large one completes only when this
@@ -152,10 +154,10 @@ std::optional<Message> WorkerContext::poll() {
     return filter(std::move(*message));
 }
 
-Message WorkerContext::next_message() {
-    if (!_pump)
-        return _transport.receive(Mailbox::worker);
-    Backoff backoff(kInlineWaitMax);
+Message WorkerContext::next_message(bool soon) {
+    if (!_pump || !_pump->needs_waiting_turns())
+        return soon ? receive_with(_transport, Mailbox::worker, kSoonMaxSleep) : _transport.receive(Mailbox::worker);
+    Backoff backoff(kInlineWaitMax, kInlineYieldFor);
     for (;;) {
         if (_pump->pump())
             backoff.reset();
