@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <mutex>
+#include <numeric>
 #include <string>
 #include <thread>
 #include <vector>
@@ -222,6 +223,35 @@ TEST(MasterWorker, one_message_per_chunk_each_way) {
         const wq::RankStats& worker = ranks[1];
         EXPECT_EQ(worker.messages, 1 + (1 + static_cast<std::uint64_t>(prefetch)) + worker.chunks + 1)
             << "prefetch " << prefetch << ": " << worker.chunks << " chunks";
+    }
+}
+
+// Prefetch requests wait until every worker has asked once: the first P chunks (FAC2's first batch,
+// the largest) go to P different workers, although rank 0's requests always reach the master first.
+TEST(MasterWorker, the_first_batch_goes_to_every_worker_once_whatever_the_prefetch) {
+    for (int ranks : {2, 3, 4}) {
+        for (int prefetch : {1, 3}) {
+            std::vector<wq::TraceEvent> events;
+            wq::run_in_process(ranks, [&](wq::Transport& transport) {
+                wq::Options options;
+                options.chunk = "fac2";
+                options.prefetch = prefetch;
+                options.trace = true;
+                wq::RunReport report;
+                (void)wq::map(transport, 400, [](std::size_t i) { return i; }, options, &report);
+                if (transport.rank() == 0)
+                    events = report.events;
+            });
+            std::vector<int> first_batch;
+            for (const auto& event : events) {
+                if (event.kind == wq::TraceKind::assign && first_batch.size() < static_cast<std::size_t>(ranks))
+                    first_batch.push_back(event.to);
+            }
+            std::sort(first_batch.begin(), first_batch.end());
+            std::vector<int> every_worker(static_cast<std::size_t>(ranks));
+            std::iota(every_worker.begin(), every_worker.end(), 0);
+            EXPECT_EQ(first_batch, every_worker) << ranks << " ranks, prefetch " << prefetch;
+        }
     }
 }
 

@@ -21,18 +21,42 @@
 
 #include <algorithm>
 #include <deque>
+#include <vector>
 
 namespace wq::detail {
 namespace {
 
+// The master. Every worker's first request is answered at once; its prefetch requests only once every
+// worker has asked at least once. Otherwise rank 0's worker, whose first 1 + prefetch requests reach
+// the master before any other rank's, would take the first chunks of a batch meant for P workers
+// (two of FAC2's largest, a quarter of the work each at 2 ranks) and finish last.
 class Master final : public CoordinatorRole {
 public:
-    void start(CoordinatorContext& context) override { _policy = context.options().chunk.make(context.size()); }
+    void start(CoordinatorContext& context) override {
+        _policy = context.options().chunk.make(context.size());
+        _asked.assign(static_cast<std::size_t>(context.size()), false);
+        _waiting_for_first = context.size();
+    }
 
     void handle(CoordinatorContext& context, const Message& message) override {
         if (message.tag != tag_value(Tag::mw_request))
             unexpected_message("the master", message);
-        answer(context, message.source, ChunkAsk::decode(message.payload));
+        const ChunkAsk ask = ChunkAsk::decode(message.payload);
+        auto&& asked = _asked.at(static_cast<std::size_t>(message.source));
+        if (asked && _waiting_for_first > 0) {
+            _held.push_back({message.source, ask});
+            return;
+        }
+        if (!asked) {
+            asked = true;
+            --_waiting_for_first;
+        }
+        answer(context, message.source, ask);
+        if (_waiting_for_first == 0) {
+            for (const auto& [worker, held] : _held)
+                answer(context, worker, held);
+            _held.clear();
+        }
     }
 
     void on_result(CoordinatorContext& context, int source, Range /*range*/,
@@ -59,8 +83,16 @@ private:
         _next += count;
     }
 
+    struct HeldAsk {
+        int worker;
+        ChunkAsk ask;
+    };
+
     std::unique_ptr<ChunkPolicy> _policy;
-    std::size_t _next = 0;  // first item not yet handed out
+    std::size_t _next = 0;        // first item not yet handed out
+    std::vector<bool> _asked;     // by worker: its first request has come
+    int _waiting_for_first = -1;  // workers whose first request has not come; set in start()
+    std::vector<HeldAsk> _held;   // prefetch requests held until every worker has asked
 };
 
 }  // namespace
