@@ -4,10 +4,12 @@
 
 #include <algorithm>
 #include <atomic>
+#include <latch>
 #include <mutex>
 #include <numeric>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -228,17 +230,28 @@ TEST(MasterWorker, one_message_per_chunk_each_way) {
 
 // Prefetch requests wait until every worker has asked once: the first P chunks (FAC2's first batch,
 // the largest) go to P different workers, although rank 0's requests always reach the master first.
+// (A worker that has finished a chunk may ask again at once: the body's first item waits until every
+// rank has begun one, so that no chunk is finished before every worker has its first.)
 TEST(MasterWorker, the_first_batch_goes_to_every_worker_once_whatever_the_prefetch) {
     for (int ranks : {2, 3, 4}) {
         for (int prefetch : {1, 3}) {
             std::vector<wq::TraceEvent> events;
+            std::latch everyone_started(ranks);
             wq::run_in_process(ranks, [&](wq::Transport& transport) {
                 wq::Options options;
                 options.chunk = "fac2";
                 options.prefetch = prefetch;
                 options.trace = true;
                 wq::RunReport report;
-                (void)wq::map(transport, 400, [](std::size_t i) { return i; }, options, &report);
+                bool started = false;
+                (void)wq::map(
+                    transport, 400,
+                    [&](std::size_t i) {
+                        if (!std::exchange(started, true))
+                            everyone_started.arrive_and_wait();
+                        return i;
+                    },
+                    options, &report);
                 if (transport.rank() == 0)
                     events = report.events;
             });
