@@ -206,6 +206,40 @@ TEST(Options, max_message_bytes_out_of_range_is_a_config_error) {
     }
 }
 
+// Prefetch requests are answered with single items while the worker holds a sized chunk: with
+// fixed:20 chunks and prefetch 2, every worker's chunks are 20 items and 1 item, never two of 20 in
+// hand at once, and the run still delivers every item.
+TEST(MasterWorker, prefetch_gets_single_items_beside_one_sized_chunk) {
+    std::vector<wq::TraceEvent> events;
+    std::vector<std::size_t> results;
+    wq::run_in_process(3, [&](wq::Transport& transport) {
+        wq::Options options;
+        options.chunk = "fixed:20";
+        options.prefetch = 2;
+        options.trace = true;
+        wq::RunReport report;
+        auto values = wq::map(transport, 500, [](std::size_t i) { return i + 1; }, options, &report);
+        if (transport.rank() == 0) {
+            events = report.events;
+            results = std::move(values);
+        }
+    });
+    ASSERT_EQ(results.size(), 500U);
+    EXPECT_EQ(results[499], 500U);
+    std::size_t sized = 0;
+    std::size_t single = 0;
+    for (const auto& event : events) {
+        if (event.kind != wq::TraceKind::assign)
+            continue;
+        const bool tail = event.first + event.count == 500;  // the policy's last chunk takes what is left
+        EXPECT_TRUE(event.count == 20 || event.count == 1 || (tail && event.count < 20))
+            << "chunk of " << event.count << " at " << event.first;
+        (event.count == 20 ? sized : single) += 1;
+    }
+    EXPECT_GT(sized, 0U);
+    EXPECT_GT(single, 0U) << "prefetch requests got single items";
+}
+
 // master_worker sends one message each way per chunk: rank 1's worker sends hello, its first
 // 1 + prefetch requests alone, then one result message per chunk (which carries the next request),
 // and done; nothing else.
@@ -228,10 +262,11 @@ TEST(MasterWorker, one_message_per_chunk_each_way) {
     }
 }
 
-// Prefetch requests wait until every worker has asked once: the first P chunks (FAC2's first batch,
-// the largest) go to P different workers, although rank 0's requests always reach the master first.
-// (A worker that has finished a chunk may ask again at once: the body's first item waits until every
-// rank has begun one, so that no chunk is finished before every worker has its first.)
+// A worker holds at most one chunk sized by the policy; its prefetch requests get single items. So
+// the first P sized chunks (FAC2's first batch, the largest) go to P different workers, although
+// rank 0's requests always reach the master first. (A worker that has finished its chunk may ask
+// for the next at once: the body's first item waits until every rank has begun one, so that no
+// chunk is finished before every worker has its first.)
 TEST(MasterWorker, the_first_batch_goes_to_every_worker_once_whatever_the_prefetch) {
     for (int ranks : {2, 3, 4}) {
         for (int prefetch : {1, 3}) {
@@ -257,7 +292,9 @@ TEST(MasterWorker, the_first_batch_goes_to_every_worker_once_whatever_the_prefet
             });
             std::vector<int> first_batch;
             for (const auto& event : events) {
-                if (event.kind == wq::TraceKind::assign && first_batch.size() < static_cast<std::size_t>(ranks))
+                if (event.kind != wq::TraceKind::assign)
+                    continue;
+                if (event.count > 1 && first_batch.size() < static_cast<std::size_t>(ranks))
                     first_batch.push_back(event.to);
             }
             std::sort(first_batch.begin(), first_batch.end());
@@ -281,6 +318,7 @@ TEST(ChunkPolicySpec, a_users_own_policy_object_schedules_the_run) {
     wq::run_in_process(3, [&](wq::Transport& transport) {
         wq::Options options;
         options.chunk = wq::ChunkPolicySpec("three", [](int) { return std::make_unique<ThreeAtATime>(); });
+        options.prefetch = 0;  // every chunk from the policy (prefetch requests would get single items)
         options.trace = true;
         wq::RunReport report;
         auto values = wq::map(transport, 100, [](std::size_t i) { return i * i; }, options, &report);

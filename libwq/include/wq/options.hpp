@@ -49,7 +49,9 @@ struct Options {
     ChunkPolicySpec chunk;
     /// master_worker: how many requests a worker keeps in flight beyond the one its next chunk answers.
     /// The first 1 + prefetch requests go out alone; after that each chunk's last result message
-    /// carries the next request. 1 hides the master's round trip behind a chunk's compute time. >= 0.
+    /// carries the next request. A worker holds at most one chunk sized by the policy: the master
+    /// answers the others with single items, which keep the worker busy while its next chunk travels
+    /// without committing work ahead of need. 1 hides the master's round trip. >= 0.
     int prefetch = 1;
     /// static_block only: the most items its worker computes per call of the body (so that results
     /// stream to rank 0 while the block is computed, and an abort stops it within one call); >= 1.

@@ -26,37 +26,24 @@
 namespace wq::detail {
 namespace {
 
-// The master. Every worker's first request is answered at once; its prefetch requests only once every
-// worker has asked at least once. Otherwise rank 0's worker, whose first 1 + prefetch requests reach
-// the master before any other rank's, would take the first chunks of a batch meant for P workers
-// (two of FAC2's largest, a quarter of the work each at 2 ranks) and finish last.
+// The master. Prefetch is there to hide the round trip of a request, not to commit work: a worker
+// holds at most one chunk sized by the policy, and its other requests in flight are answered with
+// single items that keep it busy while its next chunk travels. Otherwise the 1 + prefetch chunks a
+// worker holds would be taken out of the policy's batches ahead of need: rank 0's requests, which
+// reach the master first, took two of FAC2's first chunks (a quarter of the work each at 2 ranks),
+// and a slow rank sat on a second large chunk it could not start for a long time (measured at
+// 256x192 with rank 1 three times slower: FAC2 finished at 1.63x the ideal, ss at 1.06x).
 class Master final : public CoordinatorRole {
 public:
     void start(CoordinatorContext& context) override {
         _policy = context.options().chunk.make(context.size());
-        _asked.assign(static_cast<std::size_t>(context.size()), false);
-        _waiting_for_first = context.size();
+        _in_hand.resize(static_cast<std::size_t>(context.size()));
     }
 
     void handle(CoordinatorContext& context, const Message& message) override {
         if (message.tag != tag_value(Tag::mw_request))
             unexpected_message("the master", message);
-        const ChunkAsk ask = ChunkAsk::decode(message.payload);
-        auto&& asked = _asked.at(static_cast<std::size_t>(message.source));
-        if (asked && _waiting_for_first > 0) {
-            _held.push_back({message.source, ask});
-            return;
-        }
-        if (!asked) {
-            asked = true;
-            --_waiting_for_first;
-        }
-        answer(context, message.source, ask);
-        if (_waiting_for_first == 0) {
-            for (const auto& [worker, held] : _held)
-                answer(context, worker, held);
-            _held.clear();
-        }
+        answer(context, message.source, ChunkAsk::decode(message.payload));
     }
 
     void on_result(CoordinatorContext& context, int source, Range /*range*/,
@@ -68,31 +55,35 @@ public:
 private:
     // Learns from the worker's last chunk, then hands it the next one, or "no more".
     void answer(CoordinatorContext& context, int worker, const ChunkAsk& ask) {
-        if (ask.last.items > 0)
+        auto& in_hand = _in_hand.at(static_cast<std::size_t>(worker));
+        if (ask.last.items > 0) {
+            // The worker computes its chunks in the order it got them: this one is the oldest.
+            if (in_hand.empty())
+                throw ProtocolError("master_worker: worker " + std::to_string(worker) + " finished a chunk it never got");
+            in_hand.pop_front();
             _policy->record(ChunkReport{worker, ask.last.items, ask.last.busy_s, ask.last.sum_sq_item_s});
+        }
         const std::size_t remaining = context.items() - _next;
         if (remaining == 0) {
             context.send_to_worker(worker, Tag::mw_chunk, ChunkGrant{Range{}}.encode());
             return;
         }
-        const ChunkRequest request{context.items(), remaining, context.size(), worker};
-        const std::size_t count = std::clamp<std::size_t>(_policy->next(request), 1, remaining);
+        const bool holds_a_sized_chunk = std::find(in_hand.begin(), in_hand.end(), true) != in_hand.end();
+        std::size_t count = 1;
+        if (!holds_a_sized_chunk) {
+            const ChunkRequest request{context.items(), remaining, context.size(), worker};
+            count = std::clamp<std::size_t>(_policy->next(request), 1, remaining);
+        }
+        in_hand.push_back(!holds_a_sized_chunk);
         const Range chunk{_next, count};
         context.send_to_worker(worker, Tag::mw_chunk, ChunkGrant{chunk}.encode());
         context.trace(TraceKind::assign, chunk, 0, context.layout().rank_of(worker));
         _next += count;
     }
 
-    struct HeldAsk {
-        int worker;
-        ChunkAsk ask;
-    };
-
     std::unique_ptr<ChunkPolicy> _policy;
-    std::size_t _next = 0;        // first item not yet handed out
-    std::vector<bool> _asked;     // by worker: its first request has come
-    int _waiting_for_first = -1;  // workers whose first request has not come; set in start()
-    std::vector<HeldAsk> _held;   // prefetch requests held until every worker has asked
+    std::size_t _next = 0;                     // first item not yet handed out
+    std::vector<std::deque<bool>> _in_hand;  // by worker: its chunks not yet finished, true if sized by the policy
 };
 
 }  // namespace
