@@ -55,7 +55,7 @@ po::options_description describe() {
         "work_stealing or adaptive (default master_worker)");
     add("chunk", po::value<std::string>()->value_name("POLICY"),
         "master_worker's chunk policy: ss, fixed:K, gss, tss, fac2, wf:W0,W1,..., awf-b, awf-c or af "
-        "(default fac2)");
+        "(default awf-c)");
     add("prefetch", po::value<int>()->value_name("N"),
         "chunk requests a master_worker worker keeps in flight while it computes (default 1)");
     add("seed", po::value<std::uint64_t>()->value_name("N"),

@@ -49,17 +49,21 @@ public:
 /// weights of "wf" must equal it).
 [[nodiscard]] std::unique_ptr<ChunkPolicy> make_chunk_policy(std::string_view spec, int workers);
 
-/// The policy used when none is given: factoring, FAC2 (wq/chunk/fac2.hpp). Why:
-///   - few messages: about P log2(N/P) chunks, O(P log N), where "ss" needs N;
+/// The policy used when none is given: adaptive weighted factoring, chunk variant, AWF-C
+/// (wq/chunk/awf.hpp). Why:
+///   - few messages, like factoring (FAC2), which it starts as: about P log2(N/P) chunks, O(P log N),
+///     where "ss" needs N;
 ///   - robust to variance nobody measured: each batch hands out only half of what remains, so a run of
-///     slow items early on still leaves enough work to even out the end, which "gss" (first chunk N/P)
-///     and "tss" (first chunk N/(2P), but a fixed plan) do not guarantee; Hummel, Schonberg and Flynn
-///     found the fixed fraction 1/2 close to the variance-tuned factoring over a wide range of loads;
-///   - no tuning: "fixed:K" needs K, whose best value depends on overhead and variance we do not know,
-///     and "wf" needs weights;
-///   - no measurements: the adaptive rules ("awf-b", "awf-c", "af") begin as FAC2 anyway and add
-///     reports and O(P) work per request; they pay off on heterogeneous or drifting workers.
-inline constexpr std::string_view default_chunk_policy = "fac2";
+///     slow items early on still leaves enough work to even out the end (Hummel, Schonberg and Flynn
+///     found the fixed fraction 1/2 close to the variance-tuned factoring over a wide range of loads);
+///   - robust to unequal workers, which FAC2 is not: it weighs each worker's chunks by its measured
+///     rate, updated after every chunk, so a slow worker gets smaller chunks from its second on;
+///   - no tuning: "fixed:K" needs K, "wf" needs weights known in advance.
+/// Measured side by side (docs/BENCHMARKS.md, bench/scripts/default_policy.py; 256x192 at 64 spp, 2
+/// ranks): with rank 1 three times slower, AWF-C finished at 1.06-1.09x the ideal where FAC2 took
+/// 1.22-1.26x (and AF 1.07-1.10x, ss 1.05-1.12x); with equal ranks all four were within the
+/// machine's noise of each other.
+inline constexpr std::string_view default_chunk_policy = "awf-c";
 
 /// The names make_chunk_policy() accepts, for --help texts and error messages.
 [[nodiscard]] std::vector<std::string> chunk_policy_names();

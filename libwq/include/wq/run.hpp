@@ -89,7 +89,7 @@ void compute_pieces(Body& body, Range range, RangeTiming& timing, PieceSink& sin
             if constexpr (encoding_of<R> == Encoding::raw)
                 bytes_per_item = sizeof(R);
             while (first < range.end()) {
-                std::size_t count = range.end() - first;
+                std::size_t count = std::min(range.end() - first, sink.max_items_per_call());
                 const double fit = bytes_per_item > 0.0 ? static_cast<double>(sink.max_bytes()) / bytes_per_item : 1.0;
                 if (fit < static_cast<double>(count))
                     count = std::max<std::size_t>(1, static_cast<std::size_t>(fit));
@@ -130,7 +130,12 @@ void compute_without_results(Body& body, Range range, RangeTiming& timing, Piece
     if constexpr (RangeBody<Body>) {
         if (!timing.item_s) {
             timing.sum_sq_item_s = -1.0;
-            (void)body(range);
+            for (std::size_t first = range.first; first < range.end();) {
+                const std::size_t count = std::min(range.end() - first, sink.max_items_per_call());
+                (void)body(Range{first, count});
+                first += count;
+                sink.between_items();
+            }
         } else {
             for_each_item_timed(range, timing, [&](std::size_t item) {
                 (void)body(Range{item, 1});

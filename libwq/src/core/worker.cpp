@@ -49,6 +49,10 @@ public:
 
     void between_items() override { _context.pump_coordinator(); }
 
+    [[nodiscard]] std::size_t max_items_per_call() const override {
+        return _context._pump != nullptr && _context._pump->needs_waiting_turns() ? 1 : PieceSink::max_items_per_call();
+    }
+
     // Sends the last piece with the note made from the chunk's `timing`.
     void finish(const ChunkTiming& timing) {
         if (!_timing_pending)

@@ -34,6 +34,9 @@ public:
     virtual void piece(Range range, Bytes bytes, bool last) = 0;
     /// Called after each call of the body: where an inline coordinator does its work.
     virtual void between_items() {}
+    /// The most items one call of a range body may take: 1 on rank 0 when its coordinator runs
+    /// inline (so that it answers other ranks after every item), unlimited elsewhere.
+    [[nodiscard]] virtual std::size_t max_items_per_call() const { return static_cast<std::size_t>(-1); }
 };
 
 /// Computes the items of a range and hands their encoded results to the sink.
