@@ -24,8 +24,9 @@ public:
     /// Adds the flags to `description`.
     void add_to(boost::program_options::options_description& description) {
         namespace po = boost::program_options;
-        description.add_options()("strategy", po::value(&_strategy)->default_value(_strategy), "libwq strategy")(
-            "chunk", po::value(&_chunk)->default_value(_chunk), "chunk policy of master_worker")(
+        description.add_options()("strategy", po::value(&_strategy)->default_value(_strategy),
+                                  "libwq strategy")("chunk", po::value(&_chunk)->default_value(_chunk),
+                                                    "chunk policy of master_worker")(
             "prefetch", po::value(&_prefetch)->default_value(_prefetch),
             "master_worker: requests in flight beyond the next chunk")(
             "coordinator", po::value(&_coordinator)->default_value(_coordinator),

@@ -44,8 +44,8 @@ std::optional<Framebuffer> render_distributed(wq::Transport& transport, const Sc
         std::copy(pixels.begin(), pixels.end(), image->row(static_cast<int>(row)).begin());
     };
     report = wq::map_to(transport, static_cast<std::size_t>(settings.height),
-                        wq::testing::with_heterogeneity(render_chunk, heterogeneity, transport.rank()), store_row,
-                        options);
+                        wq::testing::with_heterogeneity(render_chunk, heterogeneity, transport.rank()),
+                        store_row, options);
     return image;
 }
 

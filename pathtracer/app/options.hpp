@@ -31,11 +31,11 @@ struct Options {
     std::string chunk;                           ///< master_worker's chunk policy; empty = libwq's default.
     int prefetch = 1;                            ///< master_worker's requests in flight, >= 0.
     std::optional<std::filesystem::path> stats;  ///< Per-rank statistics as JSON.
-    std::string slowdown;          ///< "R=F,..." injected heterogeneity, parsed with the rank count.
-    double random_delay_s = 0.0;   ///< Random per-row delay up to this many seconds.
-    std::uint64_t delay_seed = 1;  ///< Key of the random delays.
-    std::uint64_t seed = 0x5eed;   ///< Seed of the random strategy's permutation and of victim choice.
-    std::string coordinator = "auto";     ///< Where rank 0's coordinator runs (wq::CoordinatorMode name).
+    std::string slowdown;                ///< "R=F,..." injected heterogeneity, parsed with the rank count.
+    double random_delay_s = 0.0;         ///< Random per-row delay up to this many seconds.
+    std::uint64_t delay_seed = 1;        ///< Key of the random delays.
+    std::uint64_t seed = 0x5eed;         ///< Seed of the random strategy's permutation and of victim choice.
+    std::string coordinator = "auto";    ///< Where rank 0's coordinator runs (wq::CoordinatorMode name).
     std::string threading = "multiple";  ///< The MPI threading level asked for (wq::threading_names()).
 
     // Observability: files from what libwq records (wq/trace.hpp), progress on stderr.

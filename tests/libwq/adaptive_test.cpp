@@ -164,8 +164,8 @@ TEST(AdaptiveTest, slow_rank_gives_its_tail_to_the_fast_rank_until_both_are_equa
         static_options.strategy = "static_block";
         const auto report_here = wq::for_each(
             transport, items,
-            wq::testing::with_heterogeneity([](std::size_t) { std::this_thread::sleep_for(200us); }, heterogeneity,
-                                            transport.rank()),
+            wq::testing::with_heterogeneity([](std::size_t) { std::this_thread::sleep_for(200us); },
+                                            heterogeneity, transport.rank()),
             static_options);
         if (transport.rank() == 0)
             fixed = report_here;
@@ -208,8 +208,8 @@ public:
                     _body(item);
                 sink.piece(range, {}, true);
             };
-            wq::detail::WorkerContext context(_worker, _items, _options, compute, wq::detail::WorkerLayout{0, 2},
-                                              nullptr);
+            wq::detail::WorkerContext context(_worker, _items, _options, compute,
+                                              wq::detail::WorkerLayout{0, 2}, nullptr);
             wq::detail::Adaptive().work(context);
         });
     }
@@ -299,14 +299,18 @@ TEST(AdaptiveTest, release_request_in_mid_item_gives_up_only_unstarted_items_fro
 class ScriptedCoordinator {
 public:
     explicit ScriptedCoordinator(std::size_t items)
-        : _world(2), _rank0(_world, 0), _rank1(_world, 1), _context(_rank0, items, _options, wq::detail::WorkerLayout{0, 2}) {
+        : _world(2),
+          _rank0(_world, 0),
+          _rank1(_world, 1),
+          _context(_rank0, items, _options, wq::detail::WorkerLayout{0, 2}) {
         _options.strategy = "adaptive";
         _role = wq::detail::Adaptive().coordinator_role();
         _role->start(_context);
     }
     void result(int source, std::size_t item) { _role->on_result(_context, source, wq::Range{item, 1}, {}); }
     void released(int source, const std::vector<wq::Range>& ranges) {
-        _role->handle(_context, wq::Message{source, tag_value(Tag::ad_released), wq::detail::RangeList{ranges}.encode()});
+        _role->handle(_context, wq::Message{source, tag_value(Tag::ad_released),
+                                            wq::detail::RangeList{ranges}.encode()});
     }
     // What the coordinator sent to rank `rank`'s worker since the last call.
     std::vector<wq::Message> sent_to(int rank) {

@@ -41,7 +41,8 @@ TEST(CoordinatorMode, thread_without_thread_support_is_a_config_error_on_every_r
         [](wq::Transport& transport) {
             wq::Options options;
             options.coordinator = wq::CoordinatorMode::thread;
-            wq::for_each(transport, 10, [](std::size_t) {}, options);
+            wq::for_each(
+                transport, 10, [](std::size_t) {}, options);
         },
         /*threads=*/false);
     for (const auto& error : errors)
@@ -52,7 +53,8 @@ TEST(CoordinatorMode, dedicated_needs_two_ranks) {
     const auto errors = errors_of(1, [](wq::Transport& transport) {
         wq::Options options;
         options.coordinator = wq::CoordinatorMode::dedicated;
-        wq::for_each(transport, 10, [](std::size_t) {}, options);
+        wq::for_each(
+            transport, 10, [](std::size_t) {}, options);
     });
     EXPECT_NE(errors[0].find("needs at least 2 ranks"), std::string::npos) << errors[0];
 }
@@ -60,16 +62,18 @@ TEST(CoordinatorMode, dedicated_needs_two_ranks) {
 TEST(CoordinatorMode, mismatched_modes_are_a_config_error_on_every_rank) {
     const auto errors = errors_of(3, [](wq::Transport& transport) {
         wq::Options options;
-        options.coordinator = transport.rank() == 1 ? wq::CoordinatorMode::dedicated : wq::CoordinatorMode::automatic;
-        wq::for_each(transport, 10, [](std::size_t) {}, options);
+        options.coordinator =
+            transport.rank() == 1 ? wq::CoordinatorMode::dedicated : wq::CoordinatorMode::automatic;
+        wq::for_each(
+            transport, 10, [](std::size_t) {}, options);
     });
     for (const auto& error : errors)
         EXPECT_NE(error.find("coordinator 'auto' but rank 1 has 'dedicated'"), std::string::npos) << error;
 }
 
 TEST(CoordinatorMode, names_round_trip_and_unknown_names_are_rejected) {
-    for (auto mode : {wq::CoordinatorMode::automatic, wq::CoordinatorMode::thread, wq::CoordinatorMode::inline_,
-                      wq::CoordinatorMode::dedicated}) {
+    for (auto mode : {wq::CoordinatorMode::automatic, wq::CoordinatorMode::thread,
+                      wq::CoordinatorMode::inline_, wq::CoordinatorMode::dedicated}) {
         EXPECT_EQ(wq::parse_coordinator_mode(wq::coordinator_mode_name(mode)), mode);
     }
     EXPECT_THROW((void)wq::parse_coordinator_mode("threads"), wq::ConfigError);
@@ -144,13 +148,16 @@ constexpr std::size_t kPieceOverhead = 48;
 
 TEST(Pieces, item_results_stream_in_pieces_bounded_by_max_message_bytes) {
     // 100 chars: 108 bytes encoded; 1024-byte pieces hold 10 of them (the tenth crosses the bound).
-    const auto row = [](std::size_t i) { return std::vector<char>(100, static_cast<char>('a' + i % 26)); };
+    const auto row = [](std::size_t i) {
+        return std::vector<char>(100, static_cast<char>('a' + i % 26));
+    };
     for (const char* strategy : {"master_worker", "static_block", "work_stealing"}) {
         const PieceRun run = run_in_pieces(strategy, "fixed:50", 300, 1024, false, row);
         EXPECT_TRUE(run.results_right) << strategy;
         std::uint64_t bytes = 0;
         for (const auto& rank : run.ranks) {
-            EXPECT_LE(rank.largest_message_bytes, 1024 + 108 + kPieceOverhead) << strategy << " rank " << rank.rank;
+            EXPECT_LE(rank.largest_message_bytes, 1024 + 108 + kPieceOverhead)
+                << strategy << " rank " << rank.rank;
             bytes += rank.result_bytes;
         }
         EXPECT_EQ(bytes, 300U * 108U) << strategy;
@@ -159,7 +166,9 @@ TEST(Pieces, item_results_stream_in_pieces_bounded_by_max_message_bytes) {
 
 TEST(Pieces, a_range_body_is_called_on_sub_ranges_that_fit) {
     // 99 doubles: 8 + 792 = 800 bytes a row; 8192-byte pieces hold 10 rows.
-    const auto row = [](std::size_t i) { return std::vector<double>(99, static_cast<double>(i)); };
+    const auto row = [](std::size_t i) {
+        return std::vector<double>(99, static_cast<double>(i));
+    };
     const PieceRun run = run_in_pieces("master_worker", "fixed:64", 256, 8192, true, row);
     EXPECT_TRUE(run.results_right);
     EXPECT_LE(run.largest_call, 10U);
@@ -170,14 +179,16 @@ TEST(Pieces, a_range_body_is_called_on_sub_ranges_that_fit) {
 
 TEST(Pieces, a_range_body_of_trivial_results_needs_no_first_guess) {
     // Raw doubles: 8 bytes each, known up front: 1024-byte pieces of 128 items from the first call.
-    const PieceRun run =
-        run_in_pieces("master_worker", "fixed:300", 1000, 1024, true, [](std::size_t i) { return static_cast<double>(i); });
+    const PieceRun run = run_in_pieces("master_worker", "fixed:300", 1000, 1024, true,
+                                       [](std::size_t i) { return static_cast<double>(i); });
     EXPECT_TRUE(run.results_right);
     EXPECT_EQ(run.largest_call, 128U);
 }
 
 TEST(Pieces, an_item_larger_than_the_bound_travels_alone) {
-    const auto big = [](std::size_t i) { return std::vector<char>(5000, static_cast<char>(i)); };
+    const auto big = [](std::size_t i) {
+        return std::vector<char>(5000, static_cast<char>(i));
+    };
     const PieceRun run = run_in_pieces("master_worker", "fixed:7", 30, 1024, false, big);
     EXPECT_TRUE(run.results_right);
     for (const auto& rank : run.ranks)
@@ -185,7 +196,9 @@ TEST(Pieces, an_item_larger_than_the_bound_travels_alone) {
 }
 
 TEST(Pieces, serialised_results_travel_in_pieces_too) {
-    const auto text = [](std::size_t i) { return std::string(50 + i % 70, static_cast<char>('A' + i % 26)); };
+    const auto text = [](std::size_t i) {
+        return std::string(50 + i % 70, static_cast<char>('A' + i % 26));
+    };
     for (bool range_body : {false, true}) {
         const PieceRun run = run_in_pieces("master_worker", "gss", 400, 1024, range_body, text);
         EXPECT_TRUE(run.results_right) << "range body " << range_body;
@@ -199,7 +212,8 @@ TEST(Options, max_message_bytes_out_of_range_is_a_config_error) {
         const auto errors = errors_of(2, [&](wq::Transport& transport) {
             wq::Options options;
             options.max_message_bytes = bytes;
-            wq::for_each(transport, 10, [](std::size_t) {}, options);
+            wq::for_each(
+                transport, 10, [](std::size_t) {}, options);
         });
         for (const auto& error : errors)
             EXPECT_NE(error.find("from 1 KiB to 1 GiB"), std::string::npos) << bytes << ": " << error;
@@ -218,7 +232,8 @@ TEST(MasterWorker, prefetch_gets_single_items_beside_one_sized_chunk) {
         options.prefetch = 2;
         options.trace = true;
         wq::RunReport report;
-        auto values = wq::map(transport, 500, [](std::size_t i) { return i + 1; }, options, &report);
+        auto values = wq::map(
+            transport, 500, [](std::size_t i) { return i + 1; }, options, &report);
         if (transport.rank() == 0) {
             events = report.events;
             results = std::move(values);
@@ -251,7 +266,8 @@ TEST(MasterWorker, one_message_per_chunk_each_way) {
             options.chunk = "ss";
             options.prefetch = prefetch;
             wq::RunReport report;
-            (void)wq::map(transport, 500, [](std::size_t i) { return i; }, options, &report);
+            (void)wq::map(
+                transport, 500, [](std::size_t i) { return i; }, options, &report);
             if (transport.rank() == 0)
                 ranks = report.ranks;
         });
@@ -308,7 +324,9 @@ TEST(MasterWorker, the_first_batch_goes_to_every_worker_once_whatever_the_prefet
 // A chunk policy of the user's own: every chunk is three items.
 class ThreeAtATime final : public wq::ChunkPolicy {
 public:
-    std::size_t next(const wq::ChunkRequest& request) override { return std::min<std::size_t>(3, request.remaining_items); }
+    std::size_t next(const wq::ChunkRequest& request) override {
+        return std::min<std::size_t>(3, request.remaining_items);
+    }
     [[nodiscard]] std::string name() const override { return "three"; }
 };
 
@@ -321,7 +339,8 @@ TEST(ChunkPolicySpec, a_users_own_policy_object_schedules_the_run) {
         options.prefetch = 0;  // every chunk from the policy (prefetch requests would get single items)
         options.trace = true;
         wq::RunReport report;
-        auto values = wq::map(transport, 100, [](std::size_t i) { return i * i; }, options, &report);
+        auto values = wq::map(
+            transport, 100, [](std::size_t i) { return i * i; }, options, &report);
         if (transport.rank() == 0) {
             events = report.events;
             results = std::move(values);
@@ -345,7 +364,8 @@ TEST(ChunkPolicySpec, ranks_with_different_own_policies_are_told) {
         wq::Options options;
         options.chunk = wq::ChunkPolicySpec(transport.rank() == 0 ? "three" : "four",
                                             [](int) { return std::make_unique<ThreeAtATime>(); });
-        wq::for_each(transport, 10, [](std::size_t) {}, options);
+        wq::for_each(
+            transport, 10, [](std::size_t) {}, options);
     });
     for (const auto& error : errors)
         EXPECT_NE(error.find("chunk policy 'three' but rank 1 has 'four'"), std::string::npos) << error;
@@ -355,7 +375,8 @@ TEST(ChunkPolicySpec, a_malformed_specification_is_a_config_error_on_every_rank)
     const auto errors = errors_of(3, [](wq::Transport& transport) {
         wq::Options options;
         options.chunk = "fixed:0";
-        wq::for_each(transport, 10, [](std::size_t) {}, options);
+        wq::for_each(
+            transport, 10, [](std::size_t) {}, options);
     });
     for (const auto& error : errors)
         EXPECT_NE(error.find("ConfigError: chunk policy 'fixed:0'"), std::string::npos) << error;
@@ -374,7 +395,8 @@ TEST(Strategy, kinds_and_names) {
     wq::run_in_process(2, [&](wq::Transport& transport) {
         wq::Options options;
         options.strategy = wq::StrategyKind::adaptive;
-        auto values = wq::map(transport, 20, [](std::size_t i) { return static_cast<int>(i) - 5; }, options);
+        auto values = wq::map(
+            transport, 20, [](std::size_t i) { return static_cast<int>(i) - 5; }, options);
         if (transport.rank() == 0)
             results = std::move(values);
     });

@@ -48,7 +48,8 @@ const Placement kPlacements[] = {{wq::CoordinatorMode::thread, true},
                                  {wq::CoordinatorMode::dedicated, true}};
 
 std::string describe(const Placement& placement) {
-    return std::string(wq::coordinator_mode_name(placement.mode)) + (placement.threads ? "" : " (one thread)");
+    return std::string(wq::coordinator_mode_name(placement.mode)) +
+           (placement.threads ? "" : " (one thread)");
 }
 
 // Runs a map over `items` items at `ranks` ranks and checks exactly-once and placement.
@@ -101,9 +102,10 @@ void check_exactly_once(const Case& c, int ranks, std::size_t items, bool delays
     for (const auto& r : report.ranks)
         total += r.items;
     EXPECT_EQ(total, items) << where;
-    const wq::CoordinatorMode expected = placement.mode == wq::CoordinatorMode::automatic
-                                             ? (placement.threads ? wq::CoordinatorMode::thread : wq::CoordinatorMode::inline_)
-                                             : placement.mode;
+    const wq::CoordinatorMode expected =
+        placement.mode == wq::CoordinatorMode::automatic
+            ? (placement.threads ? wq::CoordinatorMode::thread : wq::CoordinatorMode::inline_)
+            : placement.mode;
     EXPECT_EQ(report.coordinator, expected) << where;
     if (placement.mode == wq::CoordinatorMode::dedicated) {
         EXPECT_EQ(report.ranks[0].items, 0U) << where << ": a dedicated coordinator computes nothing";
@@ -115,8 +117,8 @@ class InProcessStrategy : public ::testing::TestWithParam<Case> {};
 TEST_P(InProcessStrategy, every_item_exactly_once_at_awkward_sizes) {
     for (const Placement& placement : kPlacements) {
         for (int ranks : {1, 2, 3, 4, 7}) {
-            for (std::size_t items :
-                 {std::size_t{0}, std::size_t{1}, std::size_t(ranks - 1), std::size_t(ranks), std::size_t{97}}) {
+            for (std::size_t items : {std::size_t{0}, std::size_t{1}, std::size_t(ranks - 1),
+                                      std::size_t(ranks), std::size_t{97}}) {
                 check_exactly_once(GetParam(), ranks, items, false, 0, placement);
             }
         }
@@ -132,7 +134,8 @@ TEST_P(InProcessStrategy, every_item_exactly_once_with_random_delays_up_to_16_ra
 TEST_P(InProcessStrategy, every_item_exactly_once_with_random_delays_inline_and_dedicated) {
     for (const Placement& placement : {kPlacements[1], kPlacements[2]}) {
         for (int ranks : {2, 3, 5, 8}) {
-            check_exactly_once(GetParam(), ranks, 60, true, static_cast<std::uint64_t>(ranks) * 31, placement);
+            check_exactly_once(GetParam(), ranks, 60, true, static_cast<std::uint64_t>(ranks) * 31,
+                               placement);
         }
     }
 }

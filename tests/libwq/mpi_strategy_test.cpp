@@ -6,8 +6,8 @@
 #include <chrono>
 #include <cstdlib>
 #include <functional>
-#include <string_view>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -121,7 +121,8 @@ TEST(MpiTransport, threading_level_and_probe_are_what_was_asked_for) {
     const bool plain = probe != nullptr && std::string_view(probe) == "plain";
     EXPECT_EQ(transport.probe(), plain ? wq::MpiTransport::Probe::plain : wq::MpiTransport::Probe::matched);
     wq::RunReport report;
-    (void)wq::map(transport, 10, [](std::size_t item) { return item; }, wq::Options{}, &report);
+    (void)wq::map(
+        transport, 10, [](std::size_t item) { return item; }, wq::Options{}, &report);
     EXPECT_EQ(report.coordinator,
               transport.supports_threads() ? wq::CoordinatorMode::thread : wq::CoordinatorMode::inline_);
 }

@@ -7,15 +7,14 @@
 // messages and for one that sends nothing but results.
 
 #include <chrono>
-#include <cstdio>
-
-#include <malloc.h>
 #include <cstddef>
+#include <cstdio>
 #include <string>
 #include <vector>
 
 #include <boost/mpi/communicator.hpp>
 #include <gtest/gtest.h>
+#include <malloc.h>
 #include <wq_test_support.hpp>
 
 #include <wq/wq.hpp>
@@ -56,8 +55,9 @@ TEST(MpiWaiting, the_coordinator_thread_uses_under_5_percent_of_the_wall_time) {
             continue;
         EXPECT_EQ(received, 60U);
         EXPECT_EQ(report.coordinator, wq::CoordinatorMode::thread);
-        std::printf("%s: coordinator thread %.4f s of CPU in %.3f s, %.2f %%\n", strategy, report.coordinator_cpu_s,
-                    report.wall_s, 100.0 * report.coordinator_cpu_s / report.wall_s);
+        std::printf("%s: coordinator thread %.4f s of CPU in %.3f s, %.2f %%\n", strategy,
+                    report.coordinator_cpu_s, report.wall_s,
+                    100.0 * report.coordinator_cpu_s / report.wall_s);
         EXPECT_GT(report.coordinator_cpu_s, 0.0) << strategy << ": the measurement itself must work";
         EXPECT_LT(report.coordinator_cpu_s, 0.05 * report.wall_s)
             << strategy << ": the coordinator thread used " << report.coordinator_cpu_s << " s of CPU in a "

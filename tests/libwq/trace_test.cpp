@@ -17,8 +17,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <wq/trace.hpp>
 #include <wq/testing.hpp>
+#include <wq/trace.hpp>
 #include <wq/wq.hpp>
 
 namespace {

@@ -175,7 +175,8 @@ public:
         if (!_running.valid()) {
             return;
         }
-        at(0).send(_worker, Mailbox::worker, tag_value(Tag::abort), wq::detail::Failure{0, "the script failed"}.encode());
+        at(0).send(_worker, Mailbox::worker, tag_value(Tag::abort),
+                   wq::detail::Failure{0, "the script failed"}.encode());
         if (_running.wait_for(10s) == std::future_status::timeout) {
             std::abort();
         }
@@ -373,7 +374,8 @@ struct Outcome {
 // One work_stealing run (or `strategy`) of `items` items at `ranks` ranks; the body sleeps `body_sleep`
 // per item if non-zero, so that a slowdown has something to multiply.
 Outcome run(int ranks, std::size_t items, wq::Options options, std::chrono::microseconds body_sleep = 0us,
-            const std::string& strategy = "work_stealing", const wq::testing::Heterogeneity& heterogeneity = {}) {
+            const std::string& strategy = "work_stealing",
+            const wq::testing::Heterogeneity& heterogeneity = {}) {
     options.strategy = strategy;
     std::vector<std::atomic<int>> computed(items);
     Outcome outcome;
@@ -443,8 +445,9 @@ TEST(WorkStealingRuns, every_item_exactly_once_over_many_seeded_runs) {
                 const std::string where = "P=" + std::to_string(ranks) + " N=" + std::to_string(items) +
                                           " seed=" + std::to_string(seed) + " " + heterogeneity.describe();
                 Outcome outcome;
-                within(60s, where,
-                       [&] { outcome = run(ranks, items, options, body_sleep, "work_stealing", heterogeneity); });
+                within(60s, where, [&] {
+                    outcome = run(ranks, items, options, body_sleep, "work_stealing", heterogeneity);
+                });
                 expect_exactly_once(outcome, ranks, items, where);
                 if (HasFatalFailure()) {
                     return;
@@ -528,7 +531,8 @@ TEST(WorkStealingRuns, a_fast_rank_takes_work_from_a_slow_one) {
     wq::testing::Heterogeneity slow;
     slow.slowdown = {1.0, 5.0};
     Outcome stealing;
-    within(60s, "work_stealing", [&] { stealing = run(2, 200, wq::Options{}, 100us, "work_stealing", slow); });
+    within(60s, "work_stealing",
+           [&] { stealing = run(2, 200, wq::Options{}, 100us, "work_stealing", slow); });
     expect_exactly_once(stealing, 2, 200, "work_stealing");
     EXPECT_GT(stealing.report.ranks[0].items, 130U);
 

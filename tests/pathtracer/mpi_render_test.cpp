@@ -92,7 +92,8 @@ TEST(MpiRender, slowed_and_delayed_ranks_give_the_serial_image) {
             heterogeneity.slowdown = wq::testing::parse_slowdown(std::to_string(ranks - 1) + "=3", ranks);
             heterogeneity.random_delay_s = 300e-6;
             heterogeneity.delay_seed = 17;
-            expect_serial_bits(options, threads, strategy + " slowed, delayed, " + std::to_string(threads) + " threads",
+            expect_serial_bits(options, threads,
+                               strategy + " slowed, delayed, " + std::to_string(threads) + " threads",
                                heterogeneity);
         }
     }
@@ -113,7 +114,8 @@ TEST(MpiRender, every_coordinator_mode_gives_the_serial_image) {
             wq::Options options;
             options.strategy = strategy;
             options.coordinator = mode;
-            expect_serial_bits(options, 1, strategy + " coordinator " + std::string(wq::coordinator_mode_name(mode)));
+            expect_serial_bits(options, 1,
+                               strategy + " coordinator " + std::string(wq::coordinator_mode_name(mode)));
         }
     }
 }

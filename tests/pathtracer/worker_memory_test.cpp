@@ -32,7 +32,9 @@ struct Case {
     std::string chunk;  // "" for the default
 };
 
-void PrintTo(const Case& c, std::ostream* out) { *out << c.strategy << (c.chunk.empty() ? "" : "/" + c.chunk); }
+void PrintTo(const Case& c, std::ostream* out) {
+    *out << c.strategy << (c.chunk.empty() ? "" : "/" + c.chunk);
+}
 
 std::vector<Case> all_cases() {
     std::vector<Case> cases;
@@ -46,11 +48,12 @@ std::vector<Case> all_cases() {
 // Rank 1's peak RSS rendering a width x height image at 4 spp (the least) on 2 ranks, 1 thread each.
 double worker_peak_rss(const Case& c, int width, int height) {
     const pt_test::TempDir dir;
-    std::vector<std::string> command = {MPIEXEC_EXE, "--oversubscribe", "--bind-to", "none", "--allow-run-as-root",
-                                        "--timeout", "300", "-np", "2", PATHTRACER_EXE};
-    command.insert(command.end(), {"--width", std::to_string(width), "--height", std::to_string(height), "--spp",
-                                   "4", "--threads", "1", "--checksum", "--quiet", "--strategy", c.strategy,
-                                   "--stats", "stats.json"});
+    std::vector<std::string> command = {
+        MPIEXEC_EXE, "--oversubscribe", "--bind-to", "none", "--allow-run-as-root", "--timeout", "300", "-np",
+        "2",         PATHTRACER_EXE};
+    command.insert(command.end(), {"--width", std::to_string(width), "--height", std::to_string(height),
+                                   "--spp", "4", "--threads", "1", "--checksum", "--quiet", "--strategy",
+                                   c.strategy, "--stats", "stats.json"});
     if (!c.chunk.empty())
         command.insert(command.end(), {"--chunk", c.chunk});
     const pt_test::Outcome outcome = pt_test::spawn(command, dir.path());

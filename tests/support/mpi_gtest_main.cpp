@@ -15,9 +15,9 @@
 #include <exception>
 #include <functional>
 #include <optional>
-#include <string_view>
 #include <random>
 #include <string>
+#include <string_view>
 #include <utility>
 #include <vector>
 
@@ -200,7 +200,9 @@ int main(int argc, char** argv) {
     try {
         const auto level = take_threading_flag(argc, argv);
         if (!level) {
-            std::fprintf(stderr, "wq_mpi_gtest_main: --mpi-threading takes multiple, serialized, funneled or single\n");
+            std::fprintf(
+                stderr,
+                "wq_mpi_gtest_main: --mpi-threading takes multiple, serialized, funneled or single\n");
             return EXIT_FAILURE;
         }
         const boost::mpi::environment env(argc, argv, *level);

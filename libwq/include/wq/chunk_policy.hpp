@@ -82,7 +82,8 @@ public:
     /// wq::ConfigError on every rank.
     ChunkPolicySpec(std::string spec);  // NOLINT(google-explicit-constructor): specs come from command lines
     /// As ChunkPolicySpec(std::string).
-    ChunkPolicySpec(const char* spec) : ChunkPolicySpec(std::string(spec)) {}  // NOLINT(google-explicit-constructor)
+    ChunkPolicySpec(const char* spec)
+        : ChunkPolicySpec(std::string(spec)) {}  // NOLINT(google-explicit-constructor)
     /// A policy of your own: `make(workers)` is called on rank 0 when a run starts. `name` stands for
     /// it when the ranks compare their configurations, so give it the same on every rank (and include
     /// the policy's parameters).

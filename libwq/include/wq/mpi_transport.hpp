@@ -100,7 +100,7 @@ private:
         std::vector<int> blocked;  // scratch: senders with an incomplete receive ahead
         std::vector<Bytes> spare;  // recycled payloads to receive into
     };
-    bool reap_completed_sends();  // with _send_mutex held; true if none is left
+    bool reap_completed_sends();                      // with _send_mutex held; true if none is left
     bool start_receive(Inbox& inbox, MPI_Comm comm);  // true if a message was found
     std::optional<Message> take_complete(Inbox& inbox);
 

@@ -90,7 +90,8 @@ void compute_pieces(Body& body, Range range, RangeTiming& timing, PieceSink& sin
                 bytes_per_item = sizeof(R);
             while (first < range.end()) {
                 std::size_t count = std::min(range.end() - first, sink.max_items_per_call());
-                const double fit = bytes_per_item > 0.0 ? static_cast<double>(sink.max_bytes()) / bytes_per_item : 1.0;
+                const double fit =
+                    bytes_per_item > 0.0 ? static_cast<double>(sink.max_bytes()) / bytes_per_item : 1.0;
                 if (fit < static_cast<double>(count))
                     count = std::max<std::size_t>(1, static_cast<std::size_t>(fit));
                 {  // the results are gone before the piece is sent: a worker holds one copy at a time
@@ -175,12 +176,13 @@ requires(ItemBody<Body> || RangeBody<Body>) RunReport
     using R = result_of_t<Body>;
     static_assert(!std::is_void_v<R>, "map_to needs a body that returns a result; use for_each otherwise");
     double bytes_per_item = 0.0;  // learned from the pieces so far, to size a range body's calls
-    const detail::ComputeFn compute = [&](Range range, detail::RangeTiming& timing, detail::PieceSink& pieces) {
+    const detail::ComputeFn compute = [&](Range range, detail::RangeTiming& timing,
+                                          detail::PieceSink& pieces) {
         detail::compute_pieces(body, range, timing, pieces, bytes_per_item);
     };
     const detail::DeliverFn deliver = [&](Range range, std::span<const std::byte> bytes) {
-        detail::decode_results<R>(bytes, range.count,
-                                  [&](std::size_t k, R&& result) { sink(range.first + k, std::move(result)); });
+        detail::decode_results<R>(
+            bytes, range.count, [&](std::size_t k, R&& result) { sink(range.first + k, std::move(result)); });
     };
     return detail::run_erased(transport, items, compute, deliver, options);
 }
@@ -207,7 +209,8 @@ requires(ItemBody<Body> || RangeBody<Body>) std::vector<result_of_t<Body>> map(T
 template <class Body>
 requires(ItemBody<Body> || RangeBody<Body>) RunReport
     for_each(Transport& transport, std::size_t items, Body&& body, const Options& options = {}) {
-    const detail::ComputeFn compute = [&](Range range, detail::RangeTiming& timing, detail::PieceSink& pieces) {
+    const detail::ComputeFn compute = [&](Range range, detail::RangeTiming& timing,
+                                          detail::PieceSink& pieces) {
         detail::compute_without_results(body, range, timing, pieces);
     };
     return detail::run_erased(transport, items, compute, detail::DeliverFn{}, options);

@@ -13,15 +13,15 @@ namespace wq {
 
 /// One rank's share of a run.
 struct RankStats {
-    int rank = 0;                      ///< The rank.
-    std::size_t items = 0;             ///< Items it computed.
-    std::size_t chunks = 0;            ///< Chunks (contiguous ranges) it computed.
-    double busy_s = 0.0;               ///< Time spent in the body (wrappers such as wq::testing's included).
-    double idle_s = 0.0;               ///< The rest of the run's wall time on this rank's worker.
-    std::uint64_t messages = 0;        ///< Messages this rank sent (coordinator's included on rank 0).
-    std::uint64_t result_bytes = 0;    ///< Bytes of encoded results this rank sent.
+    int rank = 0;                    ///< The rank.
+    std::size_t items = 0;           ///< Items it computed.
+    std::size_t chunks = 0;          ///< Chunks (contiguous ranges) it computed.
+    double busy_s = 0.0;             ///< Time spent in the body (wrappers such as wq::testing's included).
+    double idle_s = 0.0;             ///< The rest of the run's wall time on this rank's worker.
+    std::uint64_t messages = 0;      ///< Messages this rank sent (coordinator's included on rank 0).
+    std::uint64_t result_bytes = 0;  ///< Bytes of encoded results this rank sent.
     std::uint64_t largest_message_bytes = 0;  ///< The largest result message this rank sent.
-    std::uint64_t peak_rss_bytes = 0;  ///< Peak resident set size of the process.
+    std::uint64_t peak_rss_bytes = 0;         ///< Peak resident set size of the process.
     double wall_s = 0.0;  ///< Wall time of the run on this rank, from start to the end of its work.
     /// CPU time of the whole process during the run (every thread: the worker, rank 0's coordinator,
     /// the body's own threads, MPI's), from getrusage: what the run cost, not just how long it took.
@@ -39,7 +39,8 @@ struct ItemCost {
 struct RunReport {
     /// On rank 0: every rank's statistics, indexed by rank. On other ranks: one entry, their own.
     std::vector<RankStats> ranks;
-    double wall_s = 0.0;  ///< Wall time of the run: rank 0's coordinator's on rank 0, the rank's own elsewhere.
+    double wall_s =
+        0.0;  ///< Wall time of the run: rank 0's coordinator's on rank 0, the rank's own elsewhere.
     /// Where rank 0's coordinator ran (automatic resolved to what it chose); the same on every rank.
     CoordinatorMode coordinator = CoordinatorMode::automatic;
     /// On rank 0: the CPU time the coordinator used, measured on its thread (getrusage RUSAGE_THREAD)

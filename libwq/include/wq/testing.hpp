@@ -59,7 +59,7 @@ template <class Body>
 requires(ItemBody<Body> || RangeBody<Body>) auto with_heterogeneity(Body body, Heterogeneity heterogeneity,
                                                                     int rank) {
     auto call = [body = std::move(body), h = std::move(heterogeneity), rank](auto argument,
-                                                                                   Range range) mutable {
+                                                                             Range range) mutable {
         using R = std::invoke_result_t<Body&, decltype(argument)>;
         const auto start = std::chrono::steady_clock::now();
         const auto pause = [&] {
@@ -79,9 +79,13 @@ requires(ItemBody<Body> || RangeBody<Body>) auto with_heterogeneity(Body body, H
         }
     };
     if constexpr (RangeBody<Body>) {
-        return [call](Range range) mutable { return call(range, range); };
+        return [call](Range range) mutable {
+            return call(range, range);
+        };
     } else {
-        return [call](std::size_t item) mutable { return call(item, Range{item, 1}); };
+        return [call](std::size_t item) mutable {
+            return call(item, Range{item, 1});
+        };
     }
 }
 

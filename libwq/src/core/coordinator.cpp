@@ -166,7 +166,8 @@ void Coordinator::on_done(const Message& message) {
         _outcome.report.costs.resize(_items);
     for (const MeasuredCost& cost : done.costs) {
         if (cost.item >= _items)
-            throw ProtocolError("rank " + std::to_string(message.source) + " sent a cost for an item outside the run");
+            throw ProtocolError("rank " + std::to_string(message.source) +
+                                " sent a cost for an item outside the run");
         _outcome.report.costs[cost.item] = ItemCost{message.source, cost.seconds};
     }
 }

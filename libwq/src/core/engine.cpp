@@ -25,7 +25,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double seconds_since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+double seconds_since(Clock::time_point start) {
+    return std::chrono::duration<double>(Clock::now() - start).count();
+}
 
 std::uint64_t peak_rss_bytes() {
     rusage usage{};
@@ -37,7 +39,9 @@ std::uint64_t peak_rss_bytes() {
 double cpu_s(int who) {
     rusage usage{};
     getrusage(who, &usage);
-    const auto seconds = [](const timeval& t) { return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec); };
+    const auto seconds = [](const timeval& t) {
+        return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec);
+    };
     return seconds(usage.ru_utime) + seconds(usage.ru_stime);
 }
 double thread_cpu_s() { return cpu_s(RUSAGE_THREAD); }
@@ -46,7 +50,8 @@ double thread_cpu_s() { return cpu_s(RUSAGE_THREAD); }
 // rank 0's choice between thread and inline matters; dedicated changes the workers' numbering on
 // every rank, and the handshake has made sure that every rank asked for the same mode.
 CoordinatorMode resolve(CoordinatorMode asked, const Transport& transport) {
-    if (asked == CoordinatorMode::automatic || (asked == CoordinatorMode::thread && !transport.supports_threads()))
+    if (asked == CoordinatorMode::automatic ||
+        (asked == CoordinatorMode::thread && !transport.supports_threads()))
         return transport.supports_threads() ? CoordinatorMode::thread : CoordinatorMode::inline_;
     if (asked == CoordinatorMode::dedicated && transport.size() < 2)
         return CoordinatorMode::inline_;  // refused by the handshake; it still needs a coordinator
@@ -175,7 +180,8 @@ void work(const Options& options, WorkerContext& context) {
 
 // Done, then everything up to bye: late strategy messages and an abort that crossed our done are
 // dropped here. Returns the abort's text, if there was one.
-std::string finish(Transport& transport, WorkerContext& context, Clock::time_point start, double process_cpu_at_start_s) {
+std::string finish(Transport& transport, WorkerContext& context, Clock::time_point start,
+                   double process_cpu_at_start_s) {
     RankStats& stats = context.stats();
     stats.wall_s = seconds_since(start);
     stats.cpu_s = cpu_s(RUSAGE_SELF) - process_cpu_at_start_s;
@@ -245,7 +251,7 @@ RunReport run_erased(Transport& transport, std::size_t items, const ComputeFn& c
     report.coordinator = mode;
     // The thread's own CPU time, plus what rank 0's worker spent coordinating for it; a dedicated
     // rank's whole; inline, the time spent coordinating between items.
-    report.coordinator_cpu_s = mode == CoordinatorMode::thread      ? coordinator_thread.cpu_s() + pump->spent_s()
+    report.coordinator_cpu_s = mode == CoordinatorMode::thread ? coordinator_thread.cpu_s() + pump->spent_s()
                                : mode == CoordinatorMode::dedicated ? thread_cpu_s() - cpu_at_start_s
                                                                     : pump->spent_s();
     return report;

@@ -33,7 +33,8 @@ std::string validate(const Options& options, const Transport& transport) {
         return "coordinator mode 'dedicated' needs at least 2 ranks (rank 0 computes nothing), not " +
                std::to_string(ranks);
     }
-    if (options.coordinator == CoordinatorMode::thread && transport.rank() == 0 && !transport.supports_threads()) {
+    if (options.coordinator == CoordinatorMode::thread && transport.rank() == 0 &&
+        !transport.supports_threads()) {
         return "coordinator mode 'thread' needs a transport that two threads may use at once (MPI "
                "initialised with MPI_THREAD_MULTIPLE); use 'auto' or 'inline'";
     }
@@ -47,9 +48,10 @@ std::string validate(const Options& options, const Transport& transport) {
         return "prefetch must be at least 0, not " + std::to_string(options.prefetch);
     if (options.grain < 1)
         return "grain must be at least 1";
-    if (options.max_message_bytes < (std::size_t{1} << 10U) || options.max_message_bytes > (std::size_t{1} << 30U)) {
-        return "the largest message must be from 1 KiB to 1 GiB, not " + std::to_string(options.max_message_bytes) +
-               " bytes";
+    if (options.max_message_bytes < (std::size_t{1} << 10U) ||
+        options.max_message_bytes > (std::size_t{1} << 30U)) {
+        return "the largest message must be from 1 KiB to 1 GiB, not " +
+               std::to_string(options.max_message_bytes) + " bytes";
     }
     if (!(options.progress_interval_s >= 0.0))
         return "the progress interval must be at least 0 seconds";

@@ -53,27 +53,48 @@ std::uint64_t get_count(Reader& reader, std::size_t least) {
 
 std::string tag_name(int tag) {
     switch (static_cast<Tag>(tag)) {
-        case Tag::hello: return "hello";
-        case Tag::go: return "go";
-        case Tag::config_error: return "config_error";
-        case Tag::result: return "result";
-        case Tag::done: return "done";
-        case Tag::error: return "error";
-        case Tag::abort: return "abort";
-        case Tag::bye: return "bye";
-        case Tag::mw_request: return "mw_request";
-        case Tag::mw_chunk: return "mw_chunk";
-        case Tag::ws_ready: return "ws_ready";
-        case Tag::ws_start: return "ws_start";
-        case Tag::ws_steal_request: return "ws_steal_request";
-        case Tag::ws_steal_reply: return "ws_steal_reply";
-        case Tag::ws_terminate: return "ws_terminate";
-        case Tag::ws_quiet: return "ws_quiet";
-        case Tag::ws_release: return "ws_release";
-        case Tag::ad_release: return "ad_release";
-        case Tag::ad_released: return "ad_released";
-        case Tag::ad_items: return "ad_items";
-        case Tag::ad_stop: return "ad_stop";
+        case Tag::hello:
+            return "hello";
+        case Tag::go:
+            return "go";
+        case Tag::config_error:
+            return "config_error";
+        case Tag::result:
+            return "result";
+        case Tag::done:
+            return "done";
+        case Tag::error:
+            return "error";
+        case Tag::abort:
+            return "abort";
+        case Tag::bye:
+            return "bye";
+        case Tag::mw_request:
+            return "mw_request";
+        case Tag::mw_chunk:
+            return "mw_chunk";
+        case Tag::ws_ready:
+            return "ws_ready";
+        case Tag::ws_start:
+            return "ws_start";
+        case Tag::ws_steal_request:
+            return "ws_steal_request";
+        case Tag::ws_steal_reply:
+            return "ws_steal_reply";
+        case Tag::ws_terminate:
+            return "ws_terminate";
+        case Tag::ws_quiet:
+            return "ws_quiet";
+        case Tag::ws_release:
+            return "ws_release";
+        case Tag::ad_release:
+            return "ad_release";
+        case Tag::ad_released:
+            return "ad_released";
+        case Tag::ad_items:
+            return "ad_items";
+        case Tag::ad_stop:
+            return "ad_stop";
     }
     return "tag " + std::to_string(tag);
 }
@@ -148,7 +169,12 @@ Bytes Done::encode() const {
     Writer writer;
     const RankStats& s = stats;
     writer.put(s.rank).put<std::uint64_t>(s.items).put<std::uint64_t>(s.chunks).put(s.busy_s).put(s.idle_s);
-    writer.put(s.messages).put(s.result_bytes).put(s.largest_message_bytes).put(s.peak_rss_bytes).put(s.wall_s).put(s.cpu_s);
+    writer.put(s.messages)
+        .put(s.result_bytes)
+        .put(s.largest_message_bytes)
+        .put(s.peak_rss_bytes)
+        .put(s.wall_s)
+        .put(s.cpu_s);
     put_array(writer, events);
     put_array(writer, costs);
     return std::move(writer).take();

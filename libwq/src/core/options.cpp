@@ -76,8 +76,8 @@ std::string_view coordinator_mode_name(CoordinatorMode mode) noexcept {
 }
 
 CoordinatorMode parse_coordinator_mode(std::string_view name) {
-    for (CoordinatorMode mode : {CoordinatorMode::automatic, CoordinatorMode::thread, CoordinatorMode::inline_,
-                                 CoordinatorMode::dedicated}) {
+    for (CoordinatorMode mode : {CoordinatorMode::automatic, CoordinatorMode::thread,
+                                 CoordinatorMode::inline_, CoordinatorMode::dedicated}) {
         if (coordinator_mode_name(mode) == name)
             return mode;
     }

@@ -50,7 +50,9 @@ public:
     void between_items() override { _context.pump_coordinator(); }
 
     [[nodiscard]] std::size_t max_items_per_call() const override {
-        return _context._pump != nullptr && _context._pump->needs_waiting_turns() ? 1 : PieceSink::max_items_per_call();
+        return _context._pump != nullptr && _context._pump->needs_waiting_turns()
+                   ? 1
+                   : PieceSink::max_items_per_call();
     }
 
     // Sends the last piece with the note made from the chunk's `timing`.
@@ -117,10 +119,11 @@ ChunkTiming WorkerContext::compute(Range range, const NoteFn& note) {
     }
     ChunkTiming chunk{range.count, std::chrono::duration<double>(Clock::now() - start).count(), 0.0};
     // Range bodies timed as a whole: assume equal items, the least variance the total allows.
-    chunk.sum_sq_item_s = timing.sum_sq_item_s >= 0.0
-                              ? timing.sum_sq_item_s
-                              : static_cast<double>(range.count) *
-                                    std::pow(chunk.busy_s / static_cast<double>(std::max<std::size_t>(range.count, 1)), 2);
+    chunk.sum_sq_item_s =
+        timing.sum_sq_item_s >= 0.0
+            ? timing.sum_sq_item_s
+            : static_cast<double>(range.count) *
+                  std::pow(chunk.busy_s / static_cast<double>(std::max<std::size_t>(range.count, 1)), 2);
     sender.finish(chunk);
 
     const auto end = Clock::now();
@@ -160,7 +163,8 @@ std::optional<Message> WorkerContext::poll() {
 
 Message WorkerContext::next_message(bool soon) {
     if (!_pump || !_pump->needs_waiting_turns())
-        return soon ? receive_with(_transport, Mailbox::worker, kSoonMaxSleep) : _transport.receive(Mailbox::worker);
+        return soon ? receive_with(_transport, Mailbox::worker, kSoonMaxSleep)
+                    : _transport.receive(Mailbox::worker);
     Backoff backoff(kInlineWaitMax, kInlineYieldFor);
     for (;;) {
         if (_pump->pump())

@@ -60,7 +60,6 @@
 
 namespace wq::detail {
 
-
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -120,7 +119,8 @@ public:
             return;
         RankState& rank = _ranks[static_cast<std::size_t>(source)];
         if (range.count > rank.remaining()) {
-            throw ProtocolError("adaptive: worker " + std::to_string(source) + " computed items it did not own");
+            throw ProtocolError("adaptive: worker " + std::to_string(source) +
+                                " computed items it did not own");
         }
         // Learn the rate from the interval since the rank's previous result.
         const auto now = Clock::now();
@@ -141,7 +141,8 @@ public:
             unexpected_message("the adaptive coordinator", message);
         RankState& rank = _ranks[static_cast<std::size_t>(message.source)];
         if (!rank.releasing) {
-            throw ProtocolError("adaptive: worker " + std::to_string(message.source) + " released items unasked");
+            throw ProtocolError("adaptive: worker " + std::to_string(message.source) +
+                                " released items unasked");
         }
         const auto now = Clock::now();
         _latency_s = blend(_latency_s, seconds(now - rank.request_sent));
@@ -253,7 +254,8 @@ private:
         rank.requested = static_cast<std::size_t>(k);
         rank.request_sent = now;
         rank.last_move = now;
-        context.send_to_worker(static_cast<int>(*source), Tag::ad_release, ReleaseAsk{rank.requested}.encode());
+        context.send_to_worker(static_cast<int>(*source), Tag::ad_release,
+                               ReleaseAsk{rank.requested}.encode());
     }
 
     // Pours `count` items released by rank `from` onto the ranks predicted to finish first, raising
@@ -369,7 +371,8 @@ void Adaptive::work(WorkerContext& context) {
                 break;
             case Tag::ad_release: {
                 const auto count = ReleaseAsk::decode(message.payload).count;
-                context.send_to_coordinator(Tag::ad_released, RangeList{release_tail(vector, count)}.encode());
+                context.send_to_coordinator(Tag::ad_released,
+                                            RangeList{release_tail(vector, count)}.encode());
                 break;
             }
             case Tag::ad_stop:

@@ -59,7 +59,8 @@ private:
         if (ask.last.items > 0) {
             // The worker computes its chunks in the order it got them: this one is the oldest.
             if (in_hand.empty())
-                throw ProtocolError("master_worker: worker " + std::to_string(worker) + " finished a chunk it never got");
+                throw ProtocolError("master_worker: worker " + std::to_string(worker) +
+                                    " finished a chunk it never got");
             in_hand.pop_front();
             _policy->record(ChunkReport{worker, ask.last.items, ask.last.busy_s, ask.last.sum_sq_item_s});
         }
@@ -82,8 +83,9 @@ private:
     }
 
     std::unique_ptr<ChunkPolicy> _policy;
-    std::size_t _next = 0;                     // first item not yet handed out
-    std::vector<std::deque<bool>> _in_hand;  // by worker: its chunks not yet finished, true if sized by the policy
+    std::size_t _next = 0;  // first item not yet handed out
+    std::vector<std::deque<bool>>
+        _in_hand;  // by worker: its chunks not yet finished, true if sized by the policy
 };
 
 }  // namespace
@@ -92,7 +94,7 @@ std::unique_ptr<CoordinatorRole> MasterWorker::coordinator_role() const { return
 
 void MasterWorker::work(WorkerContext& context) {
     if (context.items() == 0)
-        return;  // every rank knows: nothing to ask for
+        return;                   // every rank knows: nothing to ask for
     std::deque<Range> chunks;     // handed to us, not yet computed
     std::size_t outstanding = 0;  // requests not yet answered
     bool no_more = false;
@@ -113,7 +115,9 @@ void MasterWorker::work(WorkerContext& context) {
         ++outstanding;
         context.trace(TraceKind::request, Range{}, context.layout().rank_of(context.rank()), 0);
     };
-    const WorkerContext::NoteFn next_request = [](const ChunkTiming& timing) { return ChunkAsk{timing}.encode(); };
+    const WorkerContext::NoteFn next_request = [](const ChunkTiming& timing) {
+        return ChunkAsk{timing}.encode();
+    };
 
     const auto alone = static_cast<std::size_t>(context.options().prefetch) + 1;
     for (std::size_t k = 0; k < alone; ++k) {

@@ -7,7 +7,6 @@
 #include "random.hpp"
 
 #include "permutation.hpp"
-
 #include "static_share.hpp"
 
 namespace wq::detail {

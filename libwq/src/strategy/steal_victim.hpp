@@ -45,7 +45,9 @@ public:
     /// The selector of rank `rank` of `ranks` >= 2, its random victims drawn from a generator keyed by
     /// (seed, rank), so that every rank draws a different sequence and runs are reproducible.
     VictimSelector(int rank, int ranks, std::uint64_t seed)
-        : _rank(rank), _ranks(ranks), _state(splitmix64(seed ^ splitmix64(static_cast<std::uint64_t>(rank)))) {
+        : _rank(rank),
+          _ranks(ranks),
+          _state(splitmix64(seed ^ splitmix64(static_cast<std::uint64_t>(rank)))) {
         assert(ranks >= 2 && rank >= 0 && rank < ranks);
     }
 

@@ -229,12 +229,13 @@ private:
     void answer(int thief) {
         const StealSplit split = split_back_half(_own);
         _own = split.kept;
-        _context.send_to_worker(thief, Tag::ws_steal_reply, StealReply{split.stolen, split.kept.count}.encode());
+        _context.send_to_worker(thief, Tag::ws_steal_reply,
+                                StealReply{split.stolen, split.kept.count}.encode());
     }
 
     [[noreturn]] void protocol_bug(const std::string& what) const {
         throw ProtocolError("work_stealing on worker " + std::to_string(_context.rank()) + " got " + what +
-                             " (a libwq bug)");
+                            " (a libwq bug)");
     }
 
     WorkerContext& _context;

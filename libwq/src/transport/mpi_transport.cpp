@@ -138,8 +138,8 @@ bool MpiTransport::start_receive(Inbox& inbox, MPI_Comm comm) {
     } else {
         // The first message from this source with this tag is the one probed: one reader per
         // communicator, and MPI does not let messages from one sender overtake each other.
-        check_mpi(MPI_Irecv(incoming.message.payload.data(), count, MPI_BYTE, status.MPI_SOURCE, status.MPI_TAG,
-                            comm, &incoming.request),
+        check_mpi(MPI_Irecv(incoming.message.payload.data(), count, MPI_BYTE, status.MPI_SOURCE,
+                            status.MPI_TAG, comm, &incoming.request),
                   "MPI_Irecv");
     }
     return true;
@@ -154,7 +154,8 @@ std::optional<Message> MpiTransport::take_complete(Inbox& inbox) {
             it->complete = done != 0;
         }
         const int source = it->message.source;
-        const bool behind = std::find(inbox.blocked.begin(), inbox.blocked.end(), source) != inbox.blocked.end();
+        const bool behind =
+            std::find(inbox.blocked.begin(), inbox.blocked.end(), source) != inbox.blocked.end();
         if (it->complete && !behind) {
             Message message = std::move(it->message);
             inbox.flight.erase(it);

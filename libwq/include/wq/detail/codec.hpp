@@ -88,7 +88,9 @@ private:
 /// ProtocolError if the bytes are not exactly `count` encodings.
 template <class R, class Take>
 void decode_results(std::span<const std::byte> bytes, std::size_t count, Take&& take) {
-    const auto corrupt = [] { return ProtocolError("a result message does not decode to its range"); };
+    const auto corrupt = [] {
+        return ProtocolError("a result message does not decode to its range");
+    };
     const auto get_length = [&] {
         std::uint64_t length = 0;
         if (bytes.size() < sizeof length)
