@@ -314,6 +314,7 @@ std::vector<std::size_t> range_counts(bool record_costs, wq::RunReport& report) 
     wq::run_in_process(2, [&](wq::Transport& transport) {
         wq::Options options;
         options.chunk = "fixed:8";
+        options.prefetch = 0;  // every chunk 8 items (prefetch requests would get single items)
         options.record_costs = record_costs;
         wq::RunReport local;
         const auto values = wq::map(

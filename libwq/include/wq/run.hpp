@@ -79,8 +79,10 @@ void compute_pieces(Body& body, Range range, RangeTiming& timing, PieceSink& sin
     std::size_t first = range.first;  // the first item not yet handed to the sink
     const auto flush_if_full = [&](std::size_t end) {
         if (encoder.bytes() >= sink.max_bytes()) {
+            const std::size_t full = encoder.bytes();
             sink.piece(Range{first, end - first}, encoder.take(), end == range.end());
             first = end;
+            encoder.reserve(full + 256);  // the next piece is likely as large
         }
     };
     if constexpr (RangeBody<Body>) {
@@ -94,6 +96,9 @@ void compute_pieces(Body& body, Range range, RangeTiming& timing, PieceSink& sin
                     bytes_per_item > 0.0 ? static_cast<double>(sink.max_bytes()) / bytes_per_item : 1.0;
                 if (fit < static_cast<double>(count))
                     count = std::max<std::size_t>(1, static_cast<std::size_t>(fit));
+                if (bytes_per_item > 0.0)  // room for the piece and the message's trailer, up front
+                    encoder.reserve(static_cast<std::size_t>(bytes_per_item * static_cast<double>(count)) +
+                                    256);
                 {  // the results are gone before the piece is sent: a worker holds one copy at a time
                     const std::vector<R> results = body(Range{first, count});
                     check_result_count(results.size(), count);

@@ -65,6 +65,9 @@ public:
         }
         ++_count;
     }
+    /// Makes room for `bytes` in all, so that a piece of known size is encoded without the buffer
+    /// growing (and, while it grows, existing twice).
+    void reserve(std::size_t bytes) { _bytes.reserve(bytes); }
     /// Bytes encoded so far.
     [[nodiscard]] std::size_t bytes() const noexcept { return _bytes.size(); }
     /// Results encoded so far.
