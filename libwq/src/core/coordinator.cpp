@@ -179,8 +179,8 @@ void Coordinator::on_strategy_message(const Message& message) {
         throw ProtocolError("the coordinator got an unexpected " + tag_name(message.tag) + " from rank " +
                             std::to_string(message.source));
     }
-    const Message from_worker{_layout.worker_of(message.source), message.tag, {}};
-    _role->handle(_context, Message{from_worker.source, message.tag, message.payload});
+    // The role counts in workers: the same message, its source a worker number.
+    _role->handle(_context, Message{_layout.worker_of(message.source), message.tag, message.payload});
 }
 
 void Coordinator::begin_abort(int origin, std::string text) {

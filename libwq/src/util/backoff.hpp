@@ -8,7 +8,8 @@
 // machines, a sleep and its wake-up cost the sleeper 12-24 us of CPU when the other threads keep the
 // cores busy, so a waiter woken 1000 times a second used 2 % of a core. A waiter that has waited long
 // wakes 500 times a second; a message arriving then waits at most 2 ms, which the strategies hide
-// (master_worker's prefetch) or pay once per run (the final bye).
+// (master_worker's prefetch). Waits whose answer is due any moment (the handshake, the end of a run)
+// and an inline coordinator's waits on rank 0 sleep 200 us at most.
 
 #include <algorithm>
 #include <chrono>
