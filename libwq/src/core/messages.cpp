@@ -99,11 +99,6 @@ std::string tag_name(int tag) {
     return "tag " + std::to_string(tag);
 }
 
-void expect_empty(std::span<const std::byte> payload, Tag tag) {
-    if (!payload.empty())
-        throw ProtocolError("a libwq " + tag_name(tag_value(tag)) + " message should be empty");
-}
-
 Bytes Hello::encode() const {
     Writer writer;
     writer.put_string(problem);
@@ -141,12 +136,10 @@ ConfigProblem ConfigProblem::decode(std::span<const std::byte> payload) {
 }
 
 Bytes ResultPiece::encode(Range range, std::span<const std::byte> note, Bytes results) {
-    Writer trailer;
-    put_range(trailer, range).put<std::uint64_t>(note.size());
-    const Bytes tail = std::move(trailer).take();
-    results.insert(results.end(), note.begin(), note.end());
-    results.insert(results.end(), tail.begin(), tail.end());
-    return results;
+    Writer writer(std::move(results));
+    writer.put_bytes(note);
+    put_range(writer, range).put<std::uint64_t>(note.size());
+    return std::move(writer).take();
 }
 
 ResultPiece ResultPiece::decode(std::span<const std::byte> payload) {

@@ -72,9 +72,6 @@ enum class Tag : int {
 /// The tag's name in error messages ("mw_chunk", or the number of an unknown tag).
 [[nodiscard]] std::string tag_name(int tag);
 
-/// Throws ProtocolError unless an empty message is empty.
-void expect_empty(std::span<const std::byte> payload, Tag tag);
-
 // ---- The engine's messages. ------------------------------------------------------------------------
 
 /// One entry of the configuration a rank announces.

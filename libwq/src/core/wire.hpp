@@ -9,6 +9,7 @@
 #include <string>
 #include <string_view>
 #include <type_traits>
+#include <utility>
 
 #include <wq/error.hpp>
 #include <wq/transport.hpp>
@@ -18,6 +19,10 @@ namespace wq::detail {
 /// Appends trivially copyable values and strings to a byte buffer.
 class Writer {
 public:
+    Writer() = default;
+    /// Appends to `bytes` (a message that begins with bytes made elsewhere, such as results).
+    explicit Writer(Bytes bytes) : _bytes(std::move(bytes)) {}
+
     template <class T>
     requires std::is_trivially_copyable_v<T> Writer& put(const T& value) {
         const auto* begin = reinterpret_cast<const std::byte*>(&value);
@@ -32,11 +37,6 @@ public:
     }
     Writer& put_bytes(std::span<const std::byte> bytes) {
         _bytes.insert(_bytes.end(), bytes.begin(), bytes.end());
-        return *this;
-    }
-    /// Reserves room for `count` more bytes (a message whose size is known up front).
-    Writer& reserve(std::size_t count) {
-        _bytes.reserve(_bytes.size() + count);
         return *this;
     }
     [[nodiscard]] Bytes take() && { return std::move(_bytes); }
@@ -64,13 +64,6 @@ public:
         std::string text(reinterpret_cast<const char*>(_bytes.data()), length);
         _bytes = _bytes.subspan(length);
         return text;
-    }
-    /// The next `count` bytes.
-    std::span<const std::byte> get_bytes(std::size_t count) {
-        need(count);
-        const auto bytes = _bytes.first(count);
-        _bytes = _bytes.subspan(count);
-        return bytes;
     }
     /// Whatever has not been read yet.
     [[nodiscard]] std::span<const std::byte> rest() const noexcept { return _bytes; }

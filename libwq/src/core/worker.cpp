@@ -42,9 +42,7 @@ public:
             send(range, std::move(bytes), {});
             return;
         }
-        _last = range;
-        _timing_pending = true;
-        _last_bytes = std::move(bytes);
+        _last = Held{range, std::move(bytes)};
     }
 
     void between_items() override { _context.pump_coordinator(); }
@@ -57,19 +55,24 @@ public:
 
     // Sends the last piece with the note made from the chunk's `timing`.
     void finish(const ChunkTiming& timing) {
-        if (!_timing_pending)
+        if (!_last)
             return;
         const Bytes note = _note(timing);
-        if (_last_bytes.size() > kPiggybackBytes) {
-            send(Range{_last.first, 0}, {}, note);
-            send(_last, std::move(_last_bytes), {});
+        if (_last->bytes.size() > kPiggybackBytes) {
+            send(Range{_last->range.first, 0}, {}, note);
+            send(_last->range, std::move(_last->bytes), {});
         } else {
-            send(_last, std::move(_last_bytes), note);
+            send(_last->range, std::move(_last->bytes), note);
         }
-        _timing_pending = false;
+        _last.reset();
     }
 
 private:
+    struct Held {
+        Range range;
+        Bytes bytes;
+    };
+
     void send(Range range, Bytes bytes, std::span<const std::byte> note) {
         // At most one piece in the transport besides this one: a worker that computes faster than
         // rank 0 takes its results must not pile them up.
@@ -83,9 +86,7 @@ private:
 
     WorkerContext& _context;
     const NoteFn& _note;
-    Range _last;  // the last piece, held until the chunk's timing is known (only with a note)
-    Bytes _last_bytes;
-    bool _timing_pending = false;
+    std::optional<Held> _last;  // the last piece, held until the chunk's timing is known (only with a note)
 };
 
 WorkerContext::WorkerContext(Transport& transport, std::size_t items, const Options& options,

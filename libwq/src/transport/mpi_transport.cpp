@@ -212,7 +212,10 @@ void MpiTransport::wait_for_sends_below(std::size_t bytes) {
     detail::Backoff backoff;
     for (;;) {
         {
+            // _pending_bytes only falls when sends are reaped: under the bound already, no need.
             std::lock_guard lock(_send_mutex);
+            if (_pending_bytes <= bytes)
+                return;
             (void)reap_completed_sends();
             if (_pending_bytes <= bytes)
                 return;

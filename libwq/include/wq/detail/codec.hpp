@@ -103,7 +103,7 @@ void decode_results(std::span<const std::byte> bytes, std::size_t count, Take&& 
         return length;
     };
     if constexpr (encoding_of<R> == Encoding::raw) {
-        if (bytes.size() / sizeof(R) != count || bytes.size() % sizeof(R) != 0)
+        if (bytes.size() != count * sizeof(R))
             throw corrupt();
     }
     for (std::size_t k = 0; k < count; ++k) {
