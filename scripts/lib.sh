@@ -135,3 +135,23 @@ wq_build() {
     wq_log "building ${*:-all} with $WQ_JOBS jobs"
     cmake --build "$WQ_BUILD_DIR" --parallel "$WQ_JOBS" "${targets[@]}"
 }
+
+# Fails unless ctest lists at least as many tests in $WQ_BUILD_DIR as the floor in
+# tests/test-count-floor: a test source that stops being built or discovered, or a suite whose
+# registration is lost, makes the count drop and the run fail, even though every remaining test
+# passes. Raise the floor with the tests you add; lower it only in the commit that removes tests.
+wq_check_test_count() {
+    local floor listed
+    floor=$(grep -v '^#' "$WQ_ROOT/tests/test-count-floor" | tr -d '[:space:]')
+    listed=$(ctest --test-dir "$WQ_BUILD_DIR" -N | sed -n 's/^Total Tests: \([0-9]*\)$/\1/p')
+    if [[ ! $floor =~ ^[0-9]+$ ]]; then
+        wq_die "tests/test-count-floor holds no number"
+    fi
+    if [[ ! $listed =~ ^[0-9]+$ ]]; then
+        wq_die "ctest -N listed no test count in $WQ_BUILD_DIR"
+    fi
+    if ((listed < floor)); then
+        wq_die "ctest lists $listed tests, fewer than the floor of $floor in tests/test-count-floor: a suite was lost"
+    fi
+    wq_log "ctest lists $listed tests (floor $floor)"
+}

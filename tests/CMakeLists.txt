@@ -1,14 +1,13 @@
+# The test suite. Every folder and every test source is registered unconditionally: a missing or
+# renamed file is a configure error, never a suite that silently drops out. scripts/test also checks
+# the number of tests ctest lists against tests/test-count-floor.
 find_package(GTest REQUIRED)
 include(GoogleTest)
 include(WqMpiTest)
 
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/support/CMakeLists.txt)
-  add_subdirectory(support)
-endif()
-if(WQ_BUILD_PATHTRACER AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/pathtracer/CMakeLists.txt)
+add_subdirectory(support)
+if(WQ_BUILD_PATHTRACER)
   add_subdirectory(pathtracer)
 endif()
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/libwq/CMakeLists.txt)
-  add_subdirectory(libwq)
-endif()
+add_subdirectory(libwq)
 add_subdirectory(install)

@@ -1,4 +1,8 @@
-include(${CMAKE_CURRENT_SOURCE_DIR}/chunk_tests.cmake OPTIONAL)
+# Chunk-size policies of master-worker self-scheduling (wq/chunk/*.hpp): the published rules against
+# hand-computed sequences, the policies' state, and the parsing of policy specifications.
+add_executable(chunk_policy_test chunk_policy_test.cpp)
+target_link_libraries(chunk_policy_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
+gtest_discover_tests(chunk_policy_test DISCOVERY_TIMEOUT 60)
 
 add_executable(inprocess_strategy_test inprocess_strategy_test.cpp)
 target_link_libraries(inprocess_strategy_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
@@ -23,18 +27,19 @@ add_executable(mpi_waiting_test mpi_waiting_test.cpp)
 target_link_libraries(mpi_waiting_test PRIVATE wq::wq wq::mpi_gtest_main wq_warnings)
 wq_add_mpi_test(NAME mpi_waiting TARGET mpi_waiting_test RANKS 2 TIMEOUT 120)
 
-# Strategy tests that reach into the strategies' internal headers.
+# Strategy tests that reach into the strategies' internal headers; the tests play ranks through an
+# observed in-process transport (tests/support/observed_transport.hpp).
 foreach(test adaptive_test work_stealing_test)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${test}.cpp)
-    add_executable(${test} ${test}.cpp)
-    target_include_directories(${test} PRIVATE ${PROJECT_SOURCE_DIR}/libwq/src)
-    target_link_libraries(${test} PRIVATE wq::wq GTest::gtest_main wq_warnings)
-    gtest_discover_tests(${test} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
-  endif()
+  add_executable(${test} ${test}.cpp)
+  target_include_directories(${test} PRIVATE ${PROJECT_SOURCE_DIR}/libwq/src)
+  target_link_libraries(${test} PRIVATE wq::wq wq::test_inprocess GTest::gtest_main wq_warnings)
+  gtest_discover_tests(${test} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endforeach()
 
 # Observability: trace events, item costs and progress, for every strategy (in-process).
 find_package(nlohmann_json 3 REQUIRED)
 add_executable(trace_test trace_test.cpp)
-target_link_libraries(trace_test PRIVATE wq::wq nlohmann_json::nlohmann_json GTest::gtest_main wq_warnings)
+target_include_directories(trace_test PRIVATE ${PROJECT_SOURCE_DIR}/libwq/src)  # the message tags
+target_link_libraries(trace_test PRIVATE wq::wq wq::test_inprocess nlohmann_json::nlohmann_json GTest::gtest_main
+                                         wq_warnings)
 gtest_discover_tests(trace_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

@@ -1,8 +1,10 @@
 /// @file
-/// Self-test of wq_mpi_gtest_main: run by ctest at 1-4 ranks.
+/// Self-test of wq_mpi_gtest_main, run by ctest at 1-4 ranks.
 ///
-/// The DISABLED_ test shows by hand that a failure on one rank is reported by rank 0 and fails every
-/// rank:
+/// The DISABLED_ tests fail on one rank only. ctest runs each of them alone at 2 and 3 ranks through
+/// expect_every_rank_fails.sh (tests/support/CMakeLists.txt), which checks that rank 0 reports the
+/// failure with the failing rank's message and that every rank, not just the failing one, exits
+/// non-zero. By hand:
 ///   mpirun -np 3 build/tests/support/mpi_main_selftest --gtest_also_run_disabled_tests
 
 #include <functional>
@@ -28,9 +30,16 @@ TEST(MpiMainTest, skips_below_two_ranks) {
     EXPECT_GE(wq::test::world_size(), 2);
 }
 
-TEST(MpiMainTest, DISABLED_fails_on_rank_2_only) {
-    WQ_REQUIRE_RANKS(3);
-    EXPECT_NE(wq::test::world_rank(), 2) << "this assertion fails on rank 2 alone";
+// A failure another rank must learn of: rank 0 has to show it, and every other rank must fail too.
+TEST(MpiMainTest, DISABLED_fails_on_the_last_rank_only) {
+    WQ_REQUIRE_RANKS(2);
+    EXPECT_NE(wq::test::world_rank(), wq::test::world_size() - 1) << "planted failure on the last rank";
+}
+
+// A failure of rank 0 alone: the ranks where the test passed must still exit non-zero.
+TEST(MpiMainTest, DISABLED_fails_on_rank_0_only) {
+    WQ_REQUIRE_RANKS(2);
+    EXPECT_NE(wq::test::world_rank(), 0) << "planted failure on rank 0";
 }
 
 }  // namespace
