@@ -1,8 +1,10 @@
 // The adaptive strategy (libwq/src/strategy/adaptive.cpp): every item exactly once and termination
-// under random delays and slow ranks at 1..16 in-process ranks; a slow rank's tail moves to the fast
-// rank until both are equally busy; and, with either side played by the test, the races of its
-// protocol: a release request reaching a rank that has finished, one reaching a rank in mid-item, and
-// an answer arriving after the coordinator has said stop.
+// under random delays and slow ranks at 1..16 in-process ranks; a slow rank's tail moves to the rank
+// that ran dry; and, with either side played by the test, the races of its protocol: a release
+// request reaching a rank that has finished, one reaching a rank in mid-item, and an answer arriving
+// after the coordinator has said stop. No test depends on timing: the order of events is forced by
+// latches in the body, and the scripted coordinator reads a clock the test drives. (How evenly
+// adaptive balances a slowed rank is a benchmark's question: bench/scripts/slowed_rank.py.)
 
 #include "strategy/adaptive.hpp"
 
@@ -22,6 +24,8 @@
 
 #include <wq/testing.hpp>
 #include <wq/wq.hpp>
+
+#include "observed_transport.hpp"
 
 namespace {
 
@@ -131,47 +135,53 @@ TEST(AdaptiveTest, every_item_exactly_once_under_random_delays_and_slow_ranks) {
             }
         }
     }
-    EXPECT_GE(runs, 500);
+    std::printf("%d runs\n", runs);
 }
 
-// Busy times of ranks 0 and 1 within `fraction` of the larger.
-bool busy_within(const wq::RunReport& report, double fraction) {
-    const double a = report.ranks[0].busy_s;
-    const double b = report.ranks[1].busy_s;
-    return std::abs(a - b) <= fraction * std::max(a, b);
-}
-
-TEST(AdaptiveTest, slow_rank_gives_its_tail_to_the_fast_rank_until_both_are_equally_busy) {
+// Over a whole run: rank 1's first item (100 of 200) ends only once the coordinator has asked rank 1
+// to release items. It surely asks: rank 1 reports nothing, so once rank 0 runs dry rank 1 is the
+// only rank with items to spare. Rank 1 answers before its next item with at least one of the 99 it
+// has not started, and the coordinator hands them out (to whom depends on the estimates, which depend
+// on time: adaptive_test's scripted coordinator checks that with a clock of its own).
+TEST(AdaptiveTest, a_silent_rank_is_asked_and_releases_items_that_are_handed_out) {
     constexpr std::size_t items = 200;
-    wq::testing::Heterogeneity heterogeneity;
-    heterogeneity.slowdown = {1.0, 4.0};
-    const auto outcome = run_adaptive(2, items, wq::Options{}, 200us, heterogeneity);
-    ASSERT_TRUE(outcome);
-    expect_exactly_once(*outcome, 2, items, "adaptive");
-    const auto& report = outcome->report;
-    ::testing::Test::RecordProperty("rank0_items", std::to_string(report.ranks[0].items));
-    ::testing::Test::RecordProperty(
-        "busy_s", std::to_string(report.ranks[0].busy_s) + " " + std::to_string(report.ranks[1].busy_s));
-    // Rank 0 is 4 times as fast: all finish together when it computes 4/5 of the items.
-    EXPECT_GE(report.ranks[0].items, 130U) << "rank 1 computed " << report.ranks[1].items;
-    EXPECT_TRUE(busy_within(report, 0.3))
-        << "busy " << report.ranks[0].busy_s << " s and " << report.ranks[1].busy_s << " s";
-
-    // The same run with static blocks fails both properties, so they say something.
-    wq::RunReport fixed;
-    wq::run_in_process(2, [&](wq::Transport& transport) {
-        wq::Options static_options;
-        static_options.strategy = "static_block";
-        const auto report_here = wq::for_each(
-            transport, items,
-            wq::testing::with_heterogeneity([](std::size_t) { std::this_thread::sleep_for(200us); },
-                                            heterogeneity, transport.rank()),
-            static_options);
-        if (transport.rank() == 0)
-            fixed = report_here;
+    auto outcome = std::make_shared<Outcome>(items);
+    const bool finished = finishes_within(60s, [outcome] {
+        wq::test::Flag asked;
+        const auto observe = [&](const wq::test::SentMessage& m) {
+            if (m.source == 0 && m.dest == 1 && m.tag == tag_value(Tag::ad_release))
+                asked.set();
+        };
+        wq::test::run_in_process_observed(2, observe, [&](wq::Transport& transport) {
+            wq::Options options;
+            options.strategy = "adaptive";
+            options.trace = true;
+            wq::RunReport report;
+            auto values = wq::map(
+                transport, items,
+                [&](std::size_t item) {
+                    outcome->computed[item].fetch_add(1);
+                    if (item == items / 2)
+                        asked.wait("the coordinator's release request to rank 1");
+                    return value_of(item);
+                },
+                options, &report);
+            if (transport.rank() == 0) {
+                outcome->results = std::move(values);
+                outcome->report = std::move(report);
+            }
+        });
     });
-    EXPECT_EQ(fixed.ranks[0].items, items / 2);
-    EXPECT_FALSE(busy_within(fixed, 0.3));
+    ASSERT_TRUE(finished) << "adaptive did not terminate within 60 s";
+    expect_exactly_once(*outcome, 2, items, "adaptive");
+    std::size_t released_by_rank1 = 0;
+    for (const wq::TraceEvent& e : outcome->report.events) {
+        if (e.kind == wq::TraceKind::reassign && e.from == 1) {
+            EXPECT_FALSE(e.first <= items / 2 && items / 2 < e.first + e.count) << "item 100 had started: it cannot move";
+            released_by_rank1 += e.count;
+        }
+    }
+    EXPECT_GE(released_by_rank1, 1U);
 }
 
 TEST(AdaptiveTest, ranks_without_initial_work_terminate) {
@@ -296,6 +306,9 @@ TEST(AdaptiveTest, release_request_in_mid_item_gives_up_only_unstarted_items_fro
 
 // ---- The coordinator side, with the test as the ranks. ----------------------------------------------
 
+// The rebalancing coordinator of rank 0 with the test as both ranks and as its clock: the coordinator
+// sees time pass only when the test advances it, so its estimates, and so its requests, are the
+// same on every machine.
 class ScriptedCoordinator {
 public:
     explicit ScriptedCoordinator(std::size_t items)
@@ -304,9 +317,10 @@ public:
           _rank1(_world, 1),
           _context(_rank0, items, _options, wq::detail::WorkerLayout{0, 2}) {
         _options.strategy = "adaptive";
-        _role = wq::detail::Adaptive().coordinator_role();
+        _role = wq::detail::make_rebalancer([this] { return _now; });
         _role->start(_context);
     }
+    void advance(std::chrono::microseconds time) { _now += time; }
     void result(int source, std::size_t item) { _role->on_result(_context, source, wq::Range{item, 1}, {}); }
     void released(int source, const std::vector<wq::Range>& ranges) {
         _role->handle(_context, wq::Message{source, tag_value(Tag::ad_released),
@@ -323,6 +337,7 @@ public:
     }
 
 private:
+    std::chrono::steady_clock::time_point _now{};
     wq::InProcessWorld _world;
     wq::InProcessTransport _rank0;
     wq::InProcessTransport _rank1;
@@ -331,52 +346,57 @@ private:
     std::unique_ptr<wq::detail::CoordinatorRole> _role;
 };
 
-// Rank 0 computes its block of 10 at 200 us per item while rank 1 reports nothing: when rank 0 runs
-// dry, the coordinator asks rank 1 (silent, so slow) to release part of its block. Returns k.
-std::size_t drain_rank0_until_release(ScriptedCoordinator& coordinator) {
+// Rank 0 computes its block of 10 (items 0..9 of 20) at 200 us per item on the coordinator's clock
+// while rank 1 reports nothing. After rank 0's second result rank 1 has been silent for 400 us, so its
+// estimate is 400 us per item: it would finish at 4 ms, rank 0 at 1.6 ms, both together at
+// 18 / (1/200 + 1/400 us) = 2.4 ms, i.e. with 2.4 ms / 400 us = 6 of rank 1's 10 items. The spread
+// (2.4 ms) is above the threshold (0.8 ms): the coordinator asks rank 1 for the other 4, once; with
+// that request in flight it asks for nothing more.
+void drain_rank0_until_release(ScriptedCoordinator& coordinator) {
     for (std::size_t item = 0; item < 10; ++item) {
-        std::this_thread::sleep_for(200us);
+        coordinator.advance(200us);
         coordinator.result(0, item);
+        const auto to_rank1 = coordinator.sent_to(1);
+        EXPECT_TRUE(coordinator.sent_to(0).empty()) << "after item " << item;
+        if (item != 1) {
+            EXPECT_TRUE(to_rank1.empty()) << "after item " << item;
+            continue;
+        }
+        ASSERT_EQ(to_rank1.size(), 1U);
+        EXPECT_EQ(to_rank1[0].tag, tag_value(Tag::ad_release));
+        EXPECT_EQ(wq::detail::ReleaseAsk::decode(to_rank1[0].payload).count, 4U);
     }
-    const auto to_rank1 = coordinator.sent_to(1);
-    EXPECT_EQ(to_rank1.size(), 1U);
-    if (to_rank1.empty())
-        return 0;
-    EXPECT_EQ(to_rank1[0].tag, tag_value(Tag::ad_release));
-    const auto k = wq::detail::ReleaseAsk::decode(to_rank1[0].payload).count;
-    EXPECT_GE(k, 1U);
-    EXPECT_LE(k, 9U) << "one item of rank 1 may have started";
-    return k;
 }
 
+TEST(AdaptiveTest, the_silent_rank_is_asked_once_for_its_excess) {
+    ScriptedCoordinator coordinator(20);
+    drain_rank0_until_release(coordinator);
+}
+
+// Rank 1 releases the 4 items 16..19 when rank 0 has finished its block: rank 0, idle, is the earliest
+// to finish, and the level it fills to (4 items x 200 us = 0.8 ms) stays below rank 1's predicted
+// finish (6 items x 2 ms of silence each), so all 4 go to rank 0 in one message. Rank 1 moved 1.6 ms
+// ago, less than it must settle (8 of its item times), so nothing more is asked of it.
 TEST(AdaptiveTest, idle_rank_gets_the_released_tail) {
     ScriptedCoordinator coordinator(20);
-    const std::size_t k = drain_rank0_until_release(coordinator);
-    ASSERT_GE(k, 1U);
-    coordinator.released(1, {wq::Range{20 - k, k}});
-    // Every released item goes somewhere, and the idle, fast rank 0 gets some.
-    std::vector<std::size_t> handed(2, 0);
-    for (int rank : {0, 1}) {
-        for (const auto& message : coordinator.sent_to(rank)) {
-            ASSERT_EQ(message.tag, tag_value(Tag::ad_items)) << "rank " << rank;
-            for (const auto& range : wq::detail::RangeList::decode(message.payload).ranges) {
-                EXPECT_GE(range.first, 20 - k);
-                EXPECT_LE(range.end(), 20U);
-                handed[static_cast<std::size_t>(rank)] += range.count;
-            }
-        }
-    }
-    EXPECT_EQ(handed[0] + handed[1], k);
-    EXPECT_GT(handed[0], 0U);
+    drain_rank0_until_release(coordinator);
+    coordinator.released(1, {wq::Range{16, 4}});
+    const auto to_rank0 = coordinator.sent_to(0);
+    ASSERT_EQ(to_rank0.size(), 1U);
+    EXPECT_EQ(to_rank0[0].tag, tag_value(Tag::ad_items));
+    EXPECT_EQ(wq::detail::RangeList::decode(to_rank0[0].payload).ranges, (std::vector<wq::Range>{{16, 4}}));
+    EXPECT_TRUE(coordinator.sent_to(1).empty());
 }
 
 TEST(AdaptiveTest, release_answer_arriving_after_stop_is_consumed_quietly) {
     ScriptedCoordinator coordinator(20);
-    ASSERT_GE(drain_rank0_until_release(coordinator), 1U);
+    drain_rank0_until_release(coordinator);
     // Rank 1 computes its whole block before it sees the request: the last result makes the
     // coordinator say stop, and the empty answer arrives afterwards.
-    for (std::size_t item = 10; item < 20; ++item)
+    for (std::size_t item = 10; item < 20; ++item) {
+        coordinator.advance(200us);
         coordinator.result(1, item);
+    }
     for (int rank : {0, 1}) {
         const auto messages = coordinator.sent_to(rank);
         ASSERT_EQ(messages.size(), 1U) << "rank " << rank;

@@ -76,14 +76,13 @@ enum class Feedback {
 };
 
 // Runs `spec` to completion with P workers asking round-robin and reporting as `feedback` says.
-// Checks that every size is in [1, remaining] and that the sizes sum to exactly N; returns the chunk
-// count.
+// Checks that every size is in [1, remaining] (so the run ends, and the sizes sum to exactly N);
+// returns the chunk count.
 std::size_t run_to_completion(const std::string& spec, std::size_t total, int workers, Feedback feedback) {
     SCOPED_TRACE("spec=" + spec + " N=" + std::to_string(total) + " P=" + std::to_string(workers));
     const auto policy = wq::make_chunk_policy(spec, workers);
     std::deque<ChunkReport> pending;
     std::size_t remaining = total;
-    std::size_t handed_out = 0;
     std::size_t chunks = 0;
     for (int worker = 0; remaining > 0; worker = (worker + 1) % workers) {
         const std::size_t size = policy->next(request(total, remaining, workers, worker));
@@ -93,7 +92,6 @@ std::size_t run_to_completion(const std::string& spec, std::size_t total, int wo
             return chunks;  // stop instead of looping forever
         }
         remaining -= size;
-        handed_out += size;
         ++chunks;
         const double mean_s = 1e-3 * (1.0 + static_cast<double>(worker % 3));
         switch (feedback) {
@@ -114,7 +112,6 @@ std::size_t run_to_completion(const std::string& spec, std::size_t total, int wo
                 break;
         }
     }
-    EXPECT_EQ(handed_out, total);
     return chunks;
 }
 

@@ -8,6 +8,7 @@
 #include <mutex>
 #include <random>
 #include <string>
+#include <string_view>
 #include <thread>
 #include <vector>
 
@@ -247,13 +248,16 @@ TEST(InProcessErrors, unknown_strategy_on_one_rank_fails_all_without_hanging) {
 
 TEST(InProcessTransport, runs_can_follow_an_aborted_run_on_the_same_transport) {
     wq::run_in_process(3, [&](wq::Transport& transport) {
+        bool threw = false;
         try {
             wq::for_each(transport, 50, [](std::size_t item) {
                 if (item == 10)
                     throw std::runtime_error("boom");
             });
-        } catch (const wq::Error&) {
+        } catch (const wq::Error& e) {
+            threw = std::string_view(e.what()).find("boom") != std::string_view::npos;
         }
+        EXPECT_TRUE(threw) << "rank " << transport.rank() << ": the first run must end with the item's error";
         auto values = wq::map(transport, 50, [](std::size_t item) { return int(item); });
         if (transport.rank() == 0) {
             ASSERT_EQ(values.size(), 50U);

@@ -127,22 +127,25 @@ TEST(MpiTransport, threading_level_and_probe_are_what_was_asked_for) {
               transport.supports_threads() ? wq::CoordinatorMode::thread : wq::CoordinatorMode::inline_);
 }
 
-TEST(MpiErrors, exception_on_the_last_rank_ends_the_run_on_all) {
+// Item 40 throws on whichever rank computes it; every rank learns of it with that rank's number.
+// (Which rank that is depends on the strategy and, for the dynamic ones, on time: the ranks agree on
+// it afterwards.)
+TEST(MpiErrors, an_item_that_throws_ends_the_run_on_all_ranks) {
     const boost::mpi::communicator world;
-    const int thrower = world.size() - 1;
     for (const auto& strategy : wq::strategy_names()) {
         wq::MpiTransport transport(world);
         wq::Options options;
         options.strategy = strategy;
         std::string caught;
+        bool threw_here = false;
         try {
-            // Items take a moment, so that under master_worker the throwing rank surely gets one.
             wq::for_each(
                 transport, 64,
-                [&](std::size_t) {
-                    if (world.rank() == thrower)
+                [&](std::size_t item) {
+                    if (item == 40) {
+                        threw_here = true;
                         throw std::runtime_error("disk on fire");
-                    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+                    }
                 },
                 options);
         } catch (const wq::RemoteError& e) {
@@ -150,6 +153,8 @@ TEST(MpiErrors, exception_on_the_last_rank_ends_the_run_on_all) {
         } catch (const wq::AbortedError& e) {
             caught = std::string("aborted: ") + e.what();
         }
+        const int thrower = boost::mpi::all_reduce(world, threw_here ? world.rank() : -1, boost::mpi::maximum<int>());
+        ASSERT_GE(thrower, 0) << strategy << ": nobody computed item 40";
         EXPECT_NE(caught.find("disk on fire"), std::string::npos) << strategy << ": '" << caught << "'";
         EXPECT_NE(caught.find("rank " + std::to_string(thrower)), std::string::npos)
             << strategy << ": " << caught;
@@ -177,13 +182,16 @@ TEST(MpiErrors, ranks_with_different_configurations_are_reported_on_all) {
 TEST(MpiTransport, a_run_after_an_aborted_run_on_the_same_transport_works) {
     const boost::mpi::communicator world;
     wq::MpiTransport transport(world);
+    bool threw = false;
     try {
         wq::for_each(transport, 40, [](std::size_t item) {
             if (item == 3)
                 throw std::runtime_error("first run fails");
         });
-    } catch (const wq::Error&) {
+    } catch (const wq::Error& e) {
+        threw = std::string_view(e.what()).find("first run fails") != std::string_view::npos;
     }
+    EXPECT_TRUE(threw) << "the first run must end with the item's error on every rank";
     const auto values = wq::map(transport, 40, [](std::size_t item) { return static_cast<int>(item); });
     if (world.rank() == 0) {
         ASSERT_EQ(values.size(), 40U);

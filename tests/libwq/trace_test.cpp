@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <functional>
+#include <memory>
 #include <mutex>
 #include <sstream>
 #include <string>
@@ -21,23 +23,42 @@
 #include <wq/trace.hpp>
 #include <wq/wq.hpp>
 
+#include "core/messages.hpp"
+#include "observed_transport.hpp"
+
 namespace {
 
 using namespace std::chrono_literals;
 
+using wq::detail::Tag;
+using wq::detail::tag_value;
+
 struct Observed {
     wq::RunReport report;                                       // rank 0's
+    double outer_s = 0.0;  // the test's clock around the whole run: every event and cost lies within
     std::vector<std::pair<std::size_t, std::size_t>> progress;  // on_progress's calls on rank 0
     std::size_t progress_elsewhere = 0;                         // its calls on other ranks (none)
+};
+
+// A forced order of events: `observe` sees every message once it is sent, `hook` runs before each
+// item's body (to hold the item until `observe` has seen something).
+struct Forcing {
+    wq::test::SendObserver observe;
+    std::function<void(std::size_t)> hook;
 };
 
 // Runs a map over `items` items at `ranks` in-process ranks with `options` (and a sleep of `wait`
 // per item, so that a slowdown has something to act on), and returns what rank 0 saw.
 Observed run_map(int ranks, std::size_t items, wq::Options options, std::chrono::microseconds wait = 0us,
-                 const wq::testing::Heterogeneity& heterogeneity = {}) {
+                 const wq::testing::Heterogeneity& heterogeneity = {}, const Forcing& forcing = {}) {
     Observed run;
     std::mutex mutex;
-    wq::run_in_process(ranks, [&](wq::Transport& transport) {
+    const auto observe = [&](const wq::test::SentMessage& message) {
+        if (forcing.observe)
+            forcing.observe(message);
+    };
+    const auto outer_start = std::chrono::steady_clock::now();
+    wq::test::run_in_process_observed(ranks, observe, [&](wq::Transport& transport) {
         wq::Options mine = options;
         const int rank = transport.rank();
         mine.on_progress = [&, rank](std::size_t done, std::size_t total) {
@@ -52,6 +73,8 @@ Observed run_map(int ranks, std::size_t items, wq::Options options, std::chrono:
         (void)wq::map(transport, items,
                       wq::testing::with_heterogeneity(
                           [&](std::size_t item) {
+                              if (forcing.hook)
+                                  forcing.hook(item);
                               if (wait > 0us)
                                   std::this_thread::sleep_for(wait);
                               return item;
@@ -61,6 +84,7 @@ Observed run_map(int ranks, std::size_t items, wq::Options options, std::chrono:
         if (rank == 0)
             run.report = std::move(report);
     });
+    run.outer_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - outer_start).count();
     return run;
 }
 
@@ -68,18 +92,20 @@ std::string where(const std::string& strategy, int ranks, std::size_t items) {
     return strategy + " P=" + std::to_string(ranks) + " N=" + std::to_string(items);
 }
 
-// The chunk events cover 0..items-1 exactly once, each on the rank the statistics say, stamped on a
-// common time base that starts at the run (no event before it, none long after it ended).
-void expect_chunks_cover(const wq::RunReport& report, std::size_t items, const std::string& what) {
+// The chunk events cover 0..items-1 exactly once, each on the rank the statistics say, stamped from
+// the run's start (no event before it) and ending within the time the test saw the whole run take
+// (`outer_s`: every rank's clock starts after the test's and every event ends before the test's
+// clock stops, on any machine however loaded).
+void expect_chunks_cover(const wq::RunReport& report, std::size_t items, double outer_s, const std::string& what) {
     std::vector<int> covered(items, 0);
     std::vector<std::size_t> per_rank(report.ranks.size(), 0);
     std::int64_t previous_ns = 0;
-    const auto wall_ns = static_cast<std::int64_t>(report.wall_s * 1e9);
+    const auto outer_ns = static_cast<std::int64_t>(outer_s * 1e9) + 1;
     for (const wq::TraceEvent& e : report.events) {
         ASSERT_GE(e.start_ns, previous_ns) << what << ": events are ordered by start";
         previous_ns = e.start_ns;
         ASSERT_GE(e.start_ns, 0) << what;
-        ASSERT_LE(e.start_ns + e.duration_ns, wall_ns + 1'000'000'000) << what;
+        ASSERT_LE(e.start_ns + e.duration_ns, outer_ns) << what;
         ASSERT_GE(e.rank, 0) << what;
         ASSERT_LT(static_cast<std::size_t>(e.rank), report.ranks.size()) << what;
         if (e.kind != wq::TraceKind::chunk)
@@ -144,7 +170,7 @@ TEST(TraceTest, chunk_events_cover_every_item_exactly_once_for_every_strategy) {
                 delays.random_delay_s = 20e-6;
                 const Observed run = run_map(ranks, items, options, 0us, delays);
                 const std::string what = where(strategy, ranks, items);
-                expect_chunks_cover(run.report, items, what);
+                expect_chunks_cover(run.report, items, run.outer_s, what);
                 expect_trace_file_covers(run.report, items, what);
             }
         }
@@ -190,15 +216,28 @@ TEST(TraceTest, master_worker_records_each_request_and_each_assignment) {
     }
 }
 
+// Rank 1's first item (100 of 200) is held until rank 0, dry, has asked it for work: rank 1 then gives
+// the back half of what it has not started, 151..199, and rank 0, the thief, records that steal first.
+Forcing hold_rank1_until(int tag) {
+    auto sent = std::make_shared<wq::test::Flag>();
+    return Forcing{[sent, tag](const wq::test::SentMessage& m) {
+                       if (m.source == 0 && m.dest == 1 && m.tag == tag)
+                           sent->set();
+                   },
+                   [sent](std::size_t item) {
+                       if (item == 100)
+                           sent->wait("the message to rank 1 that item 100 waits for");
+                   }};
+}
+
 TEST(TraceTest, work_stealing_records_who_stole_what_from_whom) {
     wq::Options options;
     options.strategy = "work_stealing";
     options.trace = true;
-    wq::testing::Heterogeneity slow;
-    slow.slowdown = {1.0, 8.0};  // rank 0 runs dry long before rank 1 and steals from it
     const std::size_t items = 200;
-    const Observed run = run_map(2, items, options, 100us, slow);
+    const Observed run = run_map(2, items, options, 0us, {}, hold_rank1_until(tag_value(Tag::ws_steal_request)));
     std::size_t steals = 0;
+    const wq::TraceEvent* first_of_rank0 = nullptr;
     for (const wq::TraceEvent& e : run.report.events) {
         if (e.kind != wq::TraceKind::steal)
             continue;
@@ -207,27 +246,26 @@ TEST(TraceTest, work_stealing_records_who_stole_what_from_whom) {
         EXPECT_NE(e.from, e.to);
         EXPECT_GT(e.count, 0u);
         EXPECT_LE(e.first + e.count, items);
+        if (e.rank == 0 && first_of_rank0 == nullptr)
+            first_of_rank0 = &e;  // events of one rank are in the order of its own clock
     }
     EXPECT_GE(steals, 1u);
-    // A stolen range lies in the victim's block or in what it had stolen itself: the first steal's is
-    // in rank 1's block, the back half 100..199.
-    const auto first = std::find_if(run.report.events.begin(), run.report.events.end(),
-                                    [](const auto& e) { return e.kind == wq::TraceKind::steal; });
-    ASSERT_NE(first, run.report.events.end());
-    EXPECT_EQ(first->from, 1);
-    EXPECT_GE(first->first, 100u);
-    EXPECT_EQ(first->first + first->count, items) << "thieves take the back half";
+    ASSERT_NE(first_of_rank0, nullptr);
+    EXPECT_EQ(first_of_rank0->from, 1);
+    EXPECT_EQ(first_of_rank0->first, 151u);
+    EXPECT_EQ(first_of_rank0->count, 49u) << "thieves take the back half";
 }
 
-TEST(TraceTest, adaptive_records_each_reassignment_from_the_slow_rank) {
+// Rank 1's first item is held until the coordinator has asked rank 1 to release items (it will: rank
+// 1 reports nothing, and once rank 0 runs dry only rank 1 has items to spare). What rank 1 releases is
+// recorded as reassignments by rank 0's coordinator; it cannot contain item 100, which had started.
+TEST(TraceTest, adaptive_records_each_reassignment) {
     wq::Options options;
     options.strategy = "adaptive";
     options.trace = true;
-    wq::testing::Heterogeneity slow;
-    slow.slowdown = {1.0, 8.0};
     const std::size_t items = 200;
-    const Observed run = run_map(2, items, options, 100us, slow);
-    std::size_t moved = 0;
+    const Observed run = run_map(2, items, options, 0us, {}, hold_rank1_until(tag_value(Tag::ad_release)));
+    std::size_t from_rank1 = 0;
     for (const wq::TraceEvent& e : run.report.events) {
         if (e.kind != wq::TraceKind::reassign)
             continue;
@@ -236,13 +274,16 @@ TEST(TraceTest, adaptive_records_each_reassignment_from_the_slow_rank) {
         // (from == to happens: water-filling may pour some released items back onto their source.)
         EXPECT_GE(e.from, 0);
         EXPECT_GE(e.to, 0);
+        EXPECT_GT(e.count, 0u);
         EXPECT_LE(e.first + e.count, items);
-        if (e.from == 1 && e.to == 0)
-            moved += e.count;
+        if (e.from == 1) {
+            from_rank1 += e.count;
+            EXPECT_FALSE(e.first <= 100 && 100 < e.first + e.count) << "item 100 had started";
+        }
     }
-    EXPECT_GT(moved, 0u) << "items moved from the slow rank 1 to rank 0";
-    // And rank 0 computed what it was given: its chunks cover more than its block 0..99.
-    EXPECT_GT(run.report.ranks[0].items, 100u);
+    EXPECT_GE(from_rank1, 1u) << "rank 1 was asked while it held 99 unstarted items";
+    // The chunk events still cover every item once, wherever it went.
+    expect_chunks_cover(run.report, items, run.outer_s, "adaptive with reassignments");
 }
 
 TEST(TraceTest, records_nothing_unless_asked) {
@@ -285,8 +326,9 @@ TEST(CostsTest, one_cost_per_item_on_the_rank_that_computed_it) {
             }
             for (std::size_t item = 0; item < items; ++item) {
                 EXPECT_EQ(run.report.costs[item].rank, computed_by[item]) << what << " item " << item;
+                // At least the body's sleep (sleep_for never returns early), at most the whole run.
                 EXPECT_GE(run.report.costs[item].seconds, 200e-6) << what << " item " << item;
-                EXPECT_LT(run.report.costs[item].seconds, 1.0) << what << " item " << item;
+                EXPECT_LE(run.report.costs[item].seconds, run.outer_s) << what << " item " << item;
             }
         }
     }

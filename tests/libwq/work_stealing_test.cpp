@@ -1,10 +1,13 @@
 // Tests of the work_stealing strategy: the split of a victim's range and the choice of victims as pure
 // pieces; the protocol message by message, with one real worker and the other ranks scripted; and
 // whole runs on the in-process transport under random delays and slow ranks, each watched by a
-// watchdog so that a hang fails the test instead of stalling it.
+// watchdog so that a hang fails the test instead of stalling it. No test depends on timing: where a
+// property needs an order of events (a steal request arriving while the victim computes), a latch in
+// the body forces it.
 
 #include "strategy/work_stealing.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -23,6 +26,7 @@
 #include <wq/testing.hpp>
 #include <wq/wq.hpp>
 
+#include "observed_transport.hpp"
 #include "strategy/steal_victim.hpp"
 
 namespace {
@@ -182,12 +186,18 @@ public:
         }
     }
 
+    // `hook` runs in the worker's body before each item it computes (to hold an item until the script
+    // has sent something); call before start_worker().
+    void on_item(std::function<void(std::size_t)> hook) { _on_item = std::move(hook); }
+
     // Runs the worker as the engine does after `go`.
     void start_worker() {
         _running = std::async(std::launch::async, [this] {
             const wq::detail::ComputeFn compute = [this](Range range, wq::detail::RangeTiming&,
                                                          wq::detail::PieceSink& sink) {
                 for (std::size_t item = range.first; item < range.end(); ++item) {
+                    if (_on_item)
+                        _on_item(item);
                     _computed[item].fetch_add(1);
                 }
                 sink.piece(range, {}, true);
@@ -294,6 +304,7 @@ private:
     std::size_t _items;
     wq::Options _options;
     std::vector<std::atomic<int>> _computed;
+    std::function<void(std::size_t)> _on_item;
     std::future<void> _running;
 };
 
@@ -361,6 +372,54 @@ TEST(WorkStealingProtocol, thief_computes_what_it_stole) {
         EXPECT_EQ(script.computed(0), 1);
         EXPECT_EQ(script.computed(1), 1);
     });
+}
+
+// A steal request that arrives while the victim computes is answered when the item ends, with the
+// back half of what has not started. P=2: the worker, rank 1, owns items 2..3 of 4 (or item 1 of 2);
+// the request from rank 0 is sent while the worker's body holds item 2 (or 1), so rank 0 gets item 3
+// (or nothing: the victim was on its last item).
+TEST(WorkStealingProtocol, a_request_during_the_victims_item_gets_the_unstarted_back_half) {
+    for (const std::size_t items : {std::size_t{4}, std::size_t{2}}) {
+        within(60s, "N=" + std::to_string(items), [items] {
+            const std::size_t held = items / 2;  // rank 1's first item
+            const bool last = items == 2;
+            wq::test::Flag entered;
+            wq::test::Flag requested;
+            Script script(2, 1, items);
+            script.on_item([&](std::size_t item) {
+                if (item == held) {
+                    entered.set();
+                    requested.wait("the script's steal request");
+                }
+            });
+            script.start_worker();
+            (void)script.expect(0, Mailbox::coordinator, tag_value(Tag::ws_ready));
+            entered.wait("the worker's first item");
+            script.send(0, Tag::ws_steal_request);
+            requested.set();
+            script.expect_result(Range{held, 1});
+            const auto reply = wq::detail::StealReply::decode(
+                script.expect(0, Mailbox::worker, tag_value(Tag::ws_steal_reply)).payload);
+            if (last) {
+                EXPECT_TRUE(reply.stolen.empty()) << "nothing was left to give";
+            } else {
+                EXPECT_EQ(reply.stolen, (Range{held + 1, 1}));
+            }
+            EXPECT_EQ(reply.kept, 0U);
+
+            // Nothing left: after start it asks rank 0, which has nothing either, until terminate.
+            script.send(0, Tag::ws_start);
+            EXPECT_EQ(script.expect_request(), 0);
+            script.send(0, Tag::ws_terminate);
+            script.reply(0, Range{}, 0);
+            (void)script.expect(0, Mailbox::coordinator, tag_value(Tag::ws_quiet));
+            script.send(0, Tag::ws_release);
+            script.finish();
+            script.expect_all_mailboxes_empty();
+            for (std::size_t item = 0; item < items; ++item)
+                EXPECT_EQ(script.computed(item), item == held ? 1 : 0) << "N=" << items << " item " << item;
+        });
+    }
 }
 
 // ---- Whole runs. -----------------------------------------------------------------------------------
@@ -456,31 +515,11 @@ TEST(WorkStealingRuns, every_item_exactly_once_over_many_seeded_runs) {
             }
         }
     }
-    EXPECT_GE(runs, 500);
     std::printf("%d runs in %.1f s\n", runs,
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
 }
 
-// (b) P=2, rank 1 50x slower. With 2 items the steal request reaches rank 1 while it computes its
-// last item (nothing left to give); with 4 items, while it computes item 2, so rank 0 gets item 3.
-TEST(WorkStealingRuns, steal_arrives_while_the_victim_computes_its_last_items) {
-    wq::testing::Heterogeneity slow;
-    slow.slowdown = {1.0, 50.0};
-    Outcome two;
-    within(60s, "P=2 N=2", [&] { two = run(2, 2, wq::Options{}, 1000us, "work_stealing", slow); });
-    expect_exactly_once(two, 2, 2, "N=2");
-    EXPECT_EQ(two.report.ranks[0].items, 1U);
-    EXPECT_EQ(two.report.ranks[1].items, 1U);
-
-    Outcome four;
-    within(60s, "P=2 N=4", [&] { four = run(2, 4, wq::Options{}, 1000us, "work_stealing", slow); });
-    expect_exactly_once(four, 2, 4, "N=4");
-    EXPECT_EQ(four.report.ranks[0].items, 3U)
-        << "rank 0 should have stolen item 3 while rank 1 computed item 2";
-    EXPECT_EQ(four.report.ranks[1].items, 1U);
-}
-
-// (c) Ranks that start with no work (N < P) steal, get nothing, and still end the run.
+// (b) Ranks that start with no work (N < P) steal, get nothing, and still end the run.
 TEST(WorkStealingRuns, ranks_without_initial_work) {
     for (int ranks = 2; ranks <= 12; ++ranks) {
         for (std::size_t items = 0; items < static_cast<std::size_t>(ranks); ++items) {
@@ -497,7 +536,7 @@ TEST(WorkStealingRuns, ranks_without_initial_work) {
     }
 }
 
-// (d) Finished ranks asked for work: one rank holds the only slow item for a while, the other two have
+// (c) Finished ranks asked for work: one rank holds the only slow item for a while, the other two have
 // finished theirs and ask each other and it, over and over, until terminate. Then the transport is
 // reused for a second run, which fails if anything of the first was left in a mailbox.
 TEST(WorkStealingRuns, finished_ranks_still_answer_and_leave_nothing_behind) {
@@ -525,20 +564,48 @@ TEST(WorkStealingRuns, finished_ranks_still_answer_and_leave_nothing_behind) {
     });
 }
 
-// (e) With rank 1 five times slower, rank 0 steals from it and computes clearly more than half; the
-// same run under static_block splits 100/100, so the property tells the strategies apart.
-TEST(WorkStealingRuns, a_fast_rank_takes_work_from_a_slow_one) {
-    wq::testing::Heterogeneity slow;
-    slow.slowdown = {1.0, 5.0};
-    Outcome stealing;
-    within(60s, "work_stealing",
-           [&] { stealing = run(2, 200, wq::Options{}, 100us, "work_stealing", slow); });
-    expect_exactly_once(stealing, 2, 200, "work_stealing");
-    EXPECT_GT(stealing.report.ranks[0].items, 130U);
-
-    Outcome fixed;
-    within(60s, "static_block", [&] { fixed = run(2, 200, wq::Options{}, 100us, "static_block", slow); });
-    EXPECT_EQ(fixed.report.ranks[0].items, 100U);
+// (d) A rank that runs dry takes work from a busy one, over a whole run: rank 1's first item (100 of
+// 200) ends only once rank 0, done with its own block, has sent rank 1 a steal request. Rank 1 answers
+// then with the back half of 101..199, i.e. 151..199, and rank 0 computes at least the first of those
+// before anyone can steal from it in turn. (How much more each rank computes then depends on time.)
+TEST(WorkStealingRuns, a_rank_that_runs_dry_takes_work_from_a_busy_one) {
+    within(60s, "P=2 N=200", [] {
+        constexpr std::size_t items = 200;
+        wq::test::Flag asked;
+        std::vector<std::atomic<int>> computed(items);
+        wq::RunReport report;
+        const auto observe = [&](const wq::test::SentMessage& m) {
+            if (m.source == 0 && m.dest == 1 && m.tag == tag_value(Tag::ws_steal_request))
+                asked.set();
+        };
+        wq::test::run_in_process_observed(2, observe, [&](wq::Transport& transport) {
+            wq::Options options;
+            options.strategy = "work_stealing";
+            options.trace = true;
+            const wq::RunReport here = wq::for_each(
+                transport, items,
+                [&](std::size_t item) {
+                    computed[item].fetch_add(1);
+                    if (item == items / 2)
+                        asked.wait("rank 0's steal request");
+                },
+                options);
+            if (transport.rank() == 0)
+                report = here;
+        });
+        for (std::size_t item = 0; item < items; ++item)
+            ASSERT_EQ(computed[item].load(), 1) << "item " << item;
+        // Each rank stamps its events on its own clock: rank 0's first steal is first on rank 0's.
+        const auto first_steal = std::find_if(report.events.begin(), report.events.end(), [](const auto& e) {
+            return e.kind == wq::TraceKind::steal && e.rank == 0;
+        });
+        ASSERT_NE(first_steal, report.events.end()) << "rank 0 recorded no steal";
+        EXPECT_EQ(first_steal->from, 1);
+        EXPECT_EQ(first_steal->first, 151U);
+        EXPECT_EQ(first_steal->count, 49U);
+        ASSERT_EQ(report.ranks.size(), 2U);
+        EXPECT_GT(report.ranks[0].items, 100U) << "rank 1 computed " << report.ranks[1].items;
+    });
 }
 
 }  // namespace

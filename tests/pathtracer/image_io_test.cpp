@@ -1,3 +1,4 @@
+#include <bit>
 #include <cstdint>
 #include <fstream>
 #include <iterator>
@@ -85,21 +86,28 @@ TEST(ImageIoTest, pfm_round_trips_as_floats) {
     }
 }
 
+// Every float of the file, in order: rows bottom to top, each pixel's r, g, b, little endian.
 TEST(ImageIoTest, pfm_stores_rows_bottom_to_top_little_endian) {
     const pt_test::TempDir dir;
-    pt::Framebuffer image(1, 2);
-    image.at(0, 0) = {1.0, 1.0, 1.0};  // top
-    const auto path = dir.path() / "two.pfm";
+    pt::Framebuffer image(2, 2);
+    image.at(0, 0) = {1.0, 2.0, 0.5};     // top left
+    image.at(1, 0) = {-1.0, 0.25, 3.0};   // top right
+    image.at(0, 1) = {4.0, 8.0, 16.0};    // bottom left
+    image.at(1, 1) = {0.125, 0.0, 64.0};  // bottom right
+    const auto path = dir.path() / "four.pfm";
     pt::write_image(image, path);
     const std::vector<std::uint8_t> bytes = read_file(path);
-    const std::string header = "PF\n1 2\n-1.0\n";
-    ASSERT_EQ(bytes.size(), header.size() + sizeof(float) * 3 * 2);
+    const std::string header = "PF\n2 2\n-1.0\n";
+    ASSERT_EQ(bytes.size(), header.size() + sizeof(float) * 3 * 4);
     EXPECT_EQ(std::string(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(header.size())), header);
-    // First stored row is the bottom one (black); then the top one, 1.0f = 00 00 80 3f.
-    const std::size_t top = header.size() + sizeof(float) * 3;
-    EXPECT_EQ(bytes[header.size()], 0);
-    EXPECT_EQ(bytes[top + 2], 0x80);
-    EXPECT_EQ(bytes[top + 3], 0x3f);
+    const std::vector<float> expected = {4.0F, 8.0F,  16.0F, 0.125F, 0.0F,  64.0F,   // the bottom row first
+                                         1.0F, 2.0F, 0.5F,  -1.0F,  0.25F, 3.0F};  // then the top row
+    for (std::size_t i = 0; i < expected.size(); ++i) {
+        const std::size_t at = header.size() + sizeof(float) * i;
+        const std::uint32_t stored = std::uint32_t{bytes[at]} | std::uint32_t{bytes[at + 1]} << 8U |
+                                     std::uint32_t{bytes[at + 2]} << 16U | std::uint32_t{bytes[at + 3]} << 24U;
+        EXPECT_EQ(stored, std::bit_cast<std::uint32_t>(expected[i])) << "float " << i << " (" << expected[i] << ")";
+    }
 }
 
 TEST(ImageIoTest, png_decodes_to_the_ppm_values) {

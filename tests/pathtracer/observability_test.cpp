@@ -4,6 +4,7 @@
 // values are refused before rendering with status 2, one sentence and nothing written.
 
 #include <algorithm>
+#include <chrono>
 #include <filesystem>
 #include <set>
 #include <sstream>
@@ -224,13 +225,21 @@ TEST(ObservabilityTest, quiet_turns_progress_off) {
     EXPECT_EQ(outcome.err, "");
 }
 
-TEST(ObservabilityTest, a_short_render_prints_no_progress_line_by_default) {
+// By default a plain line comes at most every 2 s and none before the first 2 s, so short renders
+// print nothing. The test's own clock around the run bounds the program's: a run that the test saw
+// end within 2 s printed no line, and a longer one (a loaded machine) at most one per full 2 s.
+TEST(ObservabilityTest, progress_lines_by_default_come_at_most_every_2_s_and_none_before) {
     const pt_test::TempDir dir;
+    const auto start = std::chrono::steady_clock::now();
     const pt_test::Outcome outcome = mpirun(2, render_args({"--checksum"}), dir.path());
+    const double outer_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     ASSERT_EQ(outcome.status, 0) << outcome.err;
     EXPECT_EQ(outcome.out, expected_checksum_line());
-    EXPECT_TRUE(progress_lines(outcome.err).empty()) << "the first line comes after 2 s: " << outcome.err;
-    EXPECT_EQ(pt_test::lines(outcome.err).size(), 1U) << outcome.err;
+    const std::size_t allowed = static_cast<std::size_t>(outer_s / 2.0);
+    EXPECT_LE(progress_lines(outcome.err).size(), allowed)
+        << "the run took at most " << outer_s << " s: " << outcome.err;
+    EXPECT_EQ(pt_test::lines(outcome.err).size(), 1U + progress_lines(outcome.err).size())
+        << "the summary and progress only: " << outcome.err;
 }
 
 // --- Bad input -----------------------------------------------------------------------------------

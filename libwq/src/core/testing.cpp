@@ -86,13 +86,24 @@ bool Heterogeneity::none() const {
     return random_delay_s == 0.0;
 }
 
+namespace {
+
+// The shortest text that reads back as exactly `value`, so that a described run can be replayed.
+std::string exact(double value) {
+    char text[32];
+    const auto [end, error] = std::to_chars(text, text + sizeof text, value);
+    return error == std::errc{} ? std::string(text, end) : std::to_string(value);
+}
+
+}  // namespace
+
 std::string Heterogeneity::describe() const {
     if (none())
         return "";
     std::string text = "slowdown";
     for (double factor : slowdown)
-        text += " " + std::to_string(factor);
-    return text + " random delay " + std::to_string(random_delay_s) + "@" + std::to_string(delay_seed);
+        text += " " + exact(factor);
+    return text + " random delay " + exact(random_delay_s) + " s, delay seed " + std::to_string(delay_seed);
 }
 
 }  // namespace wq::testing

@@ -100,8 +100,10 @@ struct RankState {
 
 class Rebalancer final : public CoordinatorRole {
 public:
+    explicit Rebalancer(AdaptiveClock clock) : _clock(std::move(clock)) {}
+
     void start(CoordinatorContext& context) override {
-        const auto now = Clock::now();
+        const auto now = _clock();
         _ranks.resize(static_cast<std::size_t>(context.size()));
         for (int r = 0; r < context.size(); ++r) {
             RankState& rank = _ranks[static_cast<std::size_t>(r)];
@@ -123,7 +125,7 @@ public:
                                 " computed items it did not own");
         }
         // Learn the rate from the interval since the rank's previous result.
-        const auto now = Clock::now();
+        const auto now = _clock();
         const double sample_s = seconds(now - rank.rate_clock) / static_cast<double>(range.count);
         rank.item_s = blend(rank.item_s, sample_s);
         rank.rate_clock = now;
@@ -144,7 +146,7 @@ public:
             throw ProtocolError("adaptive: worker " + std::to_string(message.source) +
                                 " released items unasked");
         }
-        const auto now = Clock::now();
+        const auto now = _clock();
         _latency_s = blend(_latency_s, seconds(now - rank.request_sent));
 
         const std::vector<Range> released = RangeList::decode(message.payload).ranges;
@@ -327,6 +329,7 @@ private:
         }
     }
 
+    AdaptiveClock _clock;
     std::vector<RankState> _ranks;
     std::vector<double> _est_s;  // seconds per item as estimate() last saw them
     std::size_t _delivered = 0;
@@ -352,7 +355,13 @@ std::vector<Range> release_tail(std::deque<Range>& vector, std::size_t count) {
 
 }  // namespace
 
-std::unique_ptr<CoordinatorRole> Adaptive::coordinator_role() const { return std::make_unique<Rebalancer>(); }
+std::unique_ptr<CoordinatorRole> Adaptive::coordinator_role() const {
+    return make_rebalancer([] { return Clock::now(); });
+}
+
+std::unique_ptr<CoordinatorRole> make_rebalancer(AdaptiveClock clock) {
+    return std::make_unique<Rebalancer>(std::move(clock));
+}
 
 void Adaptive::work(WorkerContext& context) {
     // This rank's vector: the items it owns and has not started, in the order it will compute them.

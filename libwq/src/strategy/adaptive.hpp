@@ -4,11 +4,17 @@
 // of slow ranks' vectors to fast ranks so that all finish together (report section 4.2.3, its last
 // proposal). The algorithm and its message protocol are described in adaptive.cpp.
 
+#include <chrono>
+#include <functional>
+#include <memory>
 #include <vector>
 
 #include "../core/run_context.hpp"
 
 namespace wq::detail {
+
+/// The rebalancing coordinator's clock: steady_clock in runs, a hand-driven one in tests.
+using AdaptiveClock = std::function<std::chrono::steady_clock::time_point()>;
 
 /// Dynamic reassignment of statically assigned items (see adaptive.cpp).
 class Adaptive final : public StrategyImpl {
@@ -19,6 +25,10 @@ public:
     /// The rebalancing coordinator on rank 0.
     [[nodiscard]] std::unique_ptr<CoordinatorRole> coordinator_role() const override;
 };
+
+/// The rebalancing coordinator, reading the time from `clock`: its estimates, and so its requests,
+/// then follow the clock alone (tests/libwq/adaptive_test.cpp drives it by hand).
+[[nodiscard]] std::unique_ptr<CoordinatorRole> make_rebalancer(AdaptiveClock clock);
 
 // The adaptive strategy's messages are the ad_ tags of messages.hpp; adaptive.cpp says when each is
 // sent.
