@@ -41,6 +41,9 @@ WQ_PACKAGES=(
 # Only scripts/lint needs these.
 # shellcheck disable=SC2034
 WQ_LINT_PACKAGES=(clang-tidy clang-format)
+# Only scripts/test-under-load needs this: the CPU hogs beside the suite.
+# shellcheck disable=SC2034
+WQ_LOAD_PACKAGES=(stress-ng)
 
 wq_log() { printf '==> %s\n' "$*" >&2; }
 wq_die() {

@@ -112,6 +112,7 @@ wq::Options wq_options(const pt::app::Options& options, int ranks) {
     if (!options.chunk.empty())
         wq.chunk = options.chunk;
     wq.prefetch = options.prefetch;
+    wq.grain = static_cast<std::size_t>(options.grain);
     wq.seed = options.seed;
     wq.coordinator = wq::parse_coordinator_mode(options.coordinator);
     wq.trace = options.trace.has_value();

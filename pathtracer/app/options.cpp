@@ -58,6 +58,8 @@ po::options_description describe() {
         "(default awf-c)");
     add("prefetch", po::value<int>()->value_name("N"),
         "chunk requests a master_worker worker keeps in flight while it computes (default 1)");
+    add("grain", po::value<int>()->value_name("N"),
+        "static_block: rows the renderer is given at a time (default 1)");
     add("seed", po::value<std::uint64_t>()->value_name("N"),
         "seed of the random strategy's permutation and of work_stealing's victim choice");
     add("coordinator", po::value<std::string>()->value_name("MODE"),
@@ -184,6 +186,7 @@ Options parse_options(int argc, const char* const* argv) {
     if (vm.count("chunk") != 0)
         options.chunk = vm["chunk"].as<std::string>();
     options.prefetch = checked_int(vm, "prefetch", options.prefetch, 0, 64);
+    options.grain = checked_int(vm, "grain", options.grain, 1, kMaxImageSide);
     if (vm.count("seed") != 0)
         options.seed = vm["seed"].as<std::uint64_t>();
     if (vm.count("coordinator") != 0) {

@@ -52,3 +52,12 @@ target_compile_definitions(worker_memory_test PRIVATE PATHTRACER_EXE="$<TARGET_F
 add_dependencies(worker_memory_test pathtracer)
 gtest_discover_tests(worker_memory_test TEST_PREFIX "pt."
                      PROPERTIES LABELS "pathtracer;mpi" PROCESSORS 2 TIMEOUT 900)
+
+# A short, seeded run of the randomised MPI stress (bench/scripts/mpi_stress.py runs hundreds): random
+# ranks, strategy, policy, prefetch, grain, threads, coordinator, threading level, size and delays.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME pt.mpi_stress_short
+         COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/bench/scripts/mpi_stress.py --build ${CMAKE_BINARY_DIR}
+                 --runs 16 --seed 20261215 --mpiexec ${MPIEXEC_EXECUTABLE} --timeout 100)
+set_tests_properties(pt.mpi_stress_short PROPERTIES TIMEOUT 600 PROCESSORS 2 LABELS "pathtracer;mpi"
+                                                    ENVIRONMENT "${WQ_MPI_TEST_ENVIRONMENT}")

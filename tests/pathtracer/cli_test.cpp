@@ -84,7 +84,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"width_zero", {"--width", "0"}}, BadInput{"width_negative", {"--width=-3"}},
         BadInput{"width_negative_separate", {"--width", "-3"}}, BadInput{"height_zero", {"--height", "0"}},
         BadInput{"height_negative", {"--height=-1"}}, BadInput{"threads_zero", {"--threads", "0"}},
-        BadInput{"threads_negative", {"--threads=-2"}}, BadInput{"spp_below_four", {"--spp", "3"}},
+        BadInput{"threads_negative", {"--threads=-2"}}, BadInput{"grain_zero", {"--grain", "0"}}, BadInput{"spp_below_four", {"--spp", "3"}},
         BadInput{"spp_zero", {"--spp", "0"}}, BadInput{"spp_negative", {"--spp=-4"}},
         BadInput{"width_not_a_number", {"--width", "abc"}},
         BadInput{"width_trailing_garbage", {"--width", "12x"}},

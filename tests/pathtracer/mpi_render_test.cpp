@@ -1,8 +1,12 @@
 // The project's signature property: the image rendered over MPI ranks with any libwq strategy, chunk
-// policy, rank count, thread count, coordinator mode, message size, slowdown or random delay has the
-// bits of the serial render. Registered at 1, 2, 3 and 4 ranks, with MPI_THREAD_MULTIPLE and below.
+// policy, rank count, thread count, image size, prefetch depth, grain, coordinator mode, message size,
+// slowdown or random delay has the bits of the serial render. Registered at 1, 2, 3 and 4 ranks, with
+// MPI_THREAD_MULTIPLE and below. (bench/scripts/mpi_stress.py draws random combinations of all of
+// these for hundreds of runs; ctest runs a short, seeded version of it.)
 
+#include <map>
 #include <string>
+#include <tuple>
 #include <vector>
 
 #include <boost/mpi/communicator.hpp>
@@ -25,28 +29,41 @@ namespace {
 // Small and odd, so that no strategy's arithmetic can hide behind even divisions.
 const pt::RenderSettings kSettings{37, 23, 8};
 
-std::uint64_t serial_checksum() {
-    static const std::uint64_t checksum = pt::checksum(pt::render(pt::cornell_box(), kSettings, 1));
-    return checksum;
+std::uint64_t serial_checksum(const pt::RenderSettings& settings) {
+    static std::map<std::tuple<int, int, int>, std::uint64_t> cache;
+    const auto key = std::make_tuple(settings.width, settings.height, settings.spp);
+    const auto found = cache.find(key);
+    if (found != cache.end())
+        return found->second;
+    return cache[key] = pt::checksum(pt::render(pt::cornell_box(), settings, 1));
+}
+
+std::string describe(const pt::RenderSettings& settings) {
+    return std::to_string(settings.width) + "x" + std::to_string(settings.height) + " " +
+           std::to_string(settings.spp) + " spp";
 }
 
 // Renders with `options` on all ranks; on rank 0 checks the checksum against the serial render's.
 void expect_serial_bits(const wq::Options& options, int threads, const std::string& what,
-                        const wq::testing::Heterogeneity& heterogeneity = {}) {
+                        const wq::testing::Heterogeneity& heterogeneity = {},
+                        const pt::RenderSettings& settings = kSettings) {
     const boost::mpi::communicator world;
     wq::MpiTransport transport(world);
     wq::RunReport report;
-    const auto image = pt::app::render_distributed(transport, pt::cornell_box(), kSettings, options,
+    const std::string where = what + ", " + describe(settings) + ", " + std::to_string(threads) + " thread(s), " +
+                              std::to_string(world.size()) + " rank(s)" +
+                              (heterogeneity.none() ? "" : ", " + heterogeneity.describe());
+    const auto image = pt::app::render_distributed(transport, pt::cornell_box(), settings, options,
                                                    heterogeneity, threads, report);
     if (world.rank() == 0) {
-        ASSERT_TRUE(image.has_value()) << what;
-        EXPECT_EQ(pt::to_hex(pt::checksum(*image)), pt::to_hex(serial_checksum())) << what;
+        ASSERT_TRUE(image.has_value()) << where;
+        EXPECT_EQ(pt::to_hex(pt::checksum(*image)), pt::to_hex(serial_checksum(settings))) << where;
         std::size_t rows = 0;
         for (const auto& rank : report.ranks)
             rows += rank.items;
-        EXPECT_EQ(rows, static_cast<std::size_t>(kSettings.height)) << what;
+        EXPECT_EQ(rows, static_cast<std::size_t>(settings.height)) << where;
     } else {
-        EXPECT_FALSE(image.has_value()) << "only rank 0 holds the image: " << what;
+        EXPECT_FALSE(image.has_value()) << "only rank 0 holds the image: " << where;
     }
 }
 
@@ -73,28 +90,87 @@ TEST(MpiRender, every_strategy_and_chunk_policy_gives_the_serial_image) {
     }
 }
 
-TEST(MpiRender, two_threads_per_rank_give_the_serial_image) {
-    for (const auto& strategy : wq::strategy_names()) {
-        wq::Options options;
-        options.strategy = strategy;
-        options.chunk = "gss";
-        expect_serial_bits(options, 2, strategy + " x 2 threads");
+// Every strategy under 1, 2 and 3 threads per rank, master_worker with every chunk policy.
+TEST(MpiRender, one_to_three_threads_with_every_strategy_and_chunk_policy_give_the_serial_image) {
+    const int ranks = wq::test::world_size();
+    const pt::RenderSettings settings{37, 23, 4};
+    for (int threads : {1, 2, 3}) {
+        for (const auto& strategy : wq::strategy_names()) {
+            for (const auto& chunk : policies_for(strategy, ranks)) {
+                wq::Options options;
+                options.strategy = strategy;
+                options.chunk = chunk;
+                expect_serial_bits(options, threads, strategy + "/" + chunk, {}, settings);
+            }
+        }
     }
 }
 
+// Sizes that catch off-by-ones: fewer rows than ranks (1, 2 and 3 rows), a width under 32 and a
+// multiple of 32, odd and even, one pixel wide.
+TEST(MpiRender, every_image_size_gives_the_serial_image) {
+    const std::vector<pt::RenderSettings> sizes = {{37, 23, 4}, {19, 13, 4}, {64, 32, 4}, {32, 3, 4},
+                                                   {33, 2, 4},  {8, 1, 4},   {1, 17, 4}, {31, 33, 4}};
+    for (const auto& settings : sizes) {
+        for (const auto& strategy : wq::strategy_names()) {
+            for (const char* chunk : {"awf-c", "ss", "fac2"}) {
+                if (strategy != "master_worker" && std::string(chunk) != "awf-c")
+                    continue;
+                wq::Options options;
+                options.strategy = strategy;
+                options.chunk = chunk;
+                expect_serial_bits(options, 2, strategy + "/" + chunk, {}, settings);
+            }
+        }
+    }
+}
+
+// master_worker with 0 to 3 requests in flight beside the chunk being computed, for every policy.
+TEST(MpiRender, every_prefetch_depth_gives_the_serial_image) {
+    const int ranks = wq::test::world_size();
+    const pt::RenderSettings settings{37, 23, 4};
+    for (int prefetch : {0, 1, 2, 3}) {
+        for (const auto& chunk : policies_for("master_worker", ranks)) {
+            wq::Options options;
+            options.strategy = "master_worker";
+            options.chunk = chunk;
+            options.prefetch = prefetch;
+            expect_serial_bits(options, 1, "master_worker/" + chunk + " prefetch " + std::to_string(prefetch), {},
+                               settings);
+        }
+    }
+}
+
+// static_block in blocks of `grain` rows: grains that divide the height, that do not, and one above it.
+TEST(MpiRender, static_blocks_of_several_rows_give_the_serial_image) {
+    for (const pt::RenderSettings& settings : {pt::RenderSettings{37, 23, 4}, pt::RenderSettings{19, 3, 4}}) {
+        for (std::size_t grain : {2U, 3U, 5U, 8U, 64U}) {
+            for (int threads : {1, 2}) {
+                wq::Options options;
+                options.strategy = "static_block";
+                options.grain = grain;
+                expect_serial_bits(options, threads, "static_block grain " + std::to_string(grain), {}, settings);
+            }
+        }
+    }
+}
+
+// Random delays under several seeds, with each rank in turn three times slower.
 TEST(MpiRender, slowed_and_delayed_ranks_give_the_serial_image) {
     const int ranks = wq::test::world_size();
+    const pt::RenderSettings settings{37, 23, 4};
     for (const auto& strategy : wq::strategy_names()) {
-        for (int threads : {1, 2}) {
+        for (std::uint64_t seed : {17ULL, 1ULL, 2ULL, 0x5eedULL}) {
+            const int threads = 1 + static_cast<int>(seed % 2);
             wq::Options options;
             options.strategy = strategy;
+            options.seed = seed;
             wq::testing::Heterogeneity heterogeneity;
-            heterogeneity.slowdown = wq::testing::parse_slowdown(std::to_string(ranks - 1) + "=3", ranks);
+            heterogeneity.slowdown =
+                wq::testing::parse_slowdown(std::to_string(static_cast<int>(seed % static_cast<std::uint64_t>(ranks))) + "=3", ranks);
             heterogeneity.random_delay_s = 300e-6;
-            heterogeneity.delay_seed = 17;
-            expect_serial_bits(options, threads,
-                               strategy + " slowed, delayed, " + std::to_string(threads) + " threads",
-                               heterogeneity);
+            heterogeneity.delay_seed = seed;
+            expect_serial_bits(options, threads, strategy + " seed " + std::to_string(seed), heterogeneity, settings);
         }
     }
 }

@@ -99,11 +99,13 @@ class TraceAndCosts : public ::testing::TestWithParam<Case> {};
 TEST_P(TraceAndCosts, cover_every_row_exactly_once) {
     const Case& c = GetParam();
     const pt_test::TempDir dir;
+    const auto start = std::chrono::steady_clock::now();
     const pt_test::Outcome outcome =
         mpirun(c.ranks,
                render_args({"--strategy", c.strategy, "--slowdown", "1=3", "--checksum", "--trace",
                             "run.json", "--costs", "costs.csv"}),
                dir.path());
+    const double outer_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     ASSERT_EQ(outcome.status, 0) << outcome.err;
     EXPECT_EQ(outcome.out, expected_checksum_line()) << "tracing changes no bit of the image";
     EXPECT_EQ(dir.entries().size(), 2U);
@@ -161,7 +163,7 @@ TEST_P(TraceAndCosts, cover_every_row_exactly_once) {
         EXPECT_EQ(item, row);
         EXPECT_EQ(rank, rank_of_row[row]) << csv[row + 1];
         EXPECT_GT(seconds, 0.0) << csv[row + 1];
-        EXPECT_LT(seconds, 10.0) << csv[row + 1];
+        EXPECT_LE(seconds, outer_s) << csv[row + 1] << ": a row cannot take longer than the whole run";
     }
 }
 
