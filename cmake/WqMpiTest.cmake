@@ -45,6 +45,7 @@ set(WQ_MPI_TEST_ENVIRONMENT
     OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
     OMPI_MCA_rmaps_base_oversubscribe=1
     OMPI_MCA_hwloc_base_binding_policy=none
+    OMPI_MCA_mpi_yield_when_idle=0
     OMPI_MCA_btl_vader_single_copy_mechanism=none
     OMPI_MCA_pml=ob1
     OMPI_MCA_orte_tmpdir_base=${WQ_MPI_TMPDIR})

@@ -110,6 +110,8 @@ wq_export_mpi_env() {
     export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="${OMPI_ALLOW_RUN_AS_ROOT_CONFIRM:-1}"
     export OMPI_MCA_rmaps_base_oversubscribe="${OMPI_MCA_rmaps_base_oversubscribe:-1}"
     export OMPI_MCA_hwloc_base_binding_policy="${OMPI_MCA_hwloc_base_binding_policy:-none}"
+    # No sched_yield in every idle MPI call when oversubscribed: libwq sleeps instead (README).
+    export OMPI_MCA_mpi_yield_when_idle="${OMPI_MCA_mpi_yield_when_idle:-0}"
     export OMPI_MCA_btl_vader_single_copy_mechanism="${OMPI_MCA_btl_vader_single_copy_mechanism:-none}"
     # ob1 instead of probing ucx/cm: MPI_Init 0.5 s -> 0.27 s per start here.
     export OMPI_MCA_pml="${OMPI_MCA_pml:-ob1}"

@@ -23,6 +23,7 @@ std::string stats_json(const wq::RunReport& report) {
     if (!ranks.empty()) {
         ranks[0]["coordinator"] = std::string(wq::coordinator_mode_name(report.coordinator));
         ranks[0]["coordinator_cpu_s"] = report.coordinator_cpu_s;
+        ranks[0]["coordinator_thread_cpu_s"] = report.coordinator_thread_cpu_s;
     }
     return ranks.dump(2) + "\n";
 }

@@ -177,7 +177,8 @@ TEST(AdaptiveTest, a_silent_rank_is_asked_and_releases_items_that_are_handed_out
     std::size_t released_by_rank1 = 0;
     for (const wq::TraceEvent& e : outcome->report.events) {
         if (e.kind == wq::TraceKind::reassign && e.from == 1) {
-            EXPECT_FALSE(e.first <= items / 2 && items / 2 < e.first + e.count) << "item 100 had started: it cannot move";
+            EXPECT_FALSE(e.first <= items / 2 && items / 2 < e.first + e.count)
+                << "item 100 had started: it cannot move";
             released_by_rank1 += e.count;
         }
     }

@@ -153,7 +153,8 @@ TEST(MpiErrors, an_item_that_throws_ends_the_run_on_all_ranks) {
         } catch (const wq::AbortedError& e) {
             caught = std::string("aborted: ") + e.what();
         }
-        const int thrower = boost::mpi::all_reduce(world, threw_here ? world.rank() : -1, boost::mpi::maximum<int>());
+        const int thrower =
+            boost::mpi::all_reduce(world, threw_here ? world.rank() : -1, boost::mpi::maximum<int>());
         ASSERT_GE(thrower, 0) << strategy << ": nobody computed item 40";
         EXPECT_NE(caught.find("disk on fire"), std::string::npos) << strategy << ": '" << caught << "'";
         EXPECT_NE(caught.find("rank " + std::to_string(thrower)), std::string::npos)

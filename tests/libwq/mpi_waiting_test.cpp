@@ -3,8 +3,10 @@
 // rendezvous and completes only when its sender, busy with its next item, enters MPI again. A
 // coordinator thread that waited inside MPI (a blocking MPI_Mrecv or MPI_Wait) would spin through
 // that whole time. Its own CPU time (getrusage RUSAGE_THREAD on that thread, RunReport's
-// coordinator_cpu_s) must stay below 5 % of the run's wall time, for a strategy with scheduling
-// messages and for one that sends nothing but results.
+// coordinator_thread_cpu_s) must stay below 5 % of the run's wall time, for a strategy with
+// scheduling messages and for one that sends nothing but results. Measured beside two CPU hogs
+// (CI's second pass) it rose from about 1-1.5 % to 2.4-2.7 %; a thread that spun would get a fair
+// share of a core, over 25 % of the wall time, however loaded the machine.
 
 #include <chrono>
 #include <cstddef>
@@ -55,13 +57,17 @@ TEST(MpiWaiting, the_coordinator_thread_uses_under_5_percent_of_the_wall_time) {
             continue;
         EXPECT_EQ(received, 60U);
         EXPECT_EQ(report.coordinator, wq::CoordinatorMode::thread);
-        std::printf("%s: coordinator thread %.4f s of CPU in %.3f s, %.2f %%\n", strategy,
-                    report.coordinator_cpu_s, report.wall_s,
-                    100.0 * report.coordinator_cpu_s / report.wall_s);
-        EXPECT_GT(report.coordinator_cpu_s, 0.0) << strategy << ": the measurement itself must work";
-        EXPECT_LT(report.coordinator_cpu_s, 0.05 * report.wall_s)
-            << strategy << ": the coordinator thread used " << report.coordinator_cpu_s << " s of CPU in a "
-            << report.wall_s << " s run";
+        // The thread's own CPU time is exact; the turns rank 0's worker takes between its items are
+        // work, not waiting, and timed by the wall clock, which a loaded machine inflates.
+        std::printf("%s: coordinator thread %.4f s of CPU in %.3f s, %.2f %% (with rank 0's worker's turns "
+                    "%.4f s)\n",
+                    strategy, report.coordinator_thread_cpu_s, report.wall_s,
+                    100.0 * report.coordinator_thread_cpu_s / report.wall_s, report.coordinator_cpu_s);
+        EXPECT_GT(report.coordinator_thread_cpu_s, 0.0) << strategy << ": the measurement itself must work";
+        EXPECT_GE(report.coordinator_cpu_s, report.coordinator_thread_cpu_s) << strategy;
+        EXPECT_LT(report.coordinator_thread_cpu_s, 0.05 * report.wall_s)
+            << strategy << ": the coordinator thread used " << report.coordinator_thread_cpu_s
+            << " s of CPU in a " << report.wall_s << " s run";
     }
 }
 

@@ -34,7 +34,7 @@ using wq::detail::Tag;
 using wq::detail::tag_value;
 
 struct Observed {
-    wq::RunReport report;                                       // rank 0's
+    wq::RunReport report;  // rank 0's
     double outer_s = 0.0;  // the test's clock around the whole run: every event and cost lies within
     std::vector<std::pair<std::size_t, std::size_t>> progress;  // on_progress's calls on rank 0
     std::size_t progress_elsewhere = 0;                         // its calls on other ranks (none)
@@ -96,7 +96,8 @@ std::string where(const std::string& strategy, int ranks, std::size_t items) {
 // the run's start (no event before it) and ending within the time the test saw the whole run take
 // (`outer_s`: every rank's clock starts after the test's and every event ends before the test's
 // clock stops, on any machine however loaded).
-void expect_chunks_cover(const wq::RunReport& report, std::size_t items, double outer_s, const std::string& what) {
+void expect_chunks_cover(const wq::RunReport& report, std::size_t items, double outer_s,
+                         const std::string& what) {
     std::vector<int> covered(items, 0);
     std::vector<std::size_t> per_rank(report.ranks.size(), 0);
     std::int64_t previous_ns = 0;
@@ -235,7 +236,8 @@ TEST(TraceTest, work_stealing_records_who_stole_what_from_whom) {
     options.strategy = "work_stealing";
     options.trace = true;
     const std::size_t items = 200;
-    const Observed run = run_map(2, items, options, 0us, {}, hold_rank1_until(tag_value(Tag::ws_steal_request)));
+    const Observed run =
+        run_map(2, items, options, 0us, {}, hold_rank1_until(tag_value(Tag::ws_steal_request)));
     std::size_t steals = 0;
     const wq::TraceEvent* first_of_rank0 = nullptr;
     for (const wq::TraceEvent& e : run.report.events) {

@@ -100,13 +100,15 @@ TEST(ImageIoTest, pfm_stores_rows_bottom_to_top_little_endian) {
     const std::string header = "PF\n2 2\n-1.0\n";
     ASSERT_EQ(bytes.size(), header.size() + sizeof(float) * 3 * 4);
     EXPECT_EQ(std::string(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(header.size())), header);
-    const std::vector<float> expected = {4.0F, 8.0F,  16.0F, 0.125F, 0.0F,  64.0F,   // the bottom row first
+    const std::vector<float> expected = {4.0F, 8.0F, 16.0F, 0.125F, 0.0F,  64.0F,  // the bottom row first
                                          1.0F, 2.0F, 0.5F,  -1.0F,  0.25F, 3.0F};  // then the top row
     for (std::size_t i = 0; i < expected.size(); ++i) {
         const std::size_t at = header.size() + sizeof(float) * i;
         const std::uint32_t stored = std::uint32_t{bytes[at]} | std::uint32_t{bytes[at + 1]} << 8U |
-                                     std::uint32_t{bytes[at + 2]} << 16U | std::uint32_t{bytes[at + 3]} << 24U;
-        EXPECT_EQ(stored, std::bit_cast<std::uint32_t>(expected[i])) << "float " << i << " (" << expected[i] << ")";
+                                     std::uint32_t{bytes[at + 2]} << 16U |
+                                     std::uint32_t{bytes[at + 3]} << 24U;
+        EXPECT_EQ(stored, std::bit_cast<std::uint32_t>(expected[i]))
+            << "float " << i << " (" << expected[i] << ")";
     }
 }
 

@@ -50,8 +50,8 @@ void expect_serial_bits(const wq::Options& options, int threads, const std::stri
     const boost::mpi::communicator world;
     wq::MpiTransport transport(world);
     wq::RunReport report;
-    const std::string where = what + ", " + describe(settings) + ", " + std::to_string(threads) + " thread(s), " +
-                              std::to_string(world.size()) + " rank(s)" +
+    const std::string where = what + ", " + describe(settings) + ", " + std::to_string(threads) +
+                              " thread(s), " + std::to_string(world.size()) + " rank(s)" +
                               (heterogeneity.none() ? "" : ", " + heterogeneity.describe());
     const auto image = pt::app::render_distributed(transport, pt::cornell_box(), settings, options,
                                                    heterogeneity, threads, report);
@@ -110,7 +110,7 @@ TEST(MpiRender, one_to_three_threads_with_every_strategy_and_chunk_policy_give_t
 // multiple of 32, odd and even, one pixel wide.
 TEST(MpiRender, every_image_size_gives_the_serial_image) {
     const std::vector<pt::RenderSettings> sizes = {{37, 23, 4}, {19, 13, 4}, {64, 32, 4}, {32, 3, 4},
-                                                   {33, 2, 4},  {8, 1, 4},   {1, 17, 4}, {31, 33, 4}};
+                                                   {33, 2, 4},  {8, 1, 4},   {1, 17, 4},  {31, 33, 4}};
     for (const auto& settings : sizes) {
         for (const auto& strategy : wq::strategy_names()) {
             for (const char* chunk : {"awf-c", "ss", "fac2"}) {
@@ -135,8 +135,8 @@ TEST(MpiRender, every_prefetch_depth_gives_the_serial_image) {
             options.strategy = "master_worker";
             options.chunk = chunk;
             options.prefetch = prefetch;
-            expect_serial_bits(options, 1, "master_worker/" + chunk + " prefetch " + std::to_string(prefetch), {},
-                               settings);
+            expect_serial_bits(options, 1, "master_worker/" + chunk + " prefetch " + std::to_string(prefetch),
+                               {}, settings);
         }
     }
 }
@@ -149,7 +149,8 @@ TEST(MpiRender, static_blocks_of_several_rows_give_the_serial_image) {
                 wq::Options options;
                 options.strategy = "static_block";
                 options.grain = grain;
-                expect_serial_bits(options, threads, "static_block grain " + std::to_string(grain), {}, settings);
+                expect_serial_bits(options, threads, "static_block grain " + std::to_string(grain), {},
+                                   settings);
             }
         }
     }
@@ -166,11 +167,12 @@ TEST(MpiRender, slowed_and_delayed_ranks_give_the_serial_image) {
             options.strategy = strategy;
             options.seed = seed;
             wq::testing::Heterogeneity heterogeneity;
-            heterogeneity.slowdown =
-                wq::testing::parse_slowdown(std::to_string(static_cast<int>(seed % static_cast<std::uint64_t>(ranks))) + "=3", ranks);
+            heterogeneity.slowdown = wq::testing::parse_slowdown(
+                std::to_string(static_cast<int>(seed % static_cast<std::uint64_t>(ranks))) + "=3", ranks);
             heterogeneity.random_delay_s = 300e-6;
             heterogeneity.delay_seed = seed;
-            expect_serial_bits(options, threads, strategy + " seed " + std::to_string(seed), heterogeneity, settings);
+            expect_serial_bits(options, threads, strategy + " seed " + std::to_string(seed), heterogeneity,
+                               settings);
         }
     }
 }

@@ -46,7 +46,8 @@ public:
         _observer(SentMessage{_inner.rank(), dest, box, tag});
     }
     [[nodiscard]] std::optional<Message> try_receive(Mailbox box) override { return _inner.try_receive(box); }
-    [[nodiscard]] std::optional<Message> receive_for(Mailbox box, std::chrono::microseconds timeout) override {
+    [[nodiscard]] std::optional<Message> receive_for(Mailbox box,
+                                                     std::chrono::microseconds timeout) override {
         return _inner.receive_for(box, timeout);
     }
     void flush() override { _inner.flush(); }

@@ -43,9 +43,14 @@ struct RunReport {
         0.0;  ///< Wall time of the run: rank 0's coordinator's on rank 0, the rank's own elsewhere.
     /// Where rank 0's coordinator ran (automatic resolved to what it chose); the same on every rank.
     CoordinatorMode coordinator = CoordinatorMode::automatic;
-    /// On rank 0: the CPU time the coordinator used, measured on its thread (getrusage RUSAGE_THREAD)
-    /// for `thread` and `dedicated`; for `inline`, the time spent coordinating between items.
+    /// On rank 0: the time the coordinator used. `dedicated`: the CPU time of rank 0's thread
+    /// (getrusage RUSAGE_THREAD). `thread`: the coordinator thread's CPU time plus the wall time rank
+    /// 0's worker spent coordinating for it between items. `inline`: that wall time alone. (Wall time,
+    /// as a CPU clock per turn would cost a system call per item; on a loaded machine it overstates.)
     double coordinator_cpu_s = 0.0;
+    /// On rank 0 with the coordinator on a thread of its own: that thread's CPU time alone (getrusage
+    /// RUSAGE_THREAD), the exact cost of its waiting; 0 in the other modes.
+    double coordinator_thread_cpu_s = 0.0;
     /// With Options::trace, on rank 0: every rank's events (wq/trace.hpp), ordered by start time.
     std::vector<TraceEvent> events;
     /// With Options::record_costs, on rank 0: one entry per item, indexed by item.

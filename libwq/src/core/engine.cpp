@@ -251,6 +251,7 @@ RunReport run_erased(Transport& transport, std::size_t items, const ComputeFn& c
     report.coordinator = mode;
     // The thread's own CPU time, plus what rank 0's worker spent coordinating for it; a dedicated
     // rank's whole; inline, the time spent coordinating between items.
+    report.coordinator_thread_cpu_s = mode == CoordinatorMode::thread ? coordinator_thread.cpu_s() : 0.0;
     report.coordinator_cpu_s = mode == CoordinatorMode::thread ? coordinator_thread.cpu_s() + pump->spent_s()
                                : mode == CoordinatorMode::dedicated ? thread_cpu_s() - cpu_at_start_s
                                                                     : pump->spent_s();
