@@ -59,10 +59,11 @@ TEST(MpiWaiting, the_coordinator_thread_uses_under_5_percent_of_the_wall_time) {
         EXPECT_EQ(report.coordinator, wq::CoordinatorMode::thread);
         // The thread's own CPU time is exact; the turns rank 0's worker takes between its items are
         // work, not waiting, and timed by the wall clock, which a loaded machine inflates.
-        std::printf("%s: coordinator thread %.4f s of CPU in %.3f s, %.2f %% (with rank 0's worker's turns "
-                    "%.4f s)\n",
-                    strategy, report.coordinator_thread_cpu_s, report.wall_s,
-                    100.0 * report.coordinator_thread_cpu_s / report.wall_s, report.coordinator_cpu_s);
+        std::printf(
+            "%s: coordinator thread %.4f s of CPU in %.3f s, %.2f %% (with rank 0's worker's turns "
+            "%.4f s)\n",
+            strategy, report.coordinator_thread_cpu_s, report.wall_s,
+            100.0 * report.coordinator_thread_cpu_s / report.wall_s, report.coordinator_cpu_s);
         EXPECT_GT(report.coordinator_thread_cpu_s, 0.0) << strategy << ": the measurement itself must work";
         EXPECT_GE(report.coordinator_cpu_s, report.coordinator_thread_cpu_s) << strategy;
         EXPECT_LT(report.coordinator_thread_cpu_s, 0.05 * report.wall_s)
