@@ -149,8 +149,9 @@ TEST(AdaptiveTest, a_silent_rank_is_asked_and_releases_items_that_are_handed_out
     const bool finished = finishes_within(60s, [outcome] {
         wq::test::Flag asked;
         const auto observe = [&](const wq::test::SentMessage& m) {
-            if (m.source == 0 && m.dest == 1 && m.tag == tag_value(Tag::ad_release))
+            if (m.source == 0 && m.dest == 1 && m.tag == tag_value(Tag::ad_release)) {
                 asked.set();
+            }
         };
         wq::test::run_in_process_observed(2, observe, [&](wq::Transport& transport) {
             wq::Options options;
@@ -161,8 +162,9 @@ TEST(AdaptiveTest, a_silent_rank_is_asked_and_releases_items_that_are_handed_out
                 transport, items,
                 [&](std::size_t item) {
                     outcome->computed[item].fetch_add(1);
-                    if (item == items / 2)
+                    if (item == items / 2) {
                         asked.wait("the coordinator's release request to rank 1");
+                    }
                     return value_of(item);
                 },
                 options, &report);

@@ -54,8 +54,9 @@ Observed run_map(int ranks, std::size_t items, wq::Options options, std::chrono:
     Observed run;
     std::mutex mutex;
     const auto observe = [&](const wq::test::SentMessage& message) {
-        if (forcing.observe)
+        if (forcing.observe) {
             forcing.observe(message);
+        }
     };
     const auto outer_start = std::chrono::steady_clock::now();
     wq::test::run_in_process_observed(ranks, observe, [&](wq::Transport& transport) {
@@ -73,8 +74,9 @@ Observed run_map(int ranks, std::size_t items, wq::Options options, std::chrono:
         (void)wq::map(transport, items,
                       wq::testing::with_heterogeneity(
                           [&](std::size_t item) {
-                              if (forcing.hook)
+                              if (forcing.hook) {
                                   forcing.hook(item);
+                              }
                               if (wait > 0us)
                                   std::this_thread::sleep_for(wait);
                               return item;
@@ -222,12 +224,14 @@ TEST(TraceTest, master_worker_records_each_request_and_each_assignment) {
 Forcing hold_rank1_until(int tag) {
     auto sent = std::make_shared<wq::test::Flag>();
     return Forcing{[sent, tag](const wq::test::SentMessage& m) {
-                       if (m.source == 0 && m.dest == 1 && m.tag == tag)
+                       if (m.source == 0 && m.dest == 1 && m.tag == tag) {
                            sent->set();
+                       }
                    },
                    [sent](std::size_t item) {
-                       if (item == 100)
+                       if (item == 100) {
                            sent->wait("the message to rank 1 that item 100 waits for");
+                       }
                    }};
 }
 
@@ -248,8 +252,9 @@ TEST(TraceTest, work_stealing_records_who_stole_what_from_whom) {
         EXPECT_NE(e.from, e.to);
         EXPECT_GT(e.count, 0u);
         EXPECT_LE(e.first + e.count, items);
-        if (e.rank == 0 && first_of_rank0 == nullptr)
+        if (e.rank == 0 && first_of_rank0 == nullptr) {
             first_of_rank0 = &e;  // events of one rank are in the order of its own clock
+        }
     }
     EXPECT_GE(steals, 1u);
     ASSERT_NE(first_of_rank0, nullptr);

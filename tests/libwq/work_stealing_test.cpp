@@ -196,8 +196,9 @@ public:
             const wq::detail::ComputeFn compute = [this](Range range, wq::detail::RangeTiming&,
                                                          wq::detail::PieceSink& sink) {
                 for (std::size_t item = range.first; item < range.end(); ++item) {
-                    if (_on_item)
+                    if (_on_item) {
                         _on_item(item);
+                    }
                     _computed[item].fetch_add(1);
                 }
                 sink.piece(range, {}, true);
@@ -416,8 +417,9 @@ TEST(WorkStealingProtocol, a_request_during_the_victims_item_gets_the_unstarted_
             script.send(0, Tag::ws_release);
             script.finish();
             script.expect_all_mailboxes_empty();
-            for (std::size_t item = 0; item < items; ++item)
+            for (std::size_t item = 0; item < items; ++item) {
                 EXPECT_EQ(script.computed(item), item == held ? 1 : 0) << "N=" << items << " item " << item;
+            }
         });
     }
 }
@@ -570,31 +572,35 @@ TEST(WorkStealingRuns, finished_ranks_still_answer_and_leave_nothing_behind) {
 // before anyone can steal from it in turn. (How much more each rank computes then depends on time.)
 TEST(WorkStealingRuns, a_rank_that_runs_dry_takes_work_from_a_busy_one) {
     within(60s, "P=2 N=200", [] {
-        constexpr std::size_t items = 200;
+        constexpr std::size_t kItems = 200;
         wq::test::Flag asked;
-        std::vector<std::atomic<int>> computed(items);
+        std::vector<std::atomic<int>> computed(kItems);
         wq::RunReport report;
         const auto observe = [&](const wq::test::SentMessage& m) {
-            if (m.source == 0 && m.dest == 1 && m.tag == tag_value(Tag::ws_steal_request))
+            if (m.source == 0 && m.dest == 1 && m.tag == tag_value(Tag::ws_steal_request)) {
                 asked.set();
+            }
         };
         wq::test::run_in_process_observed(2, observe, [&](wq::Transport& transport) {
             wq::Options options;
             options.strategy = "work_stealing";
             options.trace = true;
             const wq::RunReport here = wq::for_each(
-                transport, items,
+                transport, kItems,
                 [&](std::size_t item) {
                     computed[item].fetch_add(1);
-                    if (item == items / 2)
+                    if (item == kItems / 2) {
                         asked.wait("rank 0's steal request");
+                    }
                 },
                 options);
-            if (transport.rank() == 0)
+            if (transport.rank() == 0) {
                 report = here;
+            }
         });
-        for (std::size_t item = 0; item < items; ++item)
+        for (std::size_t item = 0; item < kItems; ++item) {
             ASSERT_EQ(computed[item].load(), 1) << "item " << item;
+        }
         // Each rank stamps its events on its own clock: rank 0's first steal is first on rank 0's.
         const auto first_steal = std::find_if(report.events.begin(), report.events.end(), [](const auto& e) {
             return e.kind == wq::TraceKind::steal && e.rank == 0;

@@ -33,8 +33,9 @@ std::uint64_t serial_checksum(const pt::RenderSettings& settings) {
     static std::map<std::tuple<int, int, int>, std::uint64_t> cache;
     const auto key = std::make_tuple(settings.width, settings.height, settings.spp);
     const auto found = cache.find(key);
-    if (found != cache.end())
+    if (found != cache.end()) {
         return found->second;
+    }
     return cache[key] = pt::checksum(pt::render(pt::cornell_box(), settings, 1));
 }
 
@@ -108,7 +109,7 @@ TEST(MpiRender, one_to_three_threads_with_every_strategy_and_chunk_policy_give_t
                 wq::Options options;
                 options.strategy = strategy;
                 options.chunk = chunk;
-                expect_serial_bits(options, threads, strategy + "/" + chunk, {}, settings);
+                expect_serial_bits(options, threads, strategy + "/" + std::string(chunk), {}, settings);
             }
         }
     }
@@ -122,8 +123,9 @@ TEST(MpiRender, every_image_size_gives_the_serial_image) {
     for (const auto& settings : sizes) {
         for (const auto& strategy : wq::strategy_names()) {
             for (const char* chunk : {"awf-c", "ss", "fac2"}) {
-                if (strategy != "master_worker" && std::string(chunk) != "awf-c")
+                if (strategy != "master_worker" && std::string(chunk) != "awf-c") {
                     continue;
+                }
                 wq::Options options;
                 options.strategy = strategy;
                 options.chunk = chunk;

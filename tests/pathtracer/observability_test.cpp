@@ -237,7 +237,7 @@ TEST(ObservabilityTest, progress_lines_by_default_come_at_most_every_2_s_and_non
     const double outer_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     ASSERT_EQ(outcome.status, 0) << outcome.err;
     EXPECT_EQ(outcome.out, expected_checksum_line());
-    const std::size_t allowed = static_cast<std::size_t>(outer_s / 2.0);
+    const auto allowed = static_cast<std::size_t>(outer_s / 2.0);
     EXPECT_LE(progress_lines(outcome.err).size(), allowed)
         << "the run took at most " << outer_s << " s: " << outcome.err;
     EXPECT_EQ(pt_test::lines(outcome.err).size(), 1U + progress_lines(outcome.err).size())

@@ -86,8 +86,9 @@ public:
     }
     void wait(const std::string& what, std::chrono::seconds limit = std::chrono::seconds(30)) const {
         std::unique_lock lock(_mutex);
-        if (!_changed.wait_for(lock, limit, [this] { return _set; }))
+        if (!_changed.wait_for(lock, limit, [this] { return _set; })) {
             throw std::runtime_error("waited " + std::to_string(limit.count()) + " s in vain for " + what);
+        }
     }
 
 private:

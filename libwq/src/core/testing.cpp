@@ -1,5 +1,6 @@
 // The injected heterogeneity of wq/testing.hpp: parsing, validation and the delays themselves.
 
+#include <array>
 #include <charconv>
 #include <cmath>
 #include <string>
@@ -90,9 +91,9 @@ namespace {
 
 // The shortest text that reads back as exactly `value`, so that a described run can be replayed.
 std::string exact(double value) {
-    char text[32];
-    const auto [end, error] = std::to_chars(text, text + sizeof text, value);
-    return error == std::errc{} ? std::string(text, end) : std::to_string(value);
+    std::array<char, 32> text{};
+    const auto [end, error] = std::to_chars(text.data(), text.data() + text.size(), value);
+    return error == std::errc{} ? std::string(text.data(), end) : std::to_string(value);
 }
 
 }  // namespace
