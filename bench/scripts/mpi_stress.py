@@ -6,8 +6,8 @@ equal the serial render's.
 
     bench/scripts/mpi_stress.py [--runs 300] [--seed S] [--max-ranks 4] [--build DIR] [--only I]
 
-Run i's configuration depends on (--seed, i) alone, so a failure is replayed with the same --seed and
---only i, or with the mpirun command it prints. Without --seed the seed is drawn from the clock and
+Run i's configuration depends on (--seed, --max-ranks, i) alone, so a failure is replayed with the same
+--seed, --max-ranks and --only i, or with the mpirun command it prints (environment included). Without --seed the seed is drawn from the clock and
 printed first. Exits 1 if any run gave other bits or failed, 2 on bad arguments; a short, seeded
 version runs under ctest (pt.mpi_stress_short).
 """
@@ -101,6 +101,11 @@ def main():
     env = dict(os.environ)
     for key, value in MPI_ENV.items():
         env.setdefault(key, value)
+    # Open MPI's launcher kills a hung job itself (every rank); others only get the Python timeout.
+    version = subprocess.run([args.mpiexec, "--version"], capture_output=True, text=True, env=env)
+    open_mpi = "Open MPI" in version.stdout + version.stderr or "OpenRTE" in version.stdout + version.stderr
+    launcher_timeout = ["--timeout", str(args.timeout)] if open_mpi else []
+    mpi_env = " ".join(f"{key}={env[key]}" for key in sorted(MPI_ENV))
     print(f"mpi_stress: seed {seed}, {len(indices)} run(s), {exe}", flush=True)
 
     serial = {}
@@ -116,18 +121,20 @@ def main():
             serial[size] = checksum_of(done.stdout)
             if done.returncode != 0 or serial[size] is None:
                 sys.exit(f"mpi_stress: the serial render failed: {shlex.join(reference)}\n{done.stderr}")
-        command = [args.mpiexec, "-n", str(config["ranks"]), "--timeout", str(args.timeout), exe,
-                   *render_flags(config)]
+        command = [args.mpiexec, "-n", str(config["ranks"]), *launcher_timeout, exe, *render_flags(config)]
         try:
             done = subprocess.run(command, capture_output=True, text=True, env=env, timeout=args.timeout + 30)
             got, status, err = checksum_of(done.stdout), done.returncode, done.stderr
-        except subprocess.TimeoutExpired:
-            got, status, err = None, "hung", ""
+        except subprocess.TimeoutExpired as hung:
+            captured = hung.stderr or b""
+            err = captured.decode(errors="replace") if isinstance(captured, bytes) else captured
+            got, status = None, "hung"
         if status != 0 or got != serial[size]:
             failures.append(index)
             print(f"mpi_stress: FAILED run {index} of seed {seed}: status {status}, checksum {got}, "
-                  f"serial {serial[size]}\n  config: {config}\n  replay: {shlex.join(command)}\n"
-                  f"  or: bench/scripts/mpi_stress.py --seed {seed} --only {index}\n{err}", flush=True)
+                  f"serial {serial[size]}\n  config: {config}\n  replay: {mpi_env} {shlex.join(command)}\n"
+                  f"  or: bench/scripts/mpi_stress.py --seed {seed} --max-ranks {args.max_ranks} --only {index}\n"
+                  f"{err}", flush=True)
     elapsed = time.monotonic() - start
     print(f"mpi_stress: {len(indices) - len(failures)} of {len(indices)} runs gave the serial bits "
           f"({len(serial)} image sizes) in {elapsed:.1f} s; seed {seed}", flush=True)

@@ -135,11 +135,13 @@ TEST(MpiTransport, threading_level_and_probe_are_what_was_asked_for) {
               transport.supports_threads() ? wq::CoordinatorMode::thread : wq::CoordinatorMode::inline_);
 }
 
-// Item 40 throws on whichever rank computes it; every rank learns of it with that rank's number.
-// (Which rank that is depends on the strategy and, for the dynamic ones, on time: the ranks agree on
-// it afterwards.)
-TEST(MpiErrors, an_item_that_throws_ends_the_run_on_all_ranks) {
+// Every item of the last rank throws, and so does item 40 wherever it runs (in case the last rank
+// gets no item: which items a rank computes depends on the strategy and, for the dynamic ones, on
+// time). Every rank learns of the first error to reach rank 0, naming a rank that threw; the ranks
+// agree afterwards on which threw.
+TEST(MpiErrors, a_throwing_body_ends_the_run_on_all_ranks) {
     const boost::mpi::communicator world;
+    const int last = world.size() - 1;
     for (const auto& strategy : wq::strategy_names()) {
         wq::MpiTransport transport(world);
         wq::Options options;
@@ -150,7 +152,7 @@ TEST(MpiErrors, an_item_that_throws_ends_the_run_on_all_ranks) {
             wq::for_each(
                 transport, 64,
                 [&](std::size_t item) {
-                    if (item == 40) {
+                    if (item == 40 || world.rank() == last) {
                         threw_here = true;
                         throw std::runtime_error("disk on fire");
                     }
@@ -161,12 +163,17 @@ TEST(MpiErrors, an_item_that_throws_ends_the_run_on_all_ranks) {
         } catch (const wq::AbortedError& e) {
             caught = std::string("aborted: ") + e.what();
         }
-        const int thrower =
-            boost::mpi::all_reduce(world, threw_here ? world.rank() : -1, boost::mpi::maximum<int>());
-        ASSERT_GE(thrower, 0) << strategy << ": nobody computed item 40";
+        std::vector<int> threw;
+        boost::mpi::all_gather(world, threw_here ? 1 : 0, threw);
+        bool names_a_thrower = false;
+        for (int rank = 0; rank < world.size(); ++rank) {
+            if (threw[static_cast<std::size_t>(rank)] != 0 &&
+                caught.find("rank " + std::to_string(rank) + ":") != std::string::npos) {
+                names_a_thrower = true;
+            }
+        }
         EXPECT_NE(caught.find("disk on fire"), std::string::npos) << strategy << ": '" << caught << "'";
-        EXPECT_NE(caught.find("rank " + std::to_string(thrower)), std::string::npos)
-            << strategy << ": " << caught;
+        EXPECT_TRUE(names_a_thrower) << strategy << ": " << caught;
         EXPECT_EQ(caught.rfind(world.rank() == 0 ? "remote: " : "aborted: ", 0), 0U)
             << strategy << ": " << caught;
     }

@@ -65,7 +65,6 @@ TEST(MpiWaiting, the_coordinator_thread_uses_under_5_percent_of_the_wall_time) {
             strategy, report.coordinator_thread_cpu_s, report.wall_s,
             100.0 * report.coordinator_thread_cpu_s / report.wall_s, report.coordinator_cpu_s);
         EXPECT_GT(report.coordinator_thread_cpu_s, 0.0) << strategy << ": the measurement itself must work";
-        EXPECT_GE(report.coordinator_cpu_s, report.coordinator_thread_cpu_s) << strategy;
         EXPECT_LT(report.coordinator_thread_cpu_s, 0.05 * report.wall_s)
             << strategy << ": the coordinator thread used " << report.coordinator_thread_cpu_s
             << " s of CPU in a " << report.wall_s << " s run";

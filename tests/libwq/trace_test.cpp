@@ -219,17 +219,23 @@ TEST(TraceTest, master_worker_records_each_request_and_each_assignment) {
     }
 }
 
-// Rank 1's first item (100 of 200) is held until rank 0, dry, has asked it for work: rank 1 then gives
-// the back half of what it has not started, 151..199, and rank 0, the thief, records that steal first.
+// Rank 0's last item of its block (99) is held until rank 1 has begun its first (100), and that one
+// until rank 0 has sent rank 1 a message with `tag`: for work_stealing, rank 0's first steal request,
+// answered with the back half of what rank 1 has not started, 151..199.
 Forcing hold_rank1_until(int tag) {
+    auto begun = std::make_shared<wq::test::Flag>();
     auto sent = std::make_shared<wq::test::Flag>();
     return Forcing{[sent, tag](const wq::test::SentMessage& m) {
                        if (m.source == 0 && m.dest == 1 && m.tag == tag) {
                            sent->set();
                        }
                    },
-                   [sent](std::size_t item) {
+                   [begun, sent](std::size_t item) {
+                       if (item == 99) {
+                           begun->wait("rank 1's first item");
+                       }
                        if (item == 100) {
+                           begun->set();
                            sent->wait("the message to rank 1 that item 100 waits for");
                        }
                    }};

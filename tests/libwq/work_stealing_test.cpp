@@ -566,13 +566,15 @@ TEST(WorkStealingRuns, finished_ranks_still_answer_and_leave_nothing_behind) {
     });
 }
 
-// (d) A rank that runs dry takes work from a busy one, over a whole run: rank 1's first item (100 of
-// 200) ends only once rank 0, done with its own block, has sent rank 1 a steal request. Rank 1 answers
-// then with the back half of 101..199, i.e. 151..199, and rank 0 computes at least the first of those
-// before anyone can steal from it in turn. (How much more each rank computes then depends on time.)
+// (d) A rank that runs dry takes work from a busy one, over a whole run: rank 0's last item (99) ends
+// only once rank 1 has begun its first (100), and that one ends only once rank 0 has sent rank 1 a
+// steal request. Rank 1 answers then with the back half of 101..199, i.e. 151..199, and rank 0
+// computes at least the first of those before anyone can steal from it in turn. (How much more each
+// rank computes then depends on time.)
 TEST(WorkStealingRuns, a_rank_that_runs_dry_takes_work_from_a_busy_one) {
     within(60s, "P=2 N=200", [] {
         constexpr std::size_t kItems = 200;
+        wq::test::Flag begun;  // rank 1 is in item 100: its unstarted items are 101..199
         wq::test::Flag asked;
         std::vector<std::atomic<int>> computed(kItems);
         wq::RunReport report;
@@ -589,7 +591,11 @@ TEST(WorkStealingRuns, a_rank_that_runs_dry_takes_work_from_a_busy_one) {
                 transport, kItems,
                 [&](std::size_t item) {
                     computed[item].fetch_add(1);
+                    if (item == kItems / 2 - 1) {
+                        begun.wait("rank 1's first item");
+                    }
                     if (item == kItems / 2) {
+                        begun.set();
                         asked.wait("rank 0's steal request");
                     }
                 },

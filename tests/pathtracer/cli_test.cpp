@@ -1,6 +1,7 @@
 // Runs the real pathtracer binary and checks what a user sees: exit status, stdout, stderr, files.
 
 #include <algorithm>
+#include <chrono>
 #include <fstream>
 #include <iterator>
 #include <string>
@@ -31,6 +32,32 @@ pt_test::Outcome run(const std::vector<std::string>& args, const std::filesystem
     std::vector<std::string> command = {PATHTRACER_EXE};
     command.insert(command.end(), args.begin(), args.end());
     return pt_test::spawn(command, cwd);
+}
+
+/// stderr of `run(args)` without its progress lines ("pathtracer: 5/23 rows (21%), ..."): a render
+/// that outlasts the 2 s interval prints them, at most one per full 2 s of the run as the test's
+/// clock saw it, which bounds the program's.
+std::vector<std::string> report_lines(const pt_test::Outcome& outcome, double outer_s) {
+    std::vector<std::string> report;
+    std::size_t progress = 0;
+    for (const auto& line : lines(outcome.err)) {
+        if (line.rfind("pathtracer: ", 0) == 0 && line.find(" rows (") != std::string::npos) {
+            ++progress;
+        } else {
+            report.push_back(line);
+        }
+    }
+    EXPECT_LE(progress, static_cast<std::size_t>(outer_s / 2.0)) << outcome.err;
+    return report;
+}
+
+/// run(), timed on the test's clock.
+pt_test::Outcome run_timed(const std::vector<std::string>& args, const std::filesystem::path& cwd,
+                           double& outer_s) {
+    const auto start = std::chrono::steady_clock::now();
+    pt_test::Outcome outcome = run(args, cwd);
+    outer_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return outcome;
 }
 
 // --- Bad input ---------------------------------------------------------------------------------
@@ -124,8 +151,10 @@ std::string expected_checksum_line() {
 
 TEST(CliTest, checksum_alone_prints_one_line_and_writes_no_image) {
     const pt_test::TempDir dir;
+    double outer_s = 0.0;
     const pt_test::Outcome outcome =
-        run({"--width", "37", "--height", "23", "--spp", "8", "--threads", "2", "--checksum"}, dir.path());
+        run_timed({"--width", "37", "--height", "23", "--spp", "8", "--threads", "2", "--checksum"},
+                  dir.path(), outer_s);
     EXPECT_EQ(outcome.status, 0) << outcome.err;
     ASSERT_EQ(lines(outcome.out).size(), 1u);
     EXPECT_EQ(outcome.out.size(), std::string("checksum: ").size() + 16 + 1);
@@ -133,7 +162,7 @@ TEST(CliTest, checksum_alone_prints_one_line_and_writes_no_image) {
     EXPECT_EQ(outcome.out, expected_checksum_line());
     EXPECT_TRUE(dir.entries().empty());
     // The report goes to stderr, with the render time.
-    ASSERT_EQ(lines(outcome.err).size(), 1u) << outcome.err;
+    ASSERT_EQ(report_lines(outcome, outer_s).size(), 1u) << outcome.err;
     EXPECT_NE(outcome.err.find(" s"), std::string::npos) << outcome.err;
 }
 
@@ -151,12 +180,13 @@ TEST(CliTest, checksum_does_not_depend_on_thread_count) {
 
 TEST(CliTest, writes_image_png_by_default_and_says_where) {
     const pt_test::TempDir dir;
+    double outer_s = 0.0;
     const pt_test::Outcome outcome =
-        run({"--width", "8", "--height", "6", "--spp", "4", "--threads", "1"}, dir.path());
+        run_timed({"--width", "8", "--height", "6", "--spp", "4", "--threads", "1"}, dir.path(), outer_s);
     EXPECT_EQ(outcome.status, 0) << outcome.err;
     EXPECT_EQ(outcome.out, "");
     EXPECT_EQ(dir.entries(), std::vector<std::string>{"image.png"});
-    ASSERT_EQ(lines(outcome.err).size(), 1u) << outcome.err;
+    ASSERT_EQ(report_lines(outcome, outer_s).size(), 1u) << outcome.err;
     EXPECT_NE(outcome.err.find("image.png"), std::string::npos) << outcome.err;
     EXPECT_NE(outcome.err.find(" s"), std::string::npos) << outcome.err;
 }

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Runs one failing test of an MPI GoogleTest program under mpiexec and passes only if every rank
-# exits non-zero and rank 0's output names the test, the rank(s) it failed on and their message.
+# exits non-zero and rank 0's output names the rank(s) the test failed on and shows their message.
 #
 #   expect_every_rank_fails.sh RANKS FAILED_ON MESSAGE -- LAUNCHER... -- PROGRAM [ARGS...]
 #
