@@ -148,11 +148,7 @@ TEST(AdaptiveTest, a_silent_rank_is_asked_and_releases_items_that_are_handed_out
     auto outcome = std::make_shared<Outcome>(items);
     const bool finished = finishes_within(60s, [outcome] {
         wq::test::Flag asked;
-        const auto observe = [&](const wq::test::SentMessage& m) {
-            if (m.source == 0 && m.dest == 1 && m.tag == tag_value(Tag::ad_release)) {
-                asked.set();
-            }
-        };
+        const auto observe = wq::test::set_when_sent(asked, 0, 1, tag_value(Tag::ad_release));
         wq::test::run_in_process_observed(2, observe, [&](wq::Transport& transport) {
             wq::Options options;
             options.strategy = "adaptive";

@@ -14,6 +14,7 @@
 #include <boost/mpi/collectives.hpp>
 #include <boost/mpi/environment.hpp>
 #include <gtest/gtest.h>
+#include <shared_transport.hpp>
 #include <wq_test_support.hpp>
 
 #include <wq/wq.hpp>
@@ -34,19 +35,11 @@ std::vector<std::pair<std::string, std::string>> strategy_and_policies() {
     return cases;
 }
 
-// One transport for the many runs of the exactly-once tests: each new one would duplicate
-// MPI_COMM_WORLD twice, a blocking collective, which oversubscribed ranks pay for dearly. Runs may
-// follow runs on a transport; it is never destroyed, as MPI is finalized before statics would be.
-wq::MpiTransport& shared_transport() {
-    static auto* transport = new wq::MpiTransport(boost::mpi::communicator());
-    return *transport;
-}
-
 // Counts, over all ranks, how often each item was computed, and checks the results on rank 0.
 void check_exactly_once(const std::string& strategy, const std::string& chunk, std::size_t items,
                         wq::CoordinatorMode mode = wq::CoordinatorMode::automatic) {
     const boost::mpi::communicator world;
-    wq::MpiTransport& transport = shared_transport();
+    wq::MpiTransport& transport = wq::test::shared_transport();
     wq::Options options;
     options.strategy = strategy;
     options.chunk = chunk;
@@ -87,7 +80,7 @@ TEST(MpiStrategies, hundred_thousand_empty_items) {
         if (chunk == "ss" || chunk == "fixed:4")
             continue;  // 100000 round trips: covered in-process
         const boost::mpi::communicator world;
-        wq::MpiTransport& transport = shared_transport();
+        wq::MpiTransport& transport = wq::test::shared_transport();
         wq::Options options;
         options.strategy = strategy;
         options.chunk = chunk;

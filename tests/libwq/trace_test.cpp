@@ -225,12 +225,8 @@ TEST(TraceTest, master_worker_records_each_request_and_each_assignment) {
 Forcing hold_rank1_until(int tag) {
     auto begun = std::make_shared<wq::test::Flag>();
     auto sent = std::make_shared<wq::test::Flag>();
-    return Forcing{[sent, tag](const wq::test::SentMessage& m) {
-                       if (m.source == 0 && m.dest == 1 && m.tag == tag) {
-                           sent->set();
-                       }
-                   },
-                   [begun, sent](std::size_t item) {
+    // The observer refers to *sent, which the hook's copy of `sent` keeps alive with the Forcing.
+    return Forcing{wq::test::set_when_sent(*sent, 0, 1, tag), [begun, sent](std::size_t item) {
                        if (item == 99) {
                            begun->wait("rank 1's first item");
                        }

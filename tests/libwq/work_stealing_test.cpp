@@ -285,6 +285,17 @@ public:
                       wq::detail::StealReply{stolen, kept}.encode());
     }
 
+    // Ends a run in which the worker's steal request to `asked` is still unanswered: terminate, the
+    // empty reply, the worker's quiet, release; then nothing of the run may be left in a mailbox.
+    void end_with_request_unanswered(int asked) {
+        send(0, Tag::ws_terminate);
+        reply(asked, Range{}, 0);
+        (void)expect(0, Mailbox::coordinator, tag_value(Tag::ws_quiet));
+        send(0, Tag::ws_release);
+        finish();
+        expect_all_mailboxes_empty();
+    }
+
     // Every mailbox of the world is empty: nothing of the run is left for the next one.
     void expect_all_mailboxes_empty() {
         for (int rank = 0; rank < _world.size(); ++rank) {
@@ -364,12 +375,7 @@ TEST(WorkStealingProtocol, thief_computes_what_it_stole) {
         script.reply(0, Range{0, 1}, 0);  // rank 0 gives its lone item
         script.expect_result(Range{0, 1});
         EXPECT_EQ(script.expect_request(), 0);
-        script.send(0, Tag::ws_terminate);
-        script.reply(0, Range{}, 0);
-        (void)script.expect(0, Mailbox::coordinator, tag_value(Tag::ws_quiet));
-        script.send(0, Tag::ws_release);
-        script.finish();
-        script.expect_all_mailboxes_empty();
+        script.end_with_request_unanswered(0);
         EXPECT_EQ(script.computed(0), 1);
         EXPECT_EQ(script.computed(1), 1);
     });
@@ -411,12 +417,7 @@ TEST(WorkStealingProtocol, a_request_during_the_victims_item_gets_the_unstarted_
             // Nothing left: after start it asks rank 0, which has nothing either, until terminate.
             script.send(0, Tag::ws_start);
             EXPECT_EQ(script.expect_request(), 0);
-            script.send(0, Tag::ws_terminate);
-            script.reply(0, Range{}, 0);
-            (void)script.expect(0, Mailbox::coordinator, tag_value(Tag::ws_quiet));
-            script.send(0, Tag::ws_release);
-            script.finish();
-            script.expect_all_mailboxes_empty();
+            script.end_with_request_unanswered(0);
             for (std::size_t item = 0; item < items; ++item) {
                 EXPECT_EQ(script.computed(item), item == held ? 1 : 0) << "N=" << items << " item " << item;
             }
@@ -578,11 +579,7 @@ TEST(WorkStealingRuns, a_rank_that_runs_dry_takes_work_from_a_busy_one) {
         wq::test::Flag asked;
         std::vector<std::atomic<int>> computed(kItems);
         wq::RunReport report;
-        const auto observe = [&](const wq::test::SentMessage& m) {
-            if (m.source == 0 && m.dest == 1 && m.tag == tag_value(Tag::ws_steal_request)) {
-                asked.set();
-            }
-        };
+        const auto observe = wq::test::set_when_sent(asked, 0, 1, tag_value(Tag::ws_steal_request));
         wq::test::run_in_process_observed(2, observe, [&](wq::Transport& transport) {
             wq::Options options;
             options.strategy = "work_stealing";

@@ -41,7 +41,7 @@ std::vector<std::string> report_lines(const pt_test::Outcome& outcome, double ou
     std::vector<std::string> report;
     std::size_t progress = 0;
     for (const auto& line : lines(outcome.err)) {
-        if (line.rfind("pathtracer: ", 0) == 0 && line.find(" rows (") != std::string::npos) {
+        if (pt_test::is_progress_line(line)) {
             ++progress;
         } else {
             report.push_back(line);

@@ -22,6 +22,7 @@
 #include <wq/testing.hpp>
 
 #include "distributed.hpp"
+#include "shared_transport.hpp"
 #include "wq_test_support.hpp"
 
 namespace {
@@ -44,20 +45,12 @@ std::string describe(const pt::RenderSettings& settings) {
            std::to_string(settings.spp) + " spp";
 }
 
-// One transport for all the renders: each new one would duplicate MPI_COMM_WORLD twice, a blocking
-// collective, which oversubscribed ranks pay for dearly. Runs may follow runs on a transport; it is
-// never destroyed, as MPI is finalized before statics would be.
-wq::MpiTransport& shared_transport() {
-    static auto* transport = new wq::MpiTransport(boost::mpi::communicator());
-    return *transport;
-}
-
 // Renders with `options` on all ranks; on rank 0 checks the checksum against the serial render's.
 void expect_serial_bits(const wq::Options& options, int threads, const std::string& what,
                         const wq::testing::Heterogeneity& heterogeneity = {},
                         const pt::RenderSettings& settings = kSettings) {
     const boost::mpi::communicator world;
-    wq::MpiTransport& transport = shared_transport();
+    wq::MpiTransport& transport = wq::test::shared_transport();
     wq::RunReport report;
     const std::string where = what + ", " + describe(settings) + ", " + std::to_string(threads) +
                               " thread(s), " + std::to_string(world.size()) + " rank(s)" +

@@ -68,7 +68,7 @@ std::string expected_checksum_line() {
 std::vector<std::string> progress_lines(const std::string& err) {
     std::vector<std::string> found;
     for (const auto& line : pt_test::lines(err)) {
-        if (line.rfind("pathtracer: ", 0) == 0 && line.find(" rows (") != std::string::npos)
+        if (pt_test::is_progress_line(line))
             found.push_back(line);
     }
     return found;

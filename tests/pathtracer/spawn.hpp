@@ -28,6 +28,11 @@ inline std::string slurp(const std::filesystem::path& path) {
     return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
+/// True for a progress report of the pathtracer on stderr ("pathtracer: 5/23 rows (21%), ...").
+inline bool is_progress_line(const std::string& line) {
+    return line.rfind("pathtracer: ", 0) == 0 && line.find(" rows (") != std::string::npos;
+}
+
 inline std::vector<std::string> lines(const std::string& text) {
     std::vector<std::string> result;
     std::size_t start = 0;

@@ -97,4 +97,14 @@ private:
     bool _set = false;
 };
 
+/// An observer that sets `flag` once `source` has sent a message with `tag` to `dest`; `flag` must
+/// outlive the observer.
+inline SendObserver set_when_sent(Flag& flag, int source, int dest, int tag) {
+    return [&flag, source, dest, tag](const SentMessage& m) {
+        if (m.source == source && m.dest == dest && m.tag == tag) {
+            flag.set();
+        }
+    };
+}
+
 }  // namespace wq::test
