@@ -12,6 +12,9 @@ add_library(pt STATIC
   src/framebuffer.cpp
   src/image_io.cpp
   src/integrator.cpp
+  src/packet_integrator.cpp
+  src/light_sampling.cpp
+  src/nee_integrator.cpp
   src/pfm_io.cpp
   src/png_writer.cpp
   src/ppm_writer.cpp
@@ -28,6 +31,11 @@ target_include_directories(pt SYSTEM PUBLIC ${PT_RANDOM123_INCLUDE_DIR} PRIVATE 
 # PUBLIC, because the intersection, camera and sampler code is inline in the headers and must
 # compute the same bits in every program that uses it.
 target_compile_options(pt PUBLIC -ffp-contract=off -fno-math-errno)
+
+# One instruction-set level per build, never chosen at run time (cmake/PtArch.cmake): the packet
+# integrator's SIMD width (lanes.hpp) follows it, the image's bits do not.
+include(PtArch)
+target_compile_options(pt PUBLIC -march=${PT_ARCH_RESOLVED})
 target_link_libraries(pt PRIVATE $<BUILD_INTERFACE:wq_warnings> OpenMP::OpenMP_CXX PNG::PNG)
 
 # pt_wq: rendering over MPI ranks with libwq (the only part of the path tracer that knows libwq).

@@ -1,5 +1,6 @@
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 
 #include <pt/integrator.hpp>
@@ -56,6 +57,11 @@ Vec3 sample_cosine_hemisphere(const Vec3& w, double u1, double u2) {
 }  // namespace
 
 Vec3 radiance(const Scene& scene, const Ray& camera_ray, PathSampler& sampler) {
+    std::uint64_t rays = 0;
+    return radiance(scene, camera_ray, sampler, rays);
+}
+
+Vec3 radiance(const Scene& scene, const Ray& camera_ray, PathSampler& sampler, std::uint64_t& rays) {
     Vec3 total;
     BranchStack pending;
     PathState path{camera_ray, {1.0, 1.0, 1.0}, 0};
@@ -63,7 +69,7 @@ Vec3 radiance(const Scene& scene, const Ray& camera_ray, PathSampler& sampler) {
         // Follow `path` until it escapes, is absorbed or carries nothing; then resume a waiting branch.
         bool alive = true;
         Hit hit;
-        while (alive && scene.intersect(path.ray, hit)) {
+        while (alive && (++rays, scene.intersect(path.ray, hit))) {
             const Sphere& object = scene.spheres[static_cast<std::size_t>(hit.index)];
             const Vec3 d = path.ray.direction;
             const Vec3 x = path.ray.at(hit.t);

@@ -16,7 +16,7 @@ double clamp01(double v) { return v < 0.0 ? 0.0 : v > 1.0 ? 1.0 : v; }
 
 /// Pixel (`x`, `y`) in camera coordinates (y = 0 at the bottom), smallpt's way: 2x2 sub-pixels, each
 /// the clamped mean of `samples` tent-filtered paths, averaged.
-Vec3 render_pixel(const Scene& scene, const Camera& camera, int x, int y, int samples) {
+Vec3 render_pixel(const Scene& scene, const Camera& camera, int x, int y, int samples, RenderCounts& counts) {
     Vec3 pixel;
     const double weight = 1.0 / samples;
     for (int sy = 0; sy < 2; ++sy) {
@@ -27,29 +27,34 @@ Vec3 render_pixel(const Scene& scene, const Camera& camera, int x, int y, int sa
                                      static_cast<std::uint32_t>(2 * sy + sx), static_cast<std::uint32_t>(s)});
                 const double u1 = sampler.next();
                 const double u2 = sampler.next();
-                sum += radiance(scene, camera.primary_ray(x, y, sx, sy, u1, u2), sampler) * weight;
+                sum += radiance(scene, camera.primary_ray(x, y, sx, sy, u1, u2), sampler, counts.rays) * weight;
             }
             // Clamping each sub-pixel before averaging is smallpt's (biased but bounded) choice.
             pixel += Vec3{clamp01(sum.x), clamp01(sum.y), clamp01(sum.z)} * 0.25;
         }
     }
+    counts.samples += static_cast<std::uint64_t>(4 * samples);
     return pixel;
 }
 
 /// Renders pixels first_x.. of framebuffer row `row` into `out`; arguments already validated.
 void render_pixels_unchecked(const Scene& scene, const Camera& camera, const RenderSettings& settings,
-                             int row, int first_x, std::span<Vec3> out) {
+                             int row, int first_x, std::span<Vec3> out, RenderCounts& counts) {
     const int camera_y = settings.height - 1 - row;  // framebuffer row 0 is the top, camera row 0 the bottom
     const int samples = settings.spp / 4;
+    if (settings.kernel == Kernel::packet) {
+        render_pixels_packet(scene, camera, camera_y, first_x, samples, out, counts);
+        return;
+    }
     for (std::size_t i = 0; i < out.size(); ++i) {
-        out[i] = render_pixel(scene, camera, first_x + static_cast<int>(i), camera_y, samples);
+        out[i] = render_pixel(scene, camera, first_x + static_cast<int>(i), camera_y, samples, counts);
     }
 }
 
 /// Renders framebuffer row `row` into `out` (width pixels); arguments already validated.
 void render_row_unchecked(const Scene& scene, const Camera& camera, const RenderSettings& settings, int row,
-                          std::span<Vec3> out) {
-    render_pixels_unchecked(scene, camera, settings, row, 0, out);
+                          std::span<Vec3> out, RenderCounts& counts) {
+    render_pixels_unchecked(scene, camera, settings, row, 0, out, counts);
 }
 
 void check_row(const RenderSettings& settings, int row) {
@@ -84,11 +89,18 @@ void render_row(const Scene& scene, const RenderSettings& settings, int row, std
         throw SettingsError("The output row holds " + std::to_string(out.size()) +
                             " pixels but the image is " + std::to_string(settings.width) + " wide.");
     }
-    render_row_unchecked(scene, Camera(scene.camera, settings.width, settings.height), settings, row, out);
+    RenderCounts counts;
+    render_row_unchecked(scene, Camera(scene.camera, settings.width, settings.height), settings, row, out, counts);
 }
 
 void render_pixels(const Scene& scene, const RenderSettings& settings, int row, int first_x,
                    std::span<Vec3> out) {
+    RenderCounts counts;
+    render_pixels(scene, settings, row, first_x, out, counts);
+}
+
+void render_pixels(const Scene& scene, const RenderSettings& settings, int row, int first_x,
+                   std::span<Vec3> out, RenderCounts& counts) {
     validate(settings);
     check_row(settings, row);
     if (first_x < 0 ||
@@ -98,11 +110,17 @@ void render_pixels(const Scene& scene, const RenderSettings& settings, int row, 
                             " are outside a row of width " + std::to_string(settings.width) + ".");
     }
     render_pixels_unchecked(scene, Camera(scene.camera, settings.width, settings.height), settings, row,
-                            first_x, out);
+                            first_x, out, counts);
 }
 
 void render_rows(const Scene& scene, const RenderSettings& settings, std::span<const int> rows,
                  Framebuffer& framebuffer, int threads) {
+    RenderCounts counts;
+    render_rows(scene, settings, rows, framebuffer, threads, counts);
+}
+
+void render_rows(const Scene& scene, const RenderSettings& settings, std::span<const int> rows,
+                 Framebuffer& framebuffer, int threads, RenderCounts& counts) {
     validate(settings);
     if (framebuffer.width() != settings.width || framebuffer.height() != settings.height) {
         throw SettingsError("The framebuffer is " + std::to_string(framebuffer.width()) + "x" +
@@ -124,20 +142,32 @@ void render_rows(const Scene& scene, const RenderSettings& settings, std::span<c
     // Everything is checked up front: an exception must not escape the parallel region.
     const Camera camera(scene.camera, settings.width, settings.height);
     const auto count = static_cast<std::ptrdiff_t>(rows.size());
-    // Rows cost very different amounts (the glass ball, the light), hence dynamic scheduling.
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+    // Rows cost very different amounts (the glass ball, the light), hence dynamic scheduling. Counts
+    // are integers, so summing them in any order gives the same total.
+    std::uint64_t samples = 0;
+    std::uint64_t rays = 0;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) reduction(+ : samples, rays)
     for (std::ptrdiff_t i = 0; i < count; ++i) {
         const int row = rows[static_cast<std::size_t>(i)];
-        render_row_unchecked(scene, camera, settings, row, framebuffer.row(row));
+        RenderCounts row_counts;
+        render_row_unchecked(scene, camera, settings, row, framebuffer.row(row), row_counts);
+        samples += row_counts.samples;
+        rays += row_counts.rays;
     }
+    counts += RenderCounts{samples, rays};
 }
 
 Framebuffer render(const Scene& scene, const RenderSettings& settings, int threads) {
+    RenderCounts counts;
+    return render(scene, settings, threads, counts);
+}
+
+Framebuffer render(const Scene& scene, const RenderSettings& settings, int threads, RenderCounts& counts) {
     validate(settings);
     Framebuffer framebuffer(settings.width, settings.height);
     std::vector<int> rows(static_cast<std::size_t>(settings.height));
     std::iota(rows.begin(), rows.end(), 0);
-    render_rows(scene, settings, rows, framebuffer, threads);
+    render_rows(scene, settings, rows, framebuffer, threads, counts);
     return framebuffer;
 }
 

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <cstdint>
+
 #include <pt/ray.hpp>
 #include <pt/sampler.hpp>
 #include <pt/scene.hpp>
@@ -21,6 +23,11 @@ inline constexpr int kGlassSplitDepth = 2;
 /// kGlassSplitDepth), with the same expectation but computed without recursion: glass branches
 /// wait on a small fixed-size stack, and a path ends as soon as its throughput is exactly zero
 /// (smallpt keeps bouncing after hitting a black surface such as the light). Allocates nothing.
+///
+/// This is the reference the packet integrator (packet_integrator.hpp) is tested against, bit for bit.
 Vec3 radiance(const Scene& scene, const Ray& ray, PathSampler& sampler);
+
+/// radiance(), adding the number of rays it intersected with the scene to `rays`.
+Vec3 radiance(const Scene& scene, const Ray& ray, PathSampler& sampler, std::uint64_t& rays);
 
 }  // namespace pt

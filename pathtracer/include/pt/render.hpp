@@ -3,6 +3,7 @@
 #include <span>
 
 #include <pt/framebuffer.hpp>
+#include <pt/packet_integrator.hpp>
 #include <pt/scene.hpp>
 #include <pt/vec3.hpp>
 
@@ -11,12 +12,19 @@ namespace pt {
 /// Largest accepted width or height (keeps pixel coordinates, sizes and PNG dimensions far from overflow).
 inline constexpr int kMaxImageSide = 16384;
 
+/// How the path-tracing estimator is computed; both give the same bits.
+enum class Kernel {
+    packet,  ///< Several paths at once, one per SIMD lane (packet_integrator.hpp); the fast default.
+    scalar,  ///< One path at a time (radiance() in integrator.hpp); the reference, kept for comparison.
+};
+
 /// What to render.
 struct RenderSettings {
     int width = 1024;  ///< Image width in pixels, 1..kMaxImageSide.
     int height = 768;  ///< Image height in pixels, 1..kMaxImageSide.
     int spp = 64;      ///< Samples per pixel, at least 4; as in smallpt each of the 2x2 sub-pixels
                        ///< gets spp / 4 samples, so spp is effectively rounded down to a multiple of 4.
+    Kernel kernel = Kernel::packet;  ///< How paths are traced; changes the speed, never a bit.
 };
 
 /// Throws pt::SettingsError (one sentence naming the bad value) unless `settings` can be rendered.
@@ -39,6 +47,10 @@ void render_row(const Scene& scene, const RenderSettings& settings, int row, std
 void render_pixels(const Scene& scene, const RenderSettings& settings, int row, int first_x,
                    std::span<Vec3> out);
 
+/// render_pixels(), adding the samples and rays it traced to `counts`.
+void render_pixels(const Scene& scene, const RenderSettings& settings, int row, int first_x,
+                   std::span<Vec3> out, RenderCounts& counts);
+
 /// Renders the rows listed in `rows`, in that order, into `framebuffer` using `threads` OpenMP threads
 /// (dynamic scheduling, one row at a time). Rows not listed are left untouched. Throws
 /// pt::SettingsError, before rendering anything, unless `framebuffer` is settings.width x
@@ -46,7 +58,14 @@ void render_pixels(const Scene& scene, const RenderSettings& settings, int row, 
 void render_rows(const Scene& scene, const RenderSettings& settings, std::span<const int> rows,
                  Framebuffer& framebuffer, int threads);
 
+/// render_rows(), adding the samples and rays it traced (on all threads) to `counts`.
+void render_rows(const Scene& scene, const RenderSettings& settings, std::span<const int> rows,
+                 Framebuffer& framebuffer, int threads, RenderCounts& counts);
+
 /// Renders the whole image with `threads` (>= 1) OpenMP threads, rows handed out dynamically.
 Framebuffer render(const Scene& scene, const RenderSettings& settings, int threads);
+
+/// render(), adding the samples and rays it traced to `counts`.
+Framebuffer render(const Scene& scene, const RenderSettings& settings, int threads, RenderCounts& counts);
 
 }  // namespace pt

@@ -3,7 +3,11 @@
 #include <array>
 #include <cstdint>
 
+// philox.h pulls in the x86 intrinsics headers; see lanes.hpp for why this warning is silenced there.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <Random123/philox.h>
+#pragma GCC diagnostic pop
 
 namespace pt {
 

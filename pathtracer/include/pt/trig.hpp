@@ -11,6 +11,35 @@ struct CosSin {
     double sin = 0.0;  ///< Sine.
 };
 
+/// The Taylor polynomials of cos_sin_turns(): sin x and cos x for |x| <= pi/4, to well under an ulp.
+///
+/// A template so that the packet integrator evaluates the very same operations per SIMD lane.
+template <class T>
+void sin_cos_taylor(const T& x, T& sin_x, T& cos_x) {
+    const T x2 = x * x;
+    // sin x = x (1 - x^2/3! + x^4/5! - ...), cos x = 1 - x^2/2! + x^4/4! - ..., by Horner's rule in
+    // x^2; the first omitted terms are below 5e-17 relative for |x| <= pi/4.
+    // clang-format off
+    constexpr std::array kSin = {1.0, -1.0 / 6, 1.0 / 120, -1.0 / 5040, 1.0 / 362880, -1.0 / 39916800,
+                               1.0 / 6227020800, -1.0 / 1307674368000};
+    constexpr std::array kCos = {1.0, -1.0 / 2, 1.0 / 24, -1.0 / 720, 1.0 / 40320, -1.0 / 3628800,
+                               1.0 / 479001600, -1.0 / 87178291200, 1.0 / 20922789888000};
+    // clang-format on
+    T s = kSin.back();
+    for (std::size_t i = kSin.size() - 1; i-- > 0;) {
+        s = s * x2 + kSin[i];
+    }
+    sin_x = s * x;
+    T c = kCos.back();
+    for (std::size_t i = kCos.size() - 1; i-- > 0;) {
+        c = c * x2 + kCos[i];
+    }
+    cos_x = c;
+}
+
+/// Half pi rounded to double: one quarter turn in radians.
+inline constexpr double kQuarterTurn = 1.5707963267948966;
+
 /// cos(2 pi u) and sin(2 pi u) for u in [0, 1), to within a few ulp, computed with + - * only.
 ///
 /// Why not std::sin/std::cos: libm may pick a different code path per CPU (glibc dispatches to FMA
@@ -22,26 +51,11 @@ struct CosSin {
 inline CosSin cos_sin_turns(double u) {
     const double quarters = u * 4.0;
     // Nearest quarter turn, 0..4: truncating quarters + 0.5 (exact here) is floor, as u >= 0.
-    const int quadrant = static_cast<int>(quarters + 0.5);        // NOLINT(bugprone-incorrect-roundings)
-    const double x = (quarters - quadrant) * 1.5707963267948966;  // exact difference; |x| <= pi/4
-    const double x2 = x * x;
-    // sin x = x (1 - x^2/3! + x^4/5! - ...), cos x = 1 - x^2/2! + x^4/4! - ..., by Horner's rule in
-    // x^2; the first omitted terms are below 5e-17 relative for |x| <= pi/4.
-    // clang-format off
-    constexpr std::array kSin = {1.0, -1.0 / 6, 1.0 / 120, -1.0 / 5040, 1.0 / 362880, -1.0 / 39916800,
-                               1.0 / 6227020800, -1.0 / 1307674368000};
-    constexpr std::array kCos = {1.0, -1.0 / 2, 1.0 / 24, -1.0 / 720, 1.0 / 40320, -1.0 / 3628800,
-                               1.0 / 479001600, -1.0 / 87178291200, 1.0 / 20922789888000};
-    // clang-format on
-    double s = kSin.back();
-    for (std::size_t i = kSin.size() - 1; i-- > 0;) {
-        s = s * x2 + kSin[i];
-    }
-    s *= x;
-    double c = kCos.back();
-    for (std::size_t i = kCos.size() - 1; i-- > 0;) {
-        c = c * x2 + kCos[i];
-    }
+    const int quadrant = static_cast<int>(quarters + 0.5);  // NOLINT(bugprone-incorrect-roundings)
+    const double x = (quarters - quadrant) * kQuarterTurn;  // exact difference; |x| <= pi/4
+    double s = 0.0;
+    double c = 0.0;
+    sin_cos_taylor(x, s, c);
     switch (quadrant & 3) {
         case 0:
             return {c, s};

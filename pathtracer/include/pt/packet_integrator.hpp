@@ -1,0 +1,38 @@
+#pragma once
+
+#include <cstdint>
+#include <span>
+
+#include <pt/camera.hpp>
+#include <pt/scene.hpp>
+#include <pt/vec3.hpp>
+
+namespace pt {
+
+/// What a render did: camera samples taken and rays traced (every intersection query: camera rays,
+/// bounces, both branches of a glass split, and shadow rays).
+struct RenderCounts {
+    std::uint64_t samples = 0;  ///< Camera samples.
+    std::uint64_t rays = 0;     ///< Rays intersected with the scene.
+
+    /// Adds `other`'s counts.
+    RenderCounts& operator+=(const RenderCounts& other) {
+        samples += other.samples;
+        rays += other.rays;
+        return *this;
+    }
+};
+
+/// Renders the pixels first_x, first_x + 1, ... of camera row `camera_y` (0 = bottom) into `out`,
+/// smallpt's way (2x2 sub-pixels of `samples_per_subpixel` tent-filtered paths, each sub-pixel's mean
+/// clamped, then averaged), following kLaneCount paths at once, one per SIMD lane.
+///
+/// Gives the very bits of the scalar reference (radiance() per sample, summed in sample order): every
+/// lane computes its path with the scalar code's operations, and the finished samples are summed in
+/// their fixed order whatever order the lanes finish them in. When a lane's path ends it takes the
+/// next camera sample at once, so lanes do not wait for the longest path of a group. Adds what it did
+/// to `counts`.
+void render_pixels_packet(const Scene& scene, const Camera& camera, int camera_y, int first_x,
+                          int samples_per_subpixel, std::span<Vec3> out, RenderCounts& counts);
+
+}  // namespace pt

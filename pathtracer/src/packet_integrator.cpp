@@ -1,0 +1,401 @@
+// The packet integrator: smallpt's estimator (integrator.cpp is the scalar reference) on kLaneCount
+// paths at once. One bounce of one path is PacketTracer::bounce(); everything else here is
+// bookkeeping that keeps every lane busy and the result independent of the order lanes finish in.
+
+#include <array>
+#include <cstdlib>
+#include <vector>
+
+#include <pt/integrator.hpp>
+#include <pt/lane_sampler.hpp>
+#include <pt/lanes.hpp>
+#include <pt/packet_integrator.hpp>
+#include <pt/trig.hpp>
+
+namespace pt {
+namespace {
+
+constexpr double kAirIndex = 1.0;
+constexpr double kGlassIndex = 1.5;
+
+/// The spheres as arrays of their parameters, so that one sphere's values broadcast to all lanes and
+/// a lane's hit sphere is one indexed load per parameter.
+struct SphereTable {
+    explicit SphereTable(const Scene& scene) : count(scene.spheres.size()) {
+        for (const Sphere& s : scene.spheres) {
+            center.push_back(s.center);
+            radius.push_back(s.radius);
+            emission.push_back(s.emission);
+            colour.push_back(s.colour);
+            material.push_back(static_cast<double>(s.material));
+        }
+    }
+    std::size_t count;
+    std::vector<Vec3> center;
+    std::vector<double> radius;
+    std::vector<Vec3> emission;
+    std::vector<Vec3> colour;
+    std::vector<double> material;  // Material as a number, for lane-wise comparison
+};
+
+/// Per lane, an index into the sphere table.
+using LaneIndex = std::array<std::size_t, kLaneCount>;
+
+LaneIndex to_indices(const Lanes& index) {
+    const LaneU64 i = to_u64_exact(index);
+    LaneIndex result{};
+    for (std::size_t l = 0; l < kLaneCount; ++l) {
+        result[l] = static_cast<std::size_t>(i[l]);
+    }
+    return result;
+}
+
+/// The vector of `table[index[l]]` over lanes l.
+Lanes gather(const std::vector<double>& table, const LaneIndex& index) {
+    return Lanes([&](auto l) { return table[index[l]]; });
+}
+
+LaneVec3 gather(const std::vector<Vec3>& table, const LaneIndex& index) {
+    return {Lanes([&](auto l) { return table[index[l]].x; }), Lanes([&](auto l) { return table[index[l]].y; }),
+            Lanes([&](auto l) { return table[index[l]].z; })};
+}
+
+LaneVec3 broadcast(const Vec3& v) { return {v.x, v.y, v.z}; }
+
+/// Scene::intersect() on every lane: the same tests in the same order (last sphere first, a hit
+/// replaces the nearest one only if strictly nearer), without branches.
+LaneMask intersect(const SphereTable& spheres, const LaneVec3& origin, const LaneVec3& direction, Lanes& nearest,
+                   Lanes& index) {
+    nearest = Scene::kFarAway;
+    index = -1.0;
+    for (std::size_t i = spheres.count; i-- > 0;) {
+        // Sphere::intersect()'s formula; where det < 0 the square root is NaN, and NaN fails every
+        // comparison below, as the scalar code's early "miss" return would.
+        const LaneVec3 op = broadcast(spheres.center[i]) - origin;
+        const Lanes b = dot(op, direction);
+        const double r = spheres.radius[i];
+        const Lanes det = b * b - dot(op, op) + r * r;
+        const Lanes root = stdx::sqrt(det);
+        const Lanes near_t = b - root;
+        const Lanes far_t = b + root;
+        const Lanes t = select(near_t > kIntersectEpsilon, near_t, select(far_t > kIntersectEpsilon, far_t, 0.0));
+        const LaneMask closer = det >= 0.0 && t != 0.0 && t < nearest;
+        stdx::where(closer, nearest) = t;
+        stdx::where(closer, index) = static_cast<double>(i);
+    }
+    return nearest < Scene::kFarAway;
+}
+
+/// The lane form of sample_cosine_hemisphere() in integrator.cpp.
+LaneVec3 sample_cosine_hemisphere(const LaneVec3& w, const Lanes& u1, const Lanes& u2) {
+    // cos_sin_turns() per lane: the nearest quarter turn by truncation, then the shared polynomials.
+    const Lanes quarters = u1 * 4.0;
+    const Lanes quadrant = floor_nonnegative(quarters + 0.5);
+    Lanes s = 0.0;
+    Lanes c = 0.0;
+    sin_cos_taylor(Lanes((quarters - quadrant) * kQuarterTurn), s, c);
+    const LaneMask q1 = quadrant == 1.0;
+    const LaneMask q2 = quadrant == 2.0;
+    const LaneMask q3 = quadrant == 3.0;
+    const Lanes cos_phi = select(q1, -s, select(q2, -c, select(q3, s, c)));
+    const Lanes sin_phi = select(q1, c, select(q2, -s, select(q3, -c, s)));
+
+    const Lanes r2s = stdx::sqrt(u2);
+    const LaneMask steep = stdx::abs(w.x) > 0.1;
+    const LaneVec3 axis{select(steep, 0.0, 1.0), select(steep, 1.0, 0.0), 0.0};
+    const LaneVec3 u = normalize(cross(axis, w));
+    const LaneVec3 v = cross(w, u);
+    return normalize(u * cos_phi * r2s + v * sin_phi * r2s + w * stdx::sqrt(1.0 - u2));
+}
+
+/// Where a lane's finished samples wait until every earlier sample is done, so that each sub-pixel
+/// sums its samples in sample order exactly as render_pixel() in render.cpp does.
+class OrderedSums {
+public:
+    OrderedSums(std::span<Vec3> out, int samples_per_subpixel)
+        : _out(out), _samples(samples_per_subpixel), _weight(1.0 / samples_per_subpixel) {}
+
+    /// Samples the lanes may start: they stay within a window of the oldest unfinished one.
+    std::size_t limit() const { return _next + kWindow; }
+
+    /// Records the radiance of sample `index`, then sums every sample now complete in order.
+    void finish(std::size_t index, const Vec3& radiance) {
+        Slot& slot = _slots[index % kWindow];
+        slot.radiance = radiance;
+        slot.done = true;
+        for (Slot* next = &_slots[_next % kWindow]; next->done; next = &_slots[_next % kWindow]) {
+            next->done = false;
+            add(next->radiance);
+            ++_next;
+        }
+    }
+
+private:
+    // Large enough that a long path in one lane rarely holds up the others: they may run this many
+    // samples ahead of it (about 6.6 rays each in the Cornell box).
+    static constexpr std::size_t kWindow = 32 * kLaneCount;
+
+    struct Slot {
+        Vec3 radiance;
+        bool done = false;
+    };
+
+    void add(const Vec3& radiance) {
+        _sum += radiance * _weight;
+        if (++_sample < _samples) {
+            return;
+        }
+        // Clamping each sub-pixel before averaging is smallpt's (biased but bounded) choice.
+        _pixel += Vec3{clamp01(_sum.x), clamp01(_sum.y), clamp01(_sum.z)} * 0.25;
+        _sum = {};
+        _sample = 0;
+        if (++_subpixel < 4) {
+            return;
+        }
+        _out[_pixel_index++] = _pixel;
+        _pixel = {};
+        _subpixel = 0;
+    }
+
+    static double clamp01(double v) { return v < 0.0 ? 0.0 : v > 1.0 ? 1.0 : v; }
+
+    std::span<Vec3> _out;
+    int _samples;
+    double _weight;
+    std::array<Slot, kWindow> _slots{};
+    std::size_t _next = 0;  // the oldest sample not yet summed
+    Vec3 _sum;
+    Vec3 _pixel;
+    int _sample = 0;
+    int _subpixel = 0;
+    std::size_t _pixel_index = 0;
+};
+
+/// A branch waiting in one lane: the scalar integrator's PathState.
+struct PendingBranch {
+    Ray ray;
+    Vec3 throughput;
+    double depth = 0.0;
+};
+
+/// Follows kLaneCount camera samples at once; a lane whose sample is done takes the next one.
+class PacketTracer {
+public:
+    PacketTracer(const Scene& scene, const Camera& camera, int camera_y, int first_x, int samples_per_subpixel,
+                 std::span<Vec3> out)
+        : _spheres(scene),
+          _camera(camera),
+          _camera_y(camera_y),
+          _first_x(first_x),
+          _samples(samples_per_subpixel),
+          _sample_count(out.size() * 4 * static_cast<std::size_t>(samples_per_subpixel)),
+          _sums(out, samples_per_subpixel) {}
+
+    void run(RenderCounts& counts) {
+        for (std::size_t l = 0; l < kLaneCount; ++l) {
+            start_next_sample(l);
+        }
+        while (stdx::any_of(_active)) {
+            counts.rays += static_cast<std::uint64_t>(stdx::popcount(_active));
+            const LaneMask ended = bounce();
+            for (std::size_t l = 0; l < kLaneCount; ++l) {
+                if (ended[l]) {
+                    end_branch(l);
+                }
+            }
+        }
+        counts.samples += _sample_count;
+    }
+
+private:
+    /// One bounce of the path in every active lane: radiance()'s loop body, with masks for branches.
+    /// Returns the lanes whose current branch ended (escaped, absorbed or carrying nothing).
+    [[gnu::flatten]] LaneMask bounce() {
+        Lanes t;
+        Lanes id;
+        const LaneMask hit = intersect(_spheres, _origin, _direction, t, id) && _active;
+        const LaneIndex safe_id = to_indices(select(hit, id, 0.0));  // missed lanes read sphere 0, and ignore it
+        const LaneVec3 d = _direction;
+        const LaneVec3 x = _origin + d * t;
+        const LaneVec3 n = normalize(x - gather(_spheres.center, safe_id));
+        const LaneVec3 nl = select(dot(n, d) < 0.0, n, -n);
+        LaneVec3 f = gather(_spheres.colour, safe_id);
+        const LaneVec3 emitted = _total + _throughput * gather(_spheres.emission, safe_id);
+        _total = select(hit, emitted, _total);
+
+        // Russian roulette: survive with probability max(f), reweighted to stay unbiased.
+        stdx::where(hit, _depth) = _depth + 1.0;
+        const LaneMask roulette = hit && _depth > static_cast<double>(kRouletteDepth);
+        LaneMask go_on = hit;
+        if (stdx::any_of(roulette)) {
+            const Lanes p = max_component(f);
+            const LaneMask survive = _sampler.next(roulette) < p;
+            f = select(roulette && survive, f * (1.0 / p), f);
+            go_on = go_on && !(roulette && !survive);
+        }
+        // A black surface (the light, the front wall) ends the path before any more numbers are drawn.
+        go_on = go_on && !is_black(_throughput * f);
+
+        const Lanes material = gather(_spheres.material, safe_id);
+        const LaneMask diffuse = go_on && material == static_cast<double>(Material::diffuse);
+        const LaneMask specular = go_on && material == static_cast<double>(Material::specular);
+        const LaneMask glass = go_on && material == static_cast<double>(Material::glass);
+
+        LaneVec3 next_direction = _direction;
+        LaneVec3 next_throughput = _throughput * f;
+        if (stdx::any_of(diffuse)) {
+            const Lanes u1 = _sampler.next(diffuse);
+            const Lanes u2 = _sampler.next(diffuse);
+            next_direction = select(diffuse, sample_cosine_hemisphere(nl, u1, u2), next_direction);
+        }
+        const LaneVec3 reflected = d - n * 2.0 * dot(n, d);  // reflect(d, n)
+        next_direction = select(specular, reflected, next_direction);
+        if (stdx::any_of(glass)) {
+            refract_or_reflect(glass, x, d, n, f, reflected, next_direction, next_throughput);
+        }
+        _origin = select(go_on, x, _origin);
+        _direction = next_direction;
+        _throughput = select(go_on, next_throughput, _throughput);
+        return _active && !(go_on && !is_black(_throughput));
+    }
+
+    /// The glass case of radiance(): refract() per lane, then one branch chosen at random or, up to
+    /// kGlassSplitDepth, both followed (refraction waits on the lane's stack).
+    void refract_or_reflect(const LaneMask& glass, const LaneVec3& x, const LaneVec3& d, const LaneVec3& n,
+                            const LaneVec3& f, const LaneVec3& reflected, LaneVec3& next_direction,
+                            LaneVec3& next_throughput) {
+        // refract(d, n, kAirIndex, kGlassIndex) from optics.hpp, lane by lane.
+        const LaneMask into = dot(n, d) < 0.0;
+        const LaneVec3 nl = select(into, n, -n);
+        const Lanes nnt = select(into, Lanes(kAirIndex / kGlassIndex), Lanes(kGlassIndex / kAirIndex));
+        const Lanes ddn = dot(d, nl);
+        const Lanes cos2t = 1.0 - nnt * nnt * (1.0 - ddn * ddn);
+        const LaneMask total_reflection = cos2t < 0.0;
+        const LaneVec3 tdir =
+            normalize(d * nnt - n * (select(into, Lanes(1.0), Lanes(-1.0)) * (ddn * nnt + stdx::sqrt(cos2t))));
+        constexpr double a = kGlassIndex - kAirIndex;
+        constexpr double b = kGlassIndex + kAirIndex;
+        const double r0 = a * a / (b * b);
+        const Lanes c = 1.0 - select(into, -ddn, dot(tdir, n));
+        const Lanes re = r0 + (1.0 - r0) * c * c * c * c * c;
+        const Lanes tr = 1.0 - re;
+
+        const LaneVec3 thr_f = _throughput * f;
+        const LaneMask reflect_only = glass && total_reflection;
+        next_direction = select(reflect_only, reflected, next_direction);  // throughput * f already
+
+        const LaneMask choose = glass && !total_reflection && _depth > static_cast<double>(kGlassSplitDepth);
+        if (stdx::any_of(choose)) {
+            // One branch, reflection with probability P = 1/4 + Re/2.
+            const Lanes p = 0.25 + 0.5 * re;
+            const LaneMask take_reflection = _sampler.next(choose) < p;
+            next_direction = select(choose, select(take_reflection, reflected, tdir), next_direction);
+            next_throughput =
+                select(choose, select(take_reflection, thr_f * (re / p), thr_f * (tr / (1.0 - p))), next_throughput);
+        }
+        const LaneMask split = glass && !total_reflection && _depth <= static_cast<double>(kGlassSplitDepth);
+        if (stdx::any_of(split)) {
+            // Follow both: refraction waits, reflection goes on now.
+            const LaneVec3 refracted_throughput = thr_f * tr;
+            for (std::size_t l = 0; l < kLaneCount; ++l) {
+                if (split[l] && !is_black(lane(refracted_throughput, l))) {
+                    push(l, {{lane(x, l), lane(tdir, l)}, lane(refracted_throughput, l), _depth[l]});
+                }
+            }
+            next_direction = select(split, reflected, next_direction);
+            next_throughput = select(split, thr_f * re, next_throughput);
+        }
+    }
+
+    void push(std::size_t l, const PendingBranch& branch) {
+        // At most one branch waits per splitting depth (see integrator.cpp); kept in release builds
+        // as a crash is better than a silent overwrite.
+        if (_pending_count[l] >= kGlassSplitDepth) {
+            std::abort();
+        }
+        _pending[l][static_cast<std::size_t>(_pending_count[l]++)] = branch;
+    }
+
+    /// Lane `l`'s branch is done: it resumes a waiting branch, or its sample is done.
+    void end_branch(std::size_t l) {
+        if (_pending_count[l] > 0) {
+            const PendingBranch& branch = _pending[l][static_cast<std::size_t>(--_pending_count[l])];
+            set_lane(_origin, l, branch.ray.origin);
+            set_lane(_direction, l, branch.ray.direction);
+            set_lane(_throughput, l, branch.throughput);
+            _depth[l] = branch.depth;
+            return;
+        }
+        _sums.finish(_sample_of[l], lane(_total, l));
+        start_next_sample(l);
+    }
+
+    /// Lane `l` starts the next camera sample, or goes idle if none may start.
+    void start_next_sample(std::size_t l) {
+        if (_next_sample >= _sample_count || _next_sample >= _sums.limit()) {
+            _active[l] = false;
+            // Idle lanes revive when the window moves on: the next finished sample restarts them.
+            _waiting = _next_sample < _sample_count;
+            return;
+        }
+        const std::size_t g = _next_sample++;
+        const auto per_pixel = static_cast<std::size_t>(4 * _samples);
+        const auto pixel = static_cast<int>(g / per_pixel);
+        const auto subpixel = static_cast<int>(g / static_cast<std::size_t>(_samples) % 4);
+        const auto sample = static_cast<std::uint32_t>(g % static_cast<std::size_t>(_samples));
+        const int x = _first_x + pixel;
+        const SampleKey key{static_cast<std::uint32_t>(x), static_cast<std::uint32_t>(_camera_y),
+                            static_cast<std::uint32_t>(subpixel), sample};
+        PathSampler sampler(key);
+        const double u1 = sampler.next();
+        const double u2 = sampler.next();
+        const Ray ray = _camera.primary_ray(x, _camera_y, subpixel % 2, subpixel / 2, u1, u2);
+        _sampler.start(l, key, sampler.dimension());
+        set_lane(_origin, l, ray.origin);
+        set_lane(_direction, l, ray.direction);
+        set_lane(_throughput, l, {1.0, 1.0, 1.0});
+        set_lane(_total, l, {});
+        _depth[l] = 0.0;
+        _sample_of[l] = g;
+        _active[l] = true;
+        if (_waiting) {
+            _waiting = false;
+            for (std::size_t other = 0; other < kLaneCount; ++other) {
+                if (!_active[other]) {
+                    start_next_sample(other);
+                }
+            }
+        }
+    }
+
+    SphereTable _spheres;
+    const Camera& _camera;
+    int _camera_y;
+    int _first_x;
+    int _samples;
+    std::size_t _sample_count;  // camera samples in all: 4 sub-pixels x samples per pixel
+    OrderedSums _sums;
+    std::size_t _next_sample = 0;
+    bool _waiting = false;  // some lane went idle although samples remain
+
+    // Per lane: the current branch, what the sample has gathered, its random numbers.
+    LaneVec3 _origin;
+    LaneVec3 _direction;
+    LaneVec3 _throughput;
+    LaneVec3 _total;
+    Lanes _depth = 0.0;
+    LaneMask _active{false};
+    LaneSampler _sampler;
+    std::array<std::size_t, kLaneCount> _sample_of{};
+    std::array<std::array<PendingBranch, kGlassSplitDepth>, kLaneCount> _pending{};
+    std::array<int, kLaneCount> _pending_count{};
+};
+
+}  // namespace
+
+void render_pixels_packet(const Scene& scene, const Camera& camera, int camera_y, int first_x,
+                          int samples_per_subpixel, std::span<Vec3> out, RenderCounts& counts) {
+    PacketTracer(scene, camera, camera_y, first_x, samples_per_subpixel, out).run(counts);
+}
+
+}  // namespace pt
