@@ -1,6 +1,7 @@
 #include "distributed.hpp"
 
 #include <algorithm>
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -14,6 +15,14 @@ std::optional<Framebuffer> render_distributed(wq::Transport& transport, const Sc
                                               const RenderSettings& settings, const wq::Options& options,
                                               const wq::testing::Heterogeneity& heterogeneity, int threads,
                                               wq::RunReport& report) {
+    RenderCounts counts;
+    return render_distributed(transport, scene, settings, options, heterogeneity, threads, report, counts);
+}
+
+std::optional<Framebuffer> render_distributed(wq::Transport& transport, const Scene& scene,
+                                              const RenderSettings& settings, const wq::Options& options,
+                                              const wq::testing::Heterogeneity& heterogeneity, int threads,
+                                              wq::RunReport& report, RenderCounts& counts) {
     const auto width = static_cast<std::size_t>(settings.width);
     std::optional<Framebuffer> image;
     if (transport.rank() == 0)
@@ -29,15 +38,23 @@ std::optional<Framebuffer> render_distributed(wq::Transport& transport, const Sc
     const auto render_chunk = [&](wq::Range rows) {
         std::vector<std::vector<Vec3>> out(rows.count, std::vector<Vec3>(width));
         const long pieces = static_cast<long>(rows.count) * pieces_per_row;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (threads > 1)
+        // Integer counts: their sum does not depend on which thread rendered what.
+        std::uint64_t samples = 0;
+        std::uint64_t rays = 0;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (threads > 1) reduction(+ : samples, rays)
         for (long k = 0; k < pieces; ++k) {
             const auto row = static_cast<std::size_t>(k / pieces_per_row);
             const int first_x = static_cast<int>(k % pieces_per_row) * piece_width;
             const int count = std::min(piece_width, settings.width - first_x);
+            RenderCounts piece;
             render_pixels(scene, settings, static_cast<int>(rows.first + row), first_x,
                           std::span<Vec3>(out[row]).subspan(static_cast<std::size_t>(first_x),
-                                                            static_cast<std::size_t>(count)));
+                                                            static_cast<std::size_t>(count)),
+                          piece);
+            samples += piece.samples;
+            rays += piece.rays;
         }
+        counts += RenderCounts{samples, rays};  // chunks run one at a time on a rank's worker
         return out;
     };
     const auto store_row = [&](std::size_t row, std::vector<Vec3>&& pixels) {

@@ -24,4 +24,10 @@ std::optional<Framebuffer> render_distributed(wq::Transport& transport, const Sc
                                               const wq::testing::Heterogeneity& heterogeneity, int threads,
                                               wq::RunReport& report);
 
+/// render_distributed(), adding the camera samples and rays this rank traced to `counts`.
+std::optional<Framebuffer> render_distributed(wq::Transport& transport, const Scene& scene,
+                                              const RenderSettings& settings, const wq::Options& options,
+                                              const wq::testing::Heterogeneity& heterogeneity, int threads,
+                                              wq::RunReport& report, RenderCounts& counts);
+
 }  // namespace pt::app

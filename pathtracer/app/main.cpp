@@ -5,7 +5,9 @@
 // Exit status, the same on every rank: 0 on success, 2 for bad input (one sentence on stderr from
 // rank 0, nothing written), 1 for any other failure.
 
+#include <array>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
 #include <exception>
 #include <iostream>
@@ -126,8 +128,9 @@ wq::Options wq_options(const pt::app::Options& options, int ranks) {
         throw pt::app::UsageError(as_sentence(e.what()));
     }
     const pt::RenderSettings& s = options.render;
-    wq.fingerprint =
-        std::to_string(s.width) + "x" + std::to_string(s.height) + " spp " + std::to_string(s.spp);
+    // The kernel is left out: it changes no bit of the image, so ranks may differ in it.
+    wq.fingerprint = std::to_string(s.width) + "x" + std::to_string(s.height) + " spp " + std::to_string(s.spp) +
+                     (s.integrator == pt::Integrator::nee ? " nee" : " path");
     return wq;
 }
 
@@ -147,11 +150,11 @@ wq::testing::Heterogeneity heterogeneity_of(const pt::app::Options& options, int
 
 /// Writes what rank 0 was asked to write.
 void emit_outputs(const pt::app::Options& options, const pt::Framebuffer& image, const wq::RunReport& report,
-                  int ranks, int threads) {
+                  const std::vector<pt::RenderCounts>& counts, int ranks, int threads) {
     if (options.output)
         pt::write_image(image, *options.output);
     if (options.stats)
-        pt::write_text_file(*options.stats, pt::app::stats_json(report));
+        pt::write_text_file(*options.stats, pt::app::stats_json(report, counts));
     if (options.trace)
         pt::write_text_file(*options.trace, pt::app::chrome_trace(report));
     if (options.costs)
@@ -213,12 +216,13 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
     const pt::Scene scene = pt::cornell_box();
     std::optional<pt::Framebuffer> image;
     wq::RunReport report;
+    pt::RenderCounts counts;  // this rank's
     if (options.strategy == "serial") {
         // The reference: rank 0 alone renders with pt::render; other ranks have nothing to do.
         if (world.rank() == 0) {
             const auto start = std::chrono::steady_clock::now();
             const double cpu_at_start_s = process_cpu_s();
-            image = pt::render(scene, options.render, threads);
+            image = pt::render(scene, options.render, threads, counts);
             wq::RankStats stats;
             stats.cpu_s = process_cpu_s() - cpu_at_start_s;
             stats.items = stats.chunks = static_cast<std::size_t>(options.render.height);
@@ -242,7 +246,7 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
         try {
             wq::MpiTransport transport(world);
             image = pt::app::render_distributed(transport, scene, options.render, wq, heterogeneity, threads,
-                                                report);
+                                                report, counts);
             if (progress)
                 progress->finish();
         } catch (const wq::ConfigError& e) {
@@ -258,9 +262,20 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
             return kExitFailure;  // rank 0 says why
         }
     }
+    // Every rank's samples and rays, for --stats (each rank reaches this line once the render is done).
+    std::vector<pt::RenderCounts> all_counts;
+    if (options.strategy == "serial") {
+        all_counts.push_back(counts);
+    } else {
+        const std::array<std::uint64_t, 2> mine{counts.samples, counts.rays};
+        std::vector<std::uint64_t> gathered;
+        boost::mpi::gather(world, mine.data(), static_cast<int>(mine.size()), gathered, 0);
+        for (std::size_t i = 0; i + 1 < gathered.size(); i += 2)
+            all_counts.push_back({gathered[i], gathered[i + 1]});
+    }
     if (world.rank() == 0) {
         try {
-            emit_outputs(options, *image, report, world.size(), threads);
+            emit_outputs(options, *image, report, all_counts, world.size(), threads);
         } catch (const pt::Error& e) {
             print_error(e.what());
             return kExitFailure;

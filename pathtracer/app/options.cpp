@@ -50,6 +50,12 @@ po::options_description describe() {
     add("threads", po::value<int>()->value_name("N"), threads.c_str());
     add("output", po::value<std::string>()->value_name("FILE"), output);
     add("checksum", checksum);
+    add("integrator", po::value<std::string>()->value_name("NAME"),
+        "path (smallpt's path tracing, the default) or nee (explicit light sampling at diffuse surfaces: "
+        "the same image in expectation, with far less noise at equal time)");
+    add("kernel", po::value<std::string>()->value_name("NAME"),
+        "how path tracing runs: packet (several paths per SIMD register, the default) or scalar (one "
+        "path at a time, for comparison); the image's bits are the same");
     add("strategy", po::value<std::string>()->value_name("NAME"),
         "how rows are spread over MPI ranks: serial, static_block, static_cyclic, random, master_worker, "
         "work_stealing or adaptive (default master_worker)");
@@ -69,7 +75,7 @@ po::options_description describe() {
         "the MPI threading level to ask for: multiple (default), serialized, funneled or single");
     add("stats", po::value<std::string>()->value_name("FILE.json"),
         "write one JSON object per rank: rank, items, chunks, busy_s, idle_s, messages, peak_rss_bytes, "
-        "wall_s");
+        "wall_s, samples, rays");
     add("slowdown", po::value<std::string>()->value_name("R=F,..."),
         "for experiments: rank R takes F times as long per row (e.g. 1=3)");
     add("random-delay", po::value<double>()->value_name("SECONDS"),
@@ -170,6 +176,18 @@ Options parse_options(int argc, const char* const* argv) {
     options.render.spp = checked_int(vm, "spp", options.render.spp, 4, 1 << 24);
     options.threads = checked_int(vm, "threads", default_threads(), 1, kMaxThreads);
     options.threads_given = vm.count("threads") != 0;
+    if (vm.count("integrator") != 0) {
+        const std::string name = vm["integrator"].as<std::string>();
+        if (name != "path" && name != "nee")
+            throw UsageError("Unknown --integrator '" + name + "' (expected path or nee).");
+        options.render.integrator = name == "nee" ? Integrator::nee : Integrator::path;
+    }
+    if (vm.count("kernel") != 0) {
+        const std::string name = vm["kernel"].as<std::string>();
+        if (name != "packet" && name != "scalar")
+            throw UsageError("Unknown --kernel '" + name + "' (expected packet or scalar).");
+        options.render.kernel = name == "scalar" ? Kernel::scalar : Kernel::packet;
+    }
     if (vm.count("strategy") != 0) {
         options.strategy = vm["strategy"].as<std::string>();
         bool known = options.strategy == "serial";

@@ -4,9 +4,11 @@
 
 namespace pt::app {
 
-std::string stats_json(const wq::RunReport& report) {
+std::string stats_json(const wq::RunReport& report, const std::vector<RenderCounts>& counts) {
     nlohmann::json ranks = nlohmann::json::array();
     for (const wq::RankStats& r : report.ranks) {
+        const auto i = static_cast<std::size_t>(r.rank);
+        const RenderCounts c = i < counts.size() ? counts[i] : RenderCounts{};
         ranks.push_back({{"rank", r.rank},
                          {"items", r.items},
                          {"chunks", r.chunks},
@@ -17,7 +19,9 @@ std::string stats_json(const wq::RunReport& report) {
                          {"largest_message_bytes", r.largest_message_bytes},
                          {"peak_rss_bytes", r.peak_rss_bytes},
                          {"wall_s", r.wall_s},
-                         {"cpu_s", r.cpu_s}});
+                         {"cpu_s", r.cpu_s},
+                         {"samples", c.samples},
+                         {"rays", c.rays}});
     }
     // Where rank 0's coordinator ran, and what it cost, with rank 0's entry.
     if (!ranks.empty()) {

@@ -6,6 +6,8 @@
 #include <pt/camera.hpp>
 #include <pt/error.hpp>
 #include <pt/integrator.hpp>
+#include <pt/light_sampling.hpp>
+#include <pt/nee_integrator.hpp>
 #include <pt/render.hpp>
 #include <pt/sampler.hpp>
 
@@ -16,7 +18,8 @@ double clamp01(double v) { return v < 0.0 ? 0.0 : v > 1.0 ? 1.0 : v; }
 
 /// Pixel (`x`, `y`) in camera coordinates (y = 0 at the bottom), smallpt's way: 2x2 sub-pixels, each
 /// the clamped mean of `samples` tent-filtered paths, averaged.
-Vec3 render_pixel(const Scene& scene, const Camera& camera, int x, int y, int samples, RenderCounts& counts) {
+template <class Estimator>
+Vec3 render_pixel(const Estimator& estimate, const Camera& camera, int x, int y, int samples, RenderCounts& counts) {
     Vec3 pixel;
     const double weight = 1.0 / samples;
     for (int sy = 0; sy < 2; ++sy) {
@@ -27,7 +30,7 @@ Vec3 render_pixel(const Scene& scene, const Camera& camera, int x, int y, int sa
                                      static_cast<std::uint32_t>(2 * sy + sx), static_cast<std::uint32_t>(s)});
                 const double u1 = sampler.next();
                 const double u2 = sampler.next();
-                sum += radiance(scene, camera.primary_ray(x, y, sx, sy, u1, u2), sampler, counts.rays) * weight;
+                sum += estimate(camera.primary_ray(x, y, sx, sy, u1, u2), sampler, counts.rays) * weight;
             }
             // Clamping each sub-pixel before averaging is smallpt's (biased but bounded) choice.
             pixel += Vec3{clamp01(sum.x), clamp01(sum.y), clamp01(sum.z)} * 0.25;
@@ -42,12 +45,25 @@ void render_pixels_unchecked(const Scene& scene, const Camera& camera, const Ren
                              int row, int first_x, std::span<Vec3> out, RenderCounts& counts) {
     const int camera_y = settings.height - 1 - row;  // framebuffer row 0 is the top, camera row 0 the bottom
     const int samples = settings.spp / 4;
+    if (settings.integrator == Integrator::nee) {
+        const std::vector<Emitter> emitters = find_emitters(scene);
+        const auto nee = [&](const Ray& ray, PathSampler& sampler, std::uint64_t& rays) {
+            return radiance_nee(scene, emitters, ray, sampler, rays);
+        };
+        for (std::size_t i = 0; i < out.size(); ++i) {
+            out[i] = render_pixel(nee, camera, first_x + static_cast<int>(i), camera_y, samples, counts);
+        }
+        return;
+    }
     if (settings.kernel == Kernel::packet) {
         render_pixels_packet(scene, camera, camera_y, first_x, samples, out, counts);
         return;
     }
+    const auto path = [&](const Ray& ray, PathSampler& sampler, std::uint64_t& rays) {
+        return radiance(scene, ray, sampler, rays);
+    };
     for (std::size_t i = 0; i < out.size(); ++i) {
-        out[i] = render_pixel(scene, camera, first_x + static_cast<int>(i), camera_y, samples, counts);
+        out[i] = render_pixel(path, camera, first_x + static_cast<int>(i), camera_y, samples, counts);
     }
 }
 

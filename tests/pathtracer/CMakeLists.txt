@@ -12,6 +12,15 @@ pt_add_test(optics_test)
 pt_add_test(trig_test)
 pt_add_test(sampler_test)
 pt_add_test(integrator_test)
+pt_add_test(packet_integrator_test)
+pt_add_test(light_sampling_test)
+# NEE against plain path tracing over a whole image: about a minute on two cores, hence OpenMP (the
+# result does not depend on the thread count) and a long timeout.
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+add_executable(nee_integrator_test nee_integrator_test.cpp)
+target_link_libraries(nee_integrator_test PRIVATE pt::pt GTest::gtest_main OpenMP::OpenMP_CXX
+                                                  $<BUILD_INTERFACE:wq_warnings>)
+gtest_discover_tests(nee_integrator_test TEST_PREFIX "pt." PROPERTIES LABELS pathtracer PROCESSORS 2 TIMEOUT 600)
 pt_add_test(render_test)
 pt_add_test(checksum_test)
 pt_add_test(image_io_test PNG::PNG)

@@ -1,0 +1,158 @@
+#include <pt/packet_integrator.hpp>
+
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <pt/lane_sampler.hpp>
+#include <pt/lanes.hpp>
+#include <pt/render.hpp>
+#include <pt/sampler.hpp>
+
+namespace {
+
+// The packet integrator must give the scalar reference's bits: every test renders the same pixels both
+// ways and compares them exactly, with the samples and rays each traced.
+
+struct Rendered {
+    std::vector<pt::Vec3> pixels;
+    pt::RenderCounts counts;
+};
+
+Rendered render_span(const pt::Scene& scene, pt::RenderSettings settings, pt::Kernel kernel, int row, int first_x,
+                     int count) {
+    settings.kernel = kernel;
+    Rendered r;
+    r.pixels.resize(static_cast<std::size_t>(count));
+    pt::render_pixels(scene, settings, row, first_x, r.pixels, r.counts);
+    return r;
+}
+
+void expect_same_as_scalar(const pt::Scene& scene, const pt::RenderSettings& settings) {
+    for (int row = 0; row < settings.height; ++row) {
+        const Rendered packet = render_span(scene, settings, pt::Kernel::packet, row, 0, settings.width);
+        const Rendered scalar = render_span(scene, settings, pt::Kernel::scalar, row, 0, settings.width);
+        for (int x = 0; x < settings.width; ++x) {
+            const auto i = static_cast<std::size_t>(x);
+            ASSERT_EQ(packet.pixels[i], scalar.pixels[i]) << "pixel " << x << " of row " << row;
+        }
+        ASSERT_EQ(packet.counts.samples, scalar.counts.samples) << "row " << row;
+        ASSERT_EQ(packet.counts.rays, scalar.counts.rays) << "row " << row;
+    }
+}
+
+TEST(PacketIntegratorTest, gives_the_scalar_bits_on_the_cornell_box) {
+    expect_same_as_scalar(pt::cornell_box(), {40, 30, 16});
+}
+
+TEST(PacketIntegratorTest, gives_the_scalar_bits_with_one_sample_per_subpixel_and_odd_sizes) {
+    // spp 4: every lane finishes a pixel's sub-pixel with each sample; 7 and 1 wide rows end mid-packet.
+    expect_same_as_scalar(pt::cornell_box(), {7, 5, 4});
+    expect_same_as_scalar(pt::cornell_box(), {1, 3, 12});
+}
+
+TEST(PacketIntegratorTest, gives_the_scalar_bits_where_glass_splits_paths) {
+    // Rows through the glass ball, where paths split into the lanes' branch stacks.
+    const pt::Scene scene = pt::cornell_box();
+    const pt::RenderSettings settings{64, 48, 32};
+    for (const int row : {36, 38, 40}) {
+        const Rendered packet = render_span(scene, settings, pt::Kernel::packet, row, 36, 20);
+        const Rendered scalar = render_span(scene, settings, pt::Kernel::scalar, row, 36, 20);
+        EXPECT_EQ(packet.pixels, scalar.pixels) << "row " << row;
+        EXPECT_EQ(packet.counts.rays, scalar.counts.rays) << "row " << row;
+        // Splitting makes a sample trace more than one ray per bounce depth: the rows do meet glass.
+        EXPECT_GT(scalar.counts.rays, 3 * scalar.counts.samples) << "row " << row;
+    }
+}
+
+TEST(PacketIntegratorTest, gives_the_scalar_bits_for_paths_far_longer_than_the_rest) {
+    // Inside a closed white sphere (albedo 0.9; camera rays start 140 in front of the eye, well inside)
+    // paths end only by Russian roulette: lengths vary from a few bounces to over a hundred, so lanes
+    // wait on the oldest sample's window.
+    pt::Scene scene;
+    scene.spheres = {{500.0, {0.0, 0.0, 0.0}, {0.1, 0.2, 0.3}, {0.9, 0.9, 0.9}, pt::Material::diffuse},
+                     {30.0, {20.0, 5.0, -200.0}, {}, {0.999, 0.999, 0.999}, pt::Material::glass}};
+    scene.camera = {{0.0, 0.0, 0.0}, {0.0, 0.0, -1.0}};
+    const pt::RenderSettings settings{9, 6, 64};
+    expect_same_as_scalar(scene, settings);
+    const Rendered r = render_span(scene, settings, pt::Kernel::packet, 0, 0, 9);
+    EXPECT_GT(r.counts.rays, 8 * r.counts.samples);  // mean length 1/(1-0.9) = 10 bounces plus roulette's 5
+}
+
+TEST(PacketIntegratorTest, counts_every_sample_once) {
+    const Rendered r = render_span(pt::cornell_box(), {20, 10, 8}, pt::Kernel::packet, 3, 5, 11);
+    EXPECT_EQ(r.counts.samples, 11u * 8u);
+    EXPECT_GE(r.counts.rays, r.counts.samples);  // at least the camera ray of each
+}
+
+TEST(LaneSamplerTest, vector_philox_is_random123s_philox) {
+    std::mt19937_64 random(12345);
+    for (int trial = 0; trial < 200; ++trial) {
+        std::array<pt::LaneU64, 4> counter;
+        std::array<pt::LaneU64, 2> key;
+        std::vector<r123::Philox4x32::ctr_type> c(pt::kLaneCount);
+        std::vector<r123::Philox4x32::key_type> k(pt::kLaneCount);
+        for (std::size_t l = 0; l < pt::kLaneCount; ++l) {
+            for (std::size_t w = 0; w < 4; ++w) {
+                c[l].v[w] = static_cast<std::uint32_t>(random());
+                counter[w][l] = c[l].v[w];
+            }
+            for (std::size_t w = 0; w < 2; ++w) {
+                k[l].v[w] = static_cast<std::uint32_t>(random());
+                key[w][l] = k[l].v[w];
+            }
+        }
+        const std::array<pt::LaneU64, 4> lanes = pt::philox4x32_lanes(counter, key);
+        for (std::size_t l = 0; l < pt::kLaneCount; ++l) {
+            const r123::Philox4x32::ctr_type expected = r123::Philox4x32{}(c[l], k[l]);
+            for (std::size_t w = 0; w < 4; ++w) {
+                ASSERT_EQ(static_cast<std::uint32_t>(lanes[w][l]), expected.v[w]) << "trial " << trial;
+                ASSERT_LT(static_cast<std::uint64_t>(lanes[w][l]), 1ull << 32);
+            }
+        }
+    }
+}
+
+TEST(LaneSamplerTest, each_lane_draws_its_path_samplers_numbers_when_asked) {
+    // Lanes draw at different moments (a mask per call); each must see its own stream in order.
+    pt::LaneSampler lanes;
+    std::vector<pt::PathSampler> scalar;
+    for (std::size_t l = 0; l < pt::kLaneCount; ++l) {
+        const pt::SampleKey key{static_cast<std::uint32_t>(l * 7), 3, static_cast<std::uint32_t>(l % 4), 11};
+        scalar.emplace_back(key);
+        scalar.back().next();
+        scalar.back().next();
+        lanes.start(l, key, 2);
+    }
+    std::mt19937 random(7);
+    for (int call = 0; call < 100; ++call) {
+        pt::LaneMask draw{false};
+        for (std::size_t l = 0; l < pt::kLaneCount; ++l) {
+            draw[l] = random() % 3 != 0;
+        }
+        const pt::Lanes u = lanes.next(draw);
+        for (std::size_t l = 0; l < pt::kLaneCount; ++l) {
+            if (draw[l]) {
+                ASSERT_EQ(static_cast<double>(u[l]), scalar[l].next()) << "lane " << l << ", call " << call;
+            }
+        }
+    }
+}
+
+TEST(LanesTest, exact_conversions_hold_at_their_limits) {
+    for (const std::uint64_t v : {0ull, 1ull, 0xffffffffull, (1ull << 52) - 1}) {
+        const pt::Lanes d = pt::to_lanes_exact(pt::LaneU64(v));
+        EXPECT_EQ(static_cast<double>(d[0]), static_cast<double>(v));
+        EXPECT_EQ(static_cast<std::uint64_t>(pt::to_u64_exact(d)[0]), v);
+    }
+    // floor at and just off the ties that round-to-nearest would get wrong.
+    for (const double v : {0.0, 0.5, 1.0, 1.5, 2.5, 3.4999999999999996, 4.5, std::nextafter(1.0, 0.0), 123456.75}) {
+        EXPECT_EQ(static_cast<double>(pt::floor_nonnegative(pt::Lanes(v))[0]), std::floor(v)) << v;
+    }
+    EXPECT_EQ(static_cast<std::uint64_t>(pt::mul_32x32(pt::LaneU64(0xffffffffu), 0xffffffffu)[0]),
+              0xffffffffull * 0xffffffffull);
+}
+
+}  // namespace
