@@ -36,6 +36,7 @@ target_compile_options(pt PUBLIC -ffp-contract=off -fno-math-errno)
 # integrator's SIMD width (lanes.hpp) follows it, the image's bits do not.
 include(PtArch)
 target_compile_options(pt PUBLIC -march=${PT_ARCH_RESOLVED})
+set(PT_ARCH_RESOLVED "${PT_ARCH_RESOLVED}" PARENT_SCOPE)  # for tests/pathtracer
 target_link_libraries(pt PRIVATE $<BUILD_INTERFACE:wq_warnings> OpenMP::OpenMP_CXX PNG::PNG)
 
 # pt_wq: rendering over MPI ranks with libwq (the only part of the path tracer that knows libwq).

@@ -4,11 +4,14 @@
 
 #include <array>
 #include <cstdlib>
+#include <numbers>
 #include <vector>
 
 #include <pt/integrator.hpp>
 #include <pt/lane_sampler.hpp>
 #include <pt/lanes.hpp>
+#include <pt/light_sampling.hpp>
+#include <pt/nee_integrator.hpp>
 #include <pt/packet_integrator.hpp>
 #include <pt/trig.hpp>
 
@@ -21,13 +24,18 @@ constexpr double kGlassIndex = 1.5;
 /// The spheres as arrays of their parameters, so that one sphere's values broadcast to all lanes and
 /// a lane's hit sphere is one indexed load per parameter.
 struct SphereTable {
-    explicit SphereTable(const Scene& scene) : count(scene.spheres.size()) {
+    SphereTable(const Scene& scene, std::span<const Emitter> emitters) : count(scene.spheres.size()) {
         for (const Sphere& s : scene.spheres) {
             center.push_back(s.center);
             radius.push_back(s.radius);
             emission.push_back(s.emission);
             colour.push_back(s.colour);
             material.push_back(static_cast<double>(s.material));
+            emits.push_back(is_black(s.emission) ? 0.0 : 1.0);
+            sampled.push_back(0.0);
+        }
+        for (const Emitter& e : emitters) {
+            sampled[static_cast<std::size_t>(e.sphere)] = 1.0;
         }
     }
     std::size_t count;
@@ -36,6 +44,8 @@ struct SphereTable {
     std::vector<Vec3> emission;
     std::vector<Vec3> colour;
     std::vector<double> material;  // Material as a number, for lane-wise comparison
+    std::vector<double> emits;     // 1 for a sphere with non-zero emission
+    std::vector<double> sampled;   // 1 for a sphere that explicit light sampling samples (an Emitter)
 };
 
 /// Per lane, an index into the sphere table.
@@ -86,10 +96,10 @@ LaneMask intersect(const SphereTable& spheres, const LaneVec3& origin, const Lan
     return nearest < Scene::kFarAway;
 }
 
-/// The lane form of sample_cosine_hemisphere() in integrator.cpp.
-LaneVec3 sample_cosine_hemisphere(const LaneVec3& w, const Lanes& u1, const Lanes& u2) {
-    // cos_sin_turns() per lane: the nearest quarter turn by truncation, then the shared polynomials.
-    const Lanes quarters = u1 * 4.0;
+/// cos_sin_turns() per lane: the nearest quarter turn (floor of u * 4 + 1/2, exact), the shared
+/// polynomials, then the quadrant's rotation.
+void cos_sin_turns(const Lanes& u, Lanes& cos_phi, Lanes& sin_phi) {
+    const Lanes quarters = u * 4.0;
     const Lanes quadrant = floor_nonnegative(quarters + 0.5);
     Lanes s = 0.0;
     Lanes c = 0.0;
@@ -97,15 +107,65 @@ LaneVec3 sample_cosine_hemisphere(const LaneVec3& w, const Lanes& u1, const Lane
     const LaneMask q1 = quadrant == 1.0;
     const LaneMask q2 = quadrant == 2.0;
     const LaneMask q3 = quadrant == 3.0;
-    const Lanes cos_phi = select(q1, -s, select(q2, -c, select(q3, s, c)));
-    const Lanes sin_phi = select(q1, c, select(q2, -s, select(q3, -c, s)));
+    cos_phi = select(q1, -s, select(q2, -c, select(q3, s, c)));
+    sin_phi = select(q1, c, select(q2, -s, select(q3, -c, s)));
+}
 
-    const Lanes r2s = stdx::sqrt(u2);
+/// smallpt's first frame axis for unit `w`: the cross product of `w` with y, or with x where `w` is
+/// nearly along x... per lane, as `fabs(w.x) > 0.1 ? (0,1,0) : (1,0,0)`.
+LaneVec3 frame_seed(const LaneVec3& w) {
     const LaneMask steep = stdx::abs(w.x) > 0.1;
-    const LaneVec3 axis{select(steep, 0.0, 1.0), select(steep, 1.0, 0.0), 0.0};
-    const LaneVec3 u = normalize(cross(axis, w));
+    return {select(steep, 0.0, 1.0), select(steep, 1.0, 0.0), 0.0};
+}
+
+/// The lane form of sample_cosine_hemisphere() in integrator.cpp.
+LaneVec3 sample_cosine_hemisphere(const LaneVec3& w, const Lanes& u1, const Lanes& u2) {
+    Lanes cos_phi;
+    Lanes sin_phi;
+    cos_sin_turns(u1, cos_phi, sin_phi);
+    const Lanes r2s = stdx::sqrt(u2);
+    const LaneVec3 u = normalize(cross(frame_seed(w), w));
     const LaneVec3 v = cross(w, u);
     return normalize(u * cos_phi * r2s + v * sin_phi * r2s + w * stdx::sqrt(1.0 - u2));
+}
+
+/// The caps light_sampling.cpp's cap_to_sample() picks, one per lane: all on one emitter's sphere.
+struct LaneCap {
+    LaneVec3 axis;
+    Lanes height;
+};
+
+/// cap_to_sample(scene, emitter, x) per lane, with its operations: the wall cap, or the cap facing x
+/// where that is lower, or the whole sphere.
+LaneCap cap_to_sample(const Sphere& sphere, const Emitter& emitter, const LaneVec3& x) {
+    constexpr double kCapGrowth = 1e-6;  // as light_sampling.cpp grows every cap
+    const double r = sphere.radius;
+    const LaneVec3 to_x = x - broadcast(sphere.center);
+    const Lanes d = stdx::sqrt(dot(to_x, to_x));
+    const Lanes grown = (r * (d - r) / d) * (1.0 + kCapGrowth);
+    const Lanes facing_height = select(grown < 2.0 * r, grown, Lanes(2.0 * r));
+    LaneMask facing = d > r && facing_height > 0.0;
+    LaneCap cap{{0.0, 0.0, 1.0}, 2.0 * r};  // the whole sphere
+    if (emitter.wall_cap) {
+        facing = facing && facing_height < emitter.wall_cap->height;
+        cap = {broadcast(emitter.wall_cap->axis), emitter.wall_cap->height};
+    }
+    return {select(facing, to_x * (1.0 / d), cap.axis), select(facing, facing_height, cap.height)};
+}
+
+/// sample_cap_point() per lane: uniform by area on each lane's cap of `sphere`.
+LaneVec3 sample_cap_point(const Sphere& sphere, const LaneCap& cap, const Lanes& u1, const Lanes& u2) {
+    const Lanes one_minus_cos = cap.height * u1 / sphere.radius;
+    const Lanes cos_alpha = 1.0 - one_minus_cos;
+    const Lanes sin_alpha = stdx::sqrt(one_minus_cos * (2.0 - one_minus_cos));
+    Lanes cos_phi;
+    Lanes sin_phi;
+    cos_sin_turns(u2, cos_phi, sin_phi);
+    const LaneVec3& w = cap.axis;
+    const LaneVec3 u = normalize(cross(frame_seed(w), w));
+    const LaneVec3 v = cross(w, u);
+    const LaneVec3 direction = u * (cos_phi * sin_alpha) + v * (sin_phi * sin_alpha) + w * cos_alpha;
+    return broadcast(sphere.center) + direction * sphere.radius;
 }
 
 /// Where a lane's finished samples wait until every earlier sample is done, so that each sub-pixel
@@ -176,14 +236,19 @@ struct PendingBranch {
     Ray ray;
     Vec3 throughput;
     double depth = 0.0;
+    bool count_emission = true;  // explicit light sampling only: see radiance_nee()
+    double from_diffuse = -1.0;
 };
 
 /// Follows kLaneCount camera samples at once; a lane whose sample is done takes the next one.
 class PacketTracer {
 public:
-    PacketTracer(const Scene& scene, const Camera& camera, int camera_y, int first_x, int samples_per_subpixel,
-                 std::span<Vec3> out)
-        : _spheres(scene),
+    PacketTracer(const Scene& scene, const Camera& camera, Integrator integrator, int camera_y, int first_x,
+                 int samples_per_subpixel, std::span<Vec3> out)
+        : _scene(scene),
+          _nee(integrator == Integrator::nee),
+          _emitters(_nee ? find_emitters(scene) : std::vector<Emitter>{}),
+          _spheres(scene, _emitters),
           _camera(camera),
           _camera_y(camera_y),
           _first_x(first_x),
@@ -197,7 +262,7 @@ public:
         }
         while (stdx::any_of(_active)) {
             counts.rays += static_cast<std::uint64_t>(stdx::popcount(_active));
-            const LaneMask ended = bounce();
+            const LaneMask ended = bounce(counts.rays);
             for (std::size_t l = 0; l < kLaneCount; ++l) {
                 if (ended[l]) {
                     end_branch(l);
@@ -210,7 +275,7 @@ public:
 private:
     /// One bounce of the path in every active lane: radiance()'s loop body, with masks for branches.
     /// Returns the lanes whose current branch ended (escaped, absorbed or carrying nothing).
-    [[gnu::flatten]] LaneMask bounce() {
+    [[gnu::flatten]] LaneMask bounce(std::uint64_t& rays) {
         Lanes t;
         Lanes id;
         const LaneMask hit = intersect(_spheres, _origin, _direction, t, id) && _active;
@@ -221,7 +286,14 @@ private:
         const LaneVec3 nl = select(dot(n, d) < 0.0, n, -n);
         LaneVec3 f = gather(_spheres.colour, safe_id);
         const LaneVec3 emitted = _total + _throughput * gather(_spheres.emission, safe_id);
-        _total = select(hit, emitted, _total);
+        LaneMask count_emission = hit;
+        if (_nee) {
+            // radiance_nee(): light already sampled at the diffuse vertex the ray left is not counted again.
+            const Lanes hit_id = select(hit, id, -2.0);
+            const LaneMask sampled = gather(_spheres.sampled, safe_id) == 1.0 && hit_id != _from_diffuse;
+            count_emission = count_emission && gather(_spheres.emits, safe_id) == 1.0 && (_count_emission || !sampled);
+        }
+        _total = select(count_emission, emitted, _total);
 
         // Russian roulette: survive with probability max(f), reweighted to stay unbiased.
         stdx::where(hit, _depth) = _depth + 1.0;
@@ -244,9 +316,18 @@ private:
         LaneVec3 next_direction = _direction;
         LaneVec3 next_throughput = _throughput * f;
         if (stdx::any_of(diffuse)) {
+            if (_nee) {
+                const LaneVec3 direct = direct_light(diffuse, select(hit, id, -2.0), x, nl, _throughput * f, rays);
+                _total = select(diffuse, _total + direct, _total);
+            }
             const Lanes u1 = _sampler.next(diffuse);
             const Lanes u2 = _sampler.next(diffuse);
             next_direction = select(diffuse, sample_cosine_hemisphere(nl, u1, u2), next_direction);
+        }
+        if (_nee) {
+            const LaneMask scattered = diffuse || specular || glass;
+            _count_emission = select_mask(scattered, !diffuse, _count_emission);
+            _from_diffuse = select(diffuse, id, select(scattered, Lanes(-1.0), _from_diffuse));
         }
         const LaneVec3 reflected = d - n * 2.0 * dot(n, d);  // reflect(d, n)
         next_direction = select(specular, reflected, next_direction);
@@ -257,6 +338,51 @@ private:
         _direction = next_direction;
         _throughput = select(go_on, next_throughput, _throughput);
         return _active && !(go_on && !is_black(_throughput));
+    }
+
+    /// `a` where `mask` is set, else `b`.
+    static LaneMask select_mask(const LaneMask& mask, const LaneMask& a, const LaneMask& b) {
+        return (mask && a) || (!mask && b);
+    }
+
+    /// direct_light() of nee_integrator.cpp in the lanes of `diffuse`: one area sample of each
+    /// emitter's cap, its shadow ray, and the light it brings, with the same operations and draws.
+    LaneVec3 direct_light(const LaneMask& diffuse, const Lanes& shaded, const LaneVec3& x, const LaneVec3& nl,
+                          const LaneVec3& weight, std::uint64_t& rays) {
+        LaneVec3 sum;
+        for (const Emitter& emitter : _emitters) {
+            const Lanes u1 = _sampler.next(diffuse);  // both drawn before any test
+            const Lanes u2 = _sampler.next(diffuse);
+            const auto index = static_cast<std::size_t>(emitter.sphere);
+            const Sphere& light = _scene.spheres[index];
+            LaneMask cast = diffuse && shaded != static_cast<double>(emitter.sphere);
+            if (!stdx::any_of(cast)) {
+                continue;
+            }
+            const LaneCap cap = cap_to_sample(light, emitter, x);
+            const LaneVec3 y = sample_cap_point(light, cap, u1, u2);
+            const LaneVec3 to_y = y - x;
+            const Lanes dist2 = dot(to_y, to_y);
+            cast = cast && dist2 > kIntersectEpsilon * kIntersectEpsilon;
+            const Lanes dist = stdx::sqrt(dist2);
+            const LaneVec3 w = to_y * (1.0 / dist);
+            const Lanes cos_x = dot(nl, w);
+            cast = cast && cos_x > 0.0;
+            if (!stdx::any_of(cast)) {
+                continue;
+            }
+            rays += static_cast<std::uint64_t>(stdx::popcount(cast));
+            Lanes t;
+            Lanes hit_id;
+            const LaneMask reached = cast && intersect(_spheres, x, w, t, hit_id) &&
+                                     hit_id == static_cast<double>(emitter.sphere) &&
+                                     stdx::abs(t - dist) <= 1e-6 * dist + 1e-4;
+            const Lanes cos_y = stdx::abs(dot(normalize(y - broadcast(light.center)), w));
+            const Lanes area = 2.0 * std::numbers::pi * light.radius * cap.height;
+            const LaneVec3 brought = weight * broadcast(light.emission) * (cos_x * cos_y * area / (std::numbers::pi * dist2));
+            sum = select(reached, sum + brought, sum);
+        }
+        return sum;
     }
 
     /// The glass case of radiance(): refract() per lane, then one branch chosen at random or, up to
@@ -324,6 +450,8 @@ private:
             set_lane(_direction, l, branch.ray.direction);
             set_lane(_throughput, l, branch.throughput);
             _depth[l] = branch.depth;
+            _count_emission[l] = branch.count_emission;
+            _from_diffuse[l] = branch.from_diffuse;
             return;
         }
         _sums.finish(_sample_of[l], lane(_total, l));
@@ -356,6 +484,8 @@ private:
         set_lane(_throughput, l, {1.0, 1.0, 1.0});
         set_lane(_total, l, {});
         _depth[l] = 0.0;
+        _count_emission[l] = true;
+        _from_diffuse[l] = -1.0;
         _sample_of[l] = g;
         _active[l] = true;
         if (_waiting) {
@@ -368,6 +498,9 @@ private:
         }
     }
 
+    const Scene& _scene;
+    bool _nee;                       // explicit light sampling (radiance_nee()) instead of radiance()
+    std::vector<Emitter> _emitters;  // what explicit light sampling samples
     SphereTable _spheres;
     const Camera& _camera;
     int _camera_y;
@@ -384,6 +517,8 @@ private:
     LaneVec3 _throughput;
     LaneVec3 _total;
     Lanes _depth = 0.0;
+    LaneMask _count_emission{true};  // explicit light sampling: emission met next counts (not after diffuse)
+    Lanes _from_diffuse = -1.0;      // explicit light sampling: sphere of the diffuse vertex left, or -1
     LaneMask _active{false};
     LaneSampler _sampler;
     std::array<std::size_t, kLaneCount> _sample_of{};
@@ -393,9 +528,9 @@ private:
 
 }  // namespace
 
-void render_pixels_packet(const Scene& scene, const Camera& camera, int camera_y, int first_x,
-                          int samples_per_subpixel, std::span<Vec3> out, RenderCounts& counts) {
-    PacketTracer(scene, camera, camera_y, first_x, samples_per_subpixel, out).run(counts);
+void render_pixels_packet(const Scene& scene, const Camera& camera, Integrator integrator, int camera_y,
+                          int first_x, int samples_per_subpixel, std::span<Vec3> out, RenderCounts& counts) {
+    PacketTracer(scene, camera, integrator, camera_y, first_x, samples_per_subpixel, out).run(counts);
 }
 
 }  // namespace pt

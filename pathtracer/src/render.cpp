@@ -45,6 +45,10 @@ void render_pixels_unchecked(const Scene& scene, const Camera& camera, const Ren
                              int row, int first_x, std::span<Vec3> out, RenderCounts& counts) {
     const int camera_y = settings.height - 1 - row;  // framebuffer row 0 is the top, camera row 0 the bottom
     const int samples = settings.spp / 4;
+    if (settings.kernel == Kernel::packet) {
+        render_pixels_packet(scene, camera, settings.integrator, camera_y, first_x, samples, out, counts);
+        return;
+    }
     if (settings.integrator == Integrator::nee) {
         const std::vector<Emitter> emitters = find_emitters(scene);
         const auto nee = [&](const Ray& ray, PathSampler& sampler, std::uint64_t& rays) {
@@ -53,10 +57,6 @@ void render_pixels_unchecked(const Scene& scene, const Camera& camera, const Ren
         for (std::size_t i = 0; i < out.size(); ++i) {
             out[i] = render_pixel(nee, camera, first_x + static_cast<int>(i), camera_y, samples, counts);
         }
-        return;
-    }
-    if (settings.kernel == Kernel::packet) {
-        render_pixels_packet(scene, camera, camera_y, first_x, samples, out, counts);
         return;
     }
     const auto path = [&](const Ray& ray, PathSampler& sampler, std::uint64_t& rays) {

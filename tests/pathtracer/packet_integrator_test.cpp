@@ -30,7 +30,9 @@ Rendered render_span(const pt::Scene& scene, pt::RenderSettings settings, pt::Ke
     return r;
 }
 
-void expect_same_as_scalar(const pt::Scene& scene, const pt::RenderSettings& settings) {
+void expect_same_as_scalar(const pt::Scene& scene, pt::RenderSettings settings,
+                           pt::Integrator integrator = pt::Integrator::path) {
+    settings.integrator = integrator;
     for (int row = 0; row < settings.height; ++row) {
         const Rendered packet = render_span(scene, settings, pt::Kernel::packet, row, 0, settings.width);
         const Rendered scalar = render_span(scene, settings, pt::Kernel::scalar, row, 0, settings.width);
@@ -79,6 +81,28 @@ TEST(PacketIntegratorTest, gives_the_scalar_bits_for_paths_far_longer_than_the_r
     expect_same_as_scalar(scene, settings);
     const Rendered r = render_span(scene, settings, pt::Kernel::packet, 0, 0, 9);
     EXPECT_GT(r.counts.rays, 8 * r.counts.samples);  // mean length 1/(1-0.9) = 10 bounces plus roulette's 5
+}
+
+TEST(PacketIntegratorTest, explicit_light_sampling_gives_the_scalar_bits_on_the_cornell_box) {
+    expect_same_as_scalar(pt::cornell_box(), {40, 30, 16}, pt::Integrator::nee);
+    expect_same_as_scalar(pt::cornell_box(), {7, 5, 4}, pt::Integrator::nee);
+}
+
+TEST(PacketIntegratorTest, explicit_light_sampling_gives_the_scalar_bits_with_two_lights_and_one_inside) {
+    // Two emitters, one of them a glowing diffuse sphere the camera sits inside (its own emission is
+    // counted after its diffuse bounces, see radiance_nee()), the other a small free-standing light:
+    // the whole-sphere cap and the facing cap, not the Cornell box's wall cap.
+    pt::Scene scene;
+    scene.spheres = {{500.0, {0.0, 0.0, 0.0}, {0.2, 0.2, 0.2}, {0.5, 0.6, 0.7}, pt::Material::diffuse},
+                     {20.0, {0.0, 40.0, -250.0}, {6.0, 5.0, 4.0}, {0.3, 0.3, 0.3}, pt::Material::diffuse},
+                     {30.0, {40.0, -20.0, -220.0}, {}, {0.999, 0.999, 0.999}, pt::Material::glass},
+                     {25.0, {-50.0, -20.0, -200.0}, {}, {0.9, 0.9, 0.9}, pt::Material::specular}};
+    scene.camera = {{0.0, 0.0, 0.0}, {0.0, 0.0, -1.0}};
+    expect_same_as_scalar(scene, {12, 9, 32}, pt::Integrator::nee);
+    const Rendered r = render_span(scene, {12, 9, 32, pt::Integrator::nee}, pt::Kernel::packet, 4, 0, 12);
+    // Shadow rays: more rays than a path-only render of the same pixels.
+    const Rendered path = render_span(scene, {12, 9, 32}, pt::Kernel::packet, 4, 0, 12);
+    EXPECT_GT(r.counts.rays, path.counts.rays);
 }
 
 TEST(PacketIntegratorTest, counts_every_sample_once) {

@@ -5,10 +5,11 @@
 #include <cstdint>
 
 // GCC 12's AVX-512 intrinsics initialise their "undefined" operands from themselves, which its own
-// -Wmaybe-uninitialized then reports wherever they are inlined (GCC bug 105593): silenced for these
-// two system headers only.
+// -Wmaybe-uninitialized and -Wuninitialized then report wherever they are inlined (GCC bug 105593):
+// silenced for these two system headers only.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
 #include <experimental/simd>
 #include <immintrin.h>
 #pragma GCC diagnostic pop

@@ -23,16 +23,23 @@ struct RenderCounts {
     }
 };
 
-/// Renders the pixels first_x, first_x + 1, ... of camera row `camera_y` (0 = bottom) into `out`,
-/// smallpt's way (2x2 sub-pixels of `samples_per_subpixel` tent-filtered paths, each sub-pixel's mean
+/// Which estimator of the radiance a camera sample computes.
+enum class Integrator {
+    path,  ///< smallpt's path tracing (radiance() in integrator.hpp); the default.
+    nee,   ///< Path tracing with explicit light sampling at diffuse vertices (radiance_nee()).
+};
+
+/// Renders the pixels first_x, first_x + 1, ... of camera row `camera_y` (0 = bottom) into `out`
+/// with `integrator`, smallpt's way (2x2 sub-pixels of `samples_per_subpixel` tent-filtered paths, each sub-pixel's mean
 /// clamped, then averaged), following kLaneCount paths at once, one per SIMD lane.
 ///
-/// Gives the very bits of the scalar reference (radiance() per sample, summed in sample order): every
+/// Gives the very bits of the scalar reference (radiance() or radiance_nee() per sample, summed in
+/// sample order): every
 /// lane computes its path with the scalar code's operations, and the finished samples are summed in
 /// their fixed order whatever order the lanes finish them in. When a lane's path ends it takes the
 /// next camera sample at once, so lanes do not wait for the longest path of a group. Adds what it did
 /// to `counts`.
-void render_pixels_packet(const Scene& scene, const Camera& camera, int camera_y, int first_x,
-                          int samples_per_subpixel, std::span<Vec3> out, RenderCounts& counts);
+void render_pixels_packet(const Scene& scene, const Camera& camera, Integrator integrator, int camera_y,
+                          int first_x, int samples_per_subpixel, std::span<Vec3> out, RenderCounts& counts);
 
 }  // namespace pt

@@ -18,12 +18,6 @@ enum class Kernel {
     scalar,  ///< One path at a time (radiance() in integrator.hpp); the reference, kept for comparison.
 };
 
-/// Which estimator of the radiance a camera sample computes.
-enum class Integrator {
-    path,  ///< smallpt's path tracing (radiance() in integrator.hpp); the default.
-    nee,   ///< Path tracing with explicit light sampling at diffuse vertices (nee_integrator.hpp).
-};
-
 /// What to render.
 struct RenderSettings {
     int width = 1024;  ///< Image width in pixels, 1..kMaxImageSide.
@@ -31,7 +25,7 @@ struct RenderSettings {
     int spp = 64;      ///< Samples per pixel, at least 4; as in smallpt each of the 2x2 sub-pixels
                        ///< gets spp / 4 samples, so spp is effectively rounded down to a multiple of 4.
     Integrator integrator = Integrator::path;  ///< The estimator; `nee` converges to the same image faster.
-    Kernel kernel = Kernel::packet;  ///< How `path` is traced; changes the speed, never a bit. (`nee` is scalar.)
+    Kernel kernel = Kernel::packet;  ///< How paths are traced; changes the speed, never a bit.
 };
 
 /// Throws pt::SettingsError (one sentence naming the bad value) unless `settings` can be rendered.

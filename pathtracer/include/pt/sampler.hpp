@@ -6,6 +6,7 @@
 // philox.h pulls in the x86 intrinsics headers; see lanes.hpp for why this warning is silenced there.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
 #include <Random123/philox.h>
 #pragma GCC diagnostic pop
 
