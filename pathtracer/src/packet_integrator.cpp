@@ -2,6 +2,7 @@
 // paths at once. One bounce of one path is PacketTracer::bounce(); everything else here is
 // bookkeeping that keeps every lane busy and the result independent of the order lanes finish in.
 
+#include <algorithm>
 #include <array>
 #include <cstdlib>
 #include <numbers>
@@ -257,6 +258,7 @@ public:
           _sums(out, samples_per_subpixel) {}
 
     void run(RenderCounts& counts) {
+        prepare_primary_rays(0);
         for (std::size_t l = 0; l < kLaneCount; ++l) {
             start_next_sample(l);
         }
@@ -458,6 +460,38 @@ private:
         start_next_sample(l);
     }
 
+    /// The primary rays of camera samples first.. (as many as there are lanes, or fewer at the end),
+    /// computed side by side: the camera's two numbers and ray for each, as start_next_sample() needs.
+    void prepare_primary_rays(std::size_t first) {
+        _batch_first = first;
+        const auto per_pixel = static_cast<std::size_t>(4 * _samples);
+        std::array<double, kLaneCount> x{};
+        std::array<double, kLaneCount> subpixel{};
+        std::array<double, kLaneCount> sample{};
+        for (std::size_t l = 0; l < kLaneCount; ++l) {
+            const std::size_t g = std::min(first + l, _sample_count - 1);  // lanes past the end repeat the last
+            x[l] = static_cast<double>(_first_x + static_cast<int>(g / per_pixel));
+            subpixel[l] = static_cast<double>(g / static_cast<std::size_t>(_samples) % 4);
+            sample[l] = static_cast<double>(g % static_cast<std::size_t>(_samples));
+        }
+        const Lanes x_lanes(x.data(), stdx::element_aligned);
+        const Lanes subpixel_lanes(subpixel.data(), stdx::element_aligned);
+        const Lanes sample_lanes(sample.data(), stdx::element_aligned);
+        const Lanes y_lanes = static_cast<double>(_camera_y);
+        // Dimensions 0 and 1 of each stream (Philox block 0) jitter the ray by the tent filter.
+        const std::array<Lanes, 2> u = philox_uniform_pair_lanes(
+            to_u64_exact(x_lanes), to_u64_exact(y_lanes), to_u64_exact(subpixel_lanes), to_u64_exact(sample_lanes),
+            LaneU64(0));
+        const auto tent = [](const Lanes& v) {  // tent_offset() per lane
+            const Lanes r = 2.0 * v;
+            return select(r < 1.0, stdx::sqrt(r) - 1.0, 1.0 - stdx::sqrt(2.0 - r));
+        };
+        const Lanes sy = floor_nonnegative(subpixel_lanes * 0.5);  // subpixel = 2 sy + sx
+        const Lanes sx = subpixel_lanes - 2.0 * sy;
+        _camera.primary_ray_from_offsets(x_lanes, y_lanes, sx, sy, tent(u[0]), tent(u[1]), _batch_origin,
+                                         _batch_direction);
+    }
+
     /// Lane `l` starts the next camera sample, or goes idle if none may start.
     void start_next_sample(std::size_t l) {
         if (_next_sample >= _sample_count || _next_sample >= _sums.limit()) {
@@ -467,20 +501,22 @@ private:
             return;
         }
         const std::size_t g = _next_sample++;
+        if (g >= _batch_first + kLaneCount || g < _batch_first) {
+            prepare_primary_rays(g);
+        }
+        const std::size_t b = g - _batch_first;
         const auto per_pixel = static_cast<std::size_t>(4 * _samples);
-        const auto pixel = static_cast<int>(g / per_pixel);
-        const auto subpixel = static_cast<int>(g / static_cast<std::size_t>(_samples) % 4);
-        const auto sample = static_cast<std::uint32_t>(g % static_cast<std::size_t>(_samples));
-        const int x = _first_x + pixel;
-        const SampleKey key{static_cast<std::uint32_t>(x), static_cast<std::uint32_t>(_camera_y),
-                            static_cast<std::uint32_t>(subpixel), sample};
-        PathSampler sampler(key);
-        const double u1 = sampler.next();
-        const double u2 = sampler.next();
-        const Ray ray = _camera.primary_ray(x, _camera_y, subpixel % 2, subpixel / 2, u1, u2);
-        _sampler.start(l, key, sampler.dimension());
-        set_lane(_origin, l, ray.origin);
-        set_lane(_direction, l, ray.direction);
+        const SampleKey key{static_cast<std::uint32_t>(_first_x + static_cast<int>(g / per_pixel)),
+                            static_cast<std::uint32_t>(_camera_y),
+                            static_cast<std::uint32_t>(g / static_cast<std::size_t>(_samples) % 4),
+                            static_cast<std::uint32_t>(g % static_cast<std::size_t>(_samples))};
+        _sampler.start(l, key, 2);  // after the camera's two numbers
+        _origin.x[l] = _batch_origin.x[b];
+        _origin.y[l] = _batch_origin.y[b];
+        _origin.z[l] = _batch_origin.z[b];
+        _direction.x[l] = _batch_direction.x[b];
+        _direction.y[l] = _batch_direction.y[b];
+        _direction.z[l] = _batch_direction.z[b];
         set_lane(_throughput, l, {1.0, 1.0, 1.0});
         set_lane(_total, l, {});
         _depth[l] = 0.0;
@@ -510,6 +546,10 @@ private:
     OrderedSums _sums;
     std::size_t _next_sample = 0;
     bool _waiting = false;  // some lane went idle although samples remain
+    // The primary rays of camera samples _batch_first.., one per lane (prepare_primary_rays()).
+    std::size_t _batch_first = 0;
+    LaneVec3 _batch_origin;
+    LaneVec3 _batch_direction;
 
     // Per lane: the current branch, what the sample has gathered, its random numbers.
     LaneVec3 _origin;

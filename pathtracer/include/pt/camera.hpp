@@ -44,11 +44,22 @@ public:
     /// `d` in place, and GCC and Clang evaluate that argument first. Offsetting by the unnormalised
     /// `d` instead (up to 1.09 long in the corners) would start the top rows' rays above the ceiling.
     Ray primary_ray(int x, int y, int sx, int sy, double u1, double u2) const {
-        const double dx = tent_offset(u1);
-        const double dy = tent_offset(u2);
-        const Vec3 d = normalize(_cx * (((sx + 0.5 + dx) / 2 + x) / _width - 0.5) +
-                                 _cy * (((sy + 0.5 + dy) / 2 + y) / _height - 0.5) + _direction);
-        return {_origin + d * 140.0, d};
+        Ray ray;
+        primary_ray_from_offsets<double>(x, y, sx, sy, tent_offset(u1), tent_offset(u2), ray.origin, ray.direction);
+        return ray;
+    }
+
+    /// The primary ray of primary_ray() from the tent offsets `dx` and `dy` already drawn; `T` is
+    /// double, or a pack of lanes for several rays at once (the same operations in each lane).
+    template <class T>
+    void primary_ray_from_offsets(const T& x, const T& y, const T& sx, const T& sy, const T& dx, const T& dy,
+                                  BasicVec3<T>& origin, BasicVec3<T>& direction) const {
+        const BasicVec3<T> cx{_cx.x, _cx.y, _cx.z};
+        const BasicVec3<T> cy{_cy.x, _cy.y, _cy.z};
+        const BasicVec3<T> ahead{_direction.x, _direction.y, _direction.z};
+        direction = normalize(cx * (((sx + 0.5 + dx) / 2 + x) / _width - 0.5) +
+                              cy * (((sy + 0.5 + dy) / 2 + y) / _height - 0.5) + ahead);
+        origin = BasicVec3<T>{_origin.x, _origin.y, _origin.z} + direction * 140.0;
     }
 
 private:

@@ -31,6 +31,20 @@ inline std::array<LaneU64, 4> philox4x32_lanes(std::array<LaneU64, 4> counter, s
     return counter;
 }
 
+/// (hi << 21 | lo >> 11) * 2^-53 per lane, as philox_uniform_pair() converts two words: the two parts
+/// are converted separately (exactly) and their sum, below 2^53, is exact too.
+inline Lanes to_unit_lanes(const LaneU64& hi, const LaneU64& lo) {
+    return (to_lanes_exact(hi) * 0x1p21 + to_lanes_exact(lo >> 11)) * 0x1p-53;
+}
+
+/// philox_uniform_pair() per lane: the two numbers of Philox block `block` of each lane's stream.
+inline std::array<Lanes, 2> philox_uniform_pair_lanes(const LaneU64& key_x, const LaneU64& key_y,
+                                                      const LaneU64& subpixel, const LaneU64& sample,
+                                                      const LaneU64& block) {
+    const std::array<LaneU64, 4> r = philox4x32_lanes({subpixel, sample, block, LaneU64(0)}, {key_x, key_y});
+    return {to_unit_lanes(r[0], r[1]), to_unit_lanes(r[2], r[3])};
+}
+
 /// A PathSampler per lane: lane l hands out the numbers PathSampler gives its camera sample, in the
 /// same order, drawing only in the lanes a call names.
 ///
@@ -54,10 +68,10 @@ public:
         const LaneMask fresh = draw && !_odd_ready;
         Lanes result = _odd;
         if (stdx::any_of(fresh)) {
-            const std::array<LaneU64, 4> r = philox4x32_lanes(
-                {_subpixel, _sample, to_u64_exact(_next_block), LaneU64(0)}, {_key_x, _key_y});
-            stdx::where(fresh, result) = to_unit(r[0], r[1]);
-            stdx::where(fresh, _odd) = to_unit(r[2], r[3]);
+            const std::array<Lanes, 2> pair =
+                philox_uniform_pair_lanes(_key_x, _key_y, _subpixel, _sample, to_u64_exact(_next_block));
+            stdx::where(fresh, result) = pair[0];
+            stdx::where(fresh, _odd) = pair[1];
             stdx::where(fresh, _next_block) = _next_block + 1.0;
         }
         // A lane that drew takes the cached odd number next time if it just computed a block.
@@ -66,12 +80,6 @@ public:
     }
 
 private:
-    /// (hi << 21 | lo >> 11) * 2^-53, as philox_uniform_pair() converts two words: the two parts are
-    /// converted separately (exactly) and their sum, below 2^53, is exact too.
-    static Lanes to_unit(const LaneU64& hi, const LaneU64& lo) {
-        return (to_lanes_exact(hi) * 0x1p21 + to_lanes_exact(lo >> 11)) * 0x1p-53;
-    }
-
     LaneU64 _key_x = 0;
     LaneU64 _key_y = 0;
     LaneU64 _subpixel = 0;
