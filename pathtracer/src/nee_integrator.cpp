@@ -11,7 +11,9 @@
 #include <pt/optics.hpp>
 #include <pt/trig.hpp>
 
-// The path-following skeleton (PathState, BranchStack, the diffuse frame, the glass split) mirrors
+#include "path_support.hpp"
+
+// The path-following skeleton (PathState, the branch stack, the diffuse frame, the glass split) mirrors
 // integrator.cpp's radiance() step for step, so that the two estimators differ only where NEE does.
 
 namespace pt {
@@ -26,39 +28,6 @@ struct PathState {
     bool count_emission;  // false after a diffuse bounce: NEE at that vertex counted the light already
     int from_diffuse;     // the sphere of the diffuse vertex the ray leaves (NEE skipped it), or -1
 };
-
-// Index of refraction of smallpt's glass and of the air around it.
-constexpr double kAirIndex = 1.0;
-constexpr double kGlassIndex = 1.5;
-
-// As in integrator.cpp: the waiting siblings have strictly increasing depths 1..kGlassSplitDepth.
-constexpr int kMaxPendingBranches = kGlassSplitDepth;
-
-/// A fixed-capacity LIFO of branches waiting to be traced; never allocates.
-class BranchStack {
-public:
-    bool empty() const { return _size == 0; }
-    void push(const PathState& state) {
-        if (_size >= kMaxPendingBranches) {
-            std::abort();  // a broken bound: crash rather than overwrite
-        }
-        _items[static_cast<std::size_t>(_size++)] = state;
-    }
-    PathState pop() { return _items[static_cast<std::size_t>(--_size)]; }
-
-private:
-    std::array<PathState, kMaxPendingBranches> _items{};
-    int _size = 0;
-};
-
-/// A cosine-distributed direction in the hemisphere around unit normal `w` (smallpt's construction).
-Vec3 sample_cosine_hemisphere(const Vec3& w, double u1, double u2) {
-    const CosSin phi = cos_sin_turns(u1);  // the angle 2 pi u1 around w
-    const double r2s = std::sqrt(u2);
-    const Vec3 u = normalize(cross(std::fabs(w.x) > 0.1 ? Vec3{0.0, 1.0, 0.0} : Vec3{1.0, 0.0, 0.0}, w));
-    const Vec3 v = cross(w, u);
-    return normalize(u * phi.cos * r2s + v * phi.sin * r2s + w * std::sqrt(1.0 - u2));
-}
 
 /// Whether a ray that left the diffuse vertex on sphere `from_diffuse` must ignore the emission of
 /// sphere `index`, because NEE at that vertex sampled it.
@@ -125,7 +94,7 @@ Vec3 radiance_nee(const Scene& scene, std::span<const Emitter> emitters, const R
         return scene.intersect(ray, hit);
     };
     Vec3 total;
-    BranchStack pending;
+    detail::BranchStack<PathState> pending;
     PathState path{camera_ray, {1.0, 1.0, 1.0}, 0, true, -1};
     for (;;) {
         // Follow `path` until it escapes, is absorbed or carries nothing; then resume a waiting branch.
@@ -164,7 +133,7 @@ Vec3 radiance_nee(const Scene& scene, std::span<const Emitter> emitters, const R
                         direct_light(scene, emitters, hit.index, x, nl, path.throughput * f, sampler, rays);
                     const double u1 = sampler.next();
                     const double u2 = sampler.next();
-                    path.ray = {x, sample_cosine_hemisphere(nl, u1, u2)};
+                    path.ray = {x, detail::sample_cosine_hemisphere(nl, u1, u2)};
                     path.throughput = path.throughput * f;
                     path.count_emission = false;
                     path.from_diffuse = hit.index;
@@ -180,35 +149,7 @@ Vec3 radiance_nee(const Scene& scene, std::span<const Emitter> emitters, const R
                 case Material::glass: {
                     path.count_emission = true;
                     path.from_diffuse = -1;
-                    const Ray reflected{x, reflect(d, n)};
-                    const std::optional<Refraction> refraction = refract(d, n, kAirIndex, kGlassIndex);
-                    if (!refraction) {  // total internal reflection
-                        path.ray = reflected;
-                        path.throughput = path.throughput * f;
-                        break;
-                    }
-                    const double re = refraction->reflectance;
-                    const double tr = 1.0 - re;
-                    const Ray refracted{x, refraction->direction};
-                    if (path.depth > kGlassSplitDepth) {
-                        // Choose one branch, reflection with probability P = 1/4 + Re/2.
-                        const double p = 0.25 + 0.5 * re;
-                        if (sampler.next() < p) {
-                            path.ray = reflected;
-                            path.throughput = path.throughput * f * (re / p);
-                        } else {
-                            path.ray = refracted;
-                            path.throughput = path.throughput * f * (tr / (1.0 - p));
-                        }
-                    } else {
-                        // Follow both: refraction waits, reflection goes on now.
-                        const Vec3 refracted_throughput = path.throughput * f * tr;
-                        if (!is_black(refracted_throughput)) {
-                            pending.push({refracted, refracted_throughput, path.depth, true, -1});
-                        }
-                        path.ray = reflected;
-                        path.throughput = path.throughput * f * re;
-                    }
+                    detail::scatter_at_glass(path, x, d, n, f, sampler, pending);
                     break;
                 }
             }

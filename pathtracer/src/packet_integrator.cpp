@@ -16,11 +16,13 @@
 #include <pt/packet_integrator.hpp>
 #include <pt/trig.hpp>
 
+#include "path_support.hpp"
+
 namespace pt {
 namespace {
 
-constexpr double kAirIndex = 1.0;
-constexpr double kGlassIndex = 1.5;
+using detail::kAirIndex;
+using detail::kGlassIndex;
 
 /// The spheres as arrays of their parameters, so that one sphere's values broadcast to all lanes and
 /// a lane's hit sphere is one indexed load per parameter.
