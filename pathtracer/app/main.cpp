@@ -129,8 +129,8 @@ wq::Options wq_options(const pt::app::Options& options, int ranks) {
     }
     const pt::RenderSettings& s = options.render;
     // The kernel is left out: it changes no bit of the image, so ranks may differ in it.
-    wq.fingerprint = std::to_string(s.width) + "x" + std::to_string(s.height) + " spp " + std::to_string(s.spp) +
-                     (s.integrator == pt::Integrator::nee ? " nee" : " path");
+    wq.fingerprint = std::to_string(s.width) + "x" + std::to_string(s.height) + " spp " +
+                     std::to_string(s.spp) + (s.integrator == pt::Integrator::nee ? " nee" : " path");
     return wq;
 }
 

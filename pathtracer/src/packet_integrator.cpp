@@ -69,7 +69,8 @@ Lanes gather(const std::vector<double>& table, const LaneIndex& index) {
 }
 
 LaneVec3 gather(const std::vector<Vec3>& table, const LaneIndex& index) {
-    return {Lanes([&](auto l) { return table[index[l]].x; }), Lanes([&](auto l) { return table[index[l]].y; }),
+    return {Lanes([&](auto l) { return table[index[l]].x; }),
+            Lanes([&](auto l) { return table[index[l]].y; }),
             Lanes([&](auto l) { return table[index[l]].z; })};
 }
 
@@ -77,8 +78,8 @@ LaneVec3 broadcast(const Vec3& v) { return {v.x, v.y, v.z}; }
 
 /// Scene::intersect() on every lane: the same tests in the same order (last sphere first, a hit
 /// replaces the nearest one only if strictly nearer), without branches.
-LaneMask intersect(const SphereTable& spheres, const LaneVec3& origin, const LaneVec3& direction, Lanes& nearest,
-                   Lanes& index) {
+LaneMask intersect(const SphereTable& spheres, const LaneVec3& origin, const LaneVec3& direction,
+                   Lanes& nearest, Lanes& index) {
     nearest = Scene::kFarAway;
     index = -1.0;
     for (std::size_t i = spheres.count; i-- > 0;) {
@@ -91,7 +92,8 @@ LaneMask intersect(const SphereTable& spheres, const LaneVec3& origin, const Lan
         const Lanes root = stdx::sqrt(det);
         const Lanes near_t = b - root;
         const Lanes far_t = b + root;
-        const Lanes t = select(near_t > kIntersectEpsilon, near_t, select(far_t > kIntersectEpsilon, far_t, 0.0));
+        const Lanes t =
+            select(near_t > kIntersectEpsilon, near_t, select(far_t > kIntersectEpsilon, far_t, 0.0));
         const LaneMask closer = det >= 0.0 && t != 0.0 && t < nearest;
         stdx::where(closer, nearest) = t;
         stdx::where(closer, index) = static_cast<double>(i);
@@ -283,7 +285,8 @@ private:
         Lanes t;
         Lanes id;
         const LaneMask hit = intersect(_spheres, _origin, _direction, t, id) && _active;
-        const LaneIndex safe_id = to_indices(select(hit, id, 0.0));  // missed lanes read sphere 0, and ignore it
+        const LaneIndex safe_id =
+            to_indices(select(hit, id, 0.0));  // missed lanes read sphere 0, and ignore it
         const LaneVec3 d = _direction;
         const LaneVec3 x = _origin + d * t;
         const LaneVec3 n = normalize(x - gather(_spheres.center, safe_id));
@@ -295,7 +298,8 @@ private:
             // radiance_nee(): light already sampled at the diffuse vertex the ray left is not counted again.
             const Lanes hit_id = select(hit, id, -2.0);
             const LaneMask sampled = gather(_spheres.sampled, safe_id) == 1.0 && hit_id != _from_diffuse;
-            count_emission = count_emission && gather(_spheres.emits, safe_id) == 1.0 && (_count_emission || !sampled);
+            count_emission =
+                count_emission && gather(_spheres.emits, safe_id) == 1.0 && (_count_emission || !sampled);
         }
         _total = select(count_emission, emitted, _total);
 
@@ -321,7 +325,8 @@ private:
         LaneVec3 next_throughput = _throughput * f;
         if (stdx::any_of(diffuse)) {
             if (_nee) {
-                const LaneVec3 direct = direct_light(diffuse, select(hit, id, -2.0), x, nl, _throughput * f, rays);
+                const LaneVec3 direct =
+                    direct_light(diffuse, select(hit, id, -2.0), x, nl, _throughput * f, rays);
                 _total = select(diffuse, _total + direct, _total);
             }
             const Lanes u1 = _sampler.next(diffuse);
@@ -383,7 +388,8 @@ private:
                                      stdx::abs(t - dist) <= 1e-6 * dist + 1e-4;
             const Lanes cos_y = stdx::abs(dot(normalize(y - broadcast(light.center)), w));
             const Lanes area = 2.0 * std::numbers::pi * light.radius * cap.height;
-            const LaneVec3 brought = weight * broadcast(light.emission) * (cos_x * cos_y * area / (std::numbers::pi * dist2));
+            const LaneVec3 brought =
+                weight * broadcast(light.emission) * (cos_x * cos_y * area / (std::numbers::pi * dist2));
             sum = select(reached, sum + brought, sum);
         }
         return sum;
@@ -401,11 +407,11 @@ private:
         const Lanes ddn = dot(d, nl);
         const Lanes cos2t = 1.0 - nnt * nnt * (1.0 - ddn * ddn);
         const LaneMask total_reflection = cos2t < 0.0;
-        const LaneVec3 tdir =
-            normalize(d * nnt - n * (select(into, Lanes(1.0), Lanes(-1.0)) * (ddn * nnt + stdx::sqrt(cos2t))));
-        constexpr double a = kGlassIndex - kAirIndex;
-        constexpr double b = kGlassIndex + kAirIndex;
-        const double r0 = a * a / (b * b);
+        const LaneVec3 tdir = normalize(
+            d * nnt - n * (select(into, Lanes(1.0), Lanes(-1.0)) * (ddn * nnt + stdx::sqrt(cos2t))));
+        constexpr double kDifference = kGlassIndex - kAirIndex;
+        constexpr double kSum = kGlassIndex + kAirIndex;
+        const double r0 = kDifference * kDifference / (kSum * kSum);
         const Lanes c = 1.0 - select(into, -ddn, dot(tdir, n));
         const Lanes re = r0 + (1.0 - r0) * c * c * c * c * c;
         const Lanes tr = 1.0 - re;
@@ -420,8 +426,8 @@ private:
             const Lanes p = 0.25 + 0.5 * re;
             const LaneMask take_reflection = _sampler.next(choose) < p;
             next_direction = select(choose, select(take_reflection, reflected, tdir), next_direction);
-            next_throughput =
-                select(choose, select(take_reflection, thr_f * (re / p), thr_f * (tr / (1.0 - p))), next_throughput);
+            next_throughput = select(
+                choose, select(take_reflection, thr_f * (re / p), thr_f * (tr / (1.0 - p))), next_throughput);
         }
         const LaneMask split = glass && !total_reflection && _depth <= static_cast<double>(kGlassSplitDepth);
         if (stdx::any_of(split)) {
@@ -466,12 +472,13 @@ private:
     /// computed side by side: the camera's two numbers and ray for each, as start_next_sample() needs.
     void prepare_primary_rays(std::size_t first) {
         _batch_first = first;
-        const auto per_pixel = static_cast<std::size_t>(4 * _samples);
+        const auto per_pixel = 4 * static_cast<std::size_t>(_samples);
         std::array<double, kLaneCount> x{};
         std::array<double, kLaneCount> subpixel{};
         std::array<double, kLaneCount> sample{};
         for (std::size_t l = 0; l < kLaneCount; ++l) {
-            const std::size_t g = std::min(first + l, _sample_count - 1);  // lanes past the end repeat the last
+            const std::size_t g =
+                std::min(first + l, _sample_count - 1);  // lanes past the end repeat the last
             x[l] = static_cast<double>(_first_x + static_cast<int>(g / per_pixel));
             subpixel[l] = static_cast<double>(g / static_cast<std::size_t>(_samples) % 4);
             sample[l] = static_cast<double>(g % static_cast<std::size_t>(_samples));
@@ -481,9 +488,9 @@ private:
         const Lanes sample_lanes(sample.data(), stdx::element_aligned);
         const Lanes y_lanes = static_cast<double>(_camera_y);
         // Dimensions 0 and 1 of each stream (Philox block 0) jitter the ray by the tent filter.
-        const std::array<Lanes, 2> u = philox_uniform_pair_lanes(
-            to_u64_exact(x_lanes), to_u64_exact(y_lanes), to_u64_exact(subpixel_lanes), to_u64_exact(sample_lanes),
-            LaneU64(0));
+        const std::array<Lanes, 2> u =
+            philox_uniform_pair_lanes(to_u64_exact(x_lanes), to_u64_exact(y_lanes),
+                                      to_u64_exact(subpixel_lanes), to_u64_exact(sample_lanes), LaneU64(0));
         const auto tent = [](const Lanes& v) {  // tent_offset() per lane
             const Lanes r = 2.0 * v;
             return select(r < 1.0, stdx::sqrt(r) - 1.0, 1.0 - stdx::sqrt(2.0 - r));
@@ -507,7 +514,7 @@ private:
             prepare_primary_rays(g);
         }
         const std::size_t b = g - _batch_first;
-        const auto per_pixel = static_cast<std::size_t>(4 * _samples);
+        const auto per_pixel = 4 * static_cast<std::size_t>(_samples);
         const SampleKey key{static_cast<std::uint32_t>(_first_x + static_cast<int>(g / per_pixel)),
                             static_cast<std::uint32_t>(_camera_y),
                             static_cast<std::uint32_t>(g / static_cast<std::size_t>(_samples) % 4),

@@ -19,7 +19,8 @@ double clamp01(double v) { return v < 0.0 ? 0.0 : v > 1.0 ? 1.0 : v; }
 /// Pixel (`x`, `y`) in camera coordinates (y = 0 at the bottom), smallpt's way: 2x2 sub-pixels, each
 /// the clamped mean of `samples` tent-filtered paths, averaged.
 template <class Estimator>
-Vec3 render_pixel(const Estimator& estimate, const Camera& camera, int x, int y, int samples, RenderCounts& counts) {
+Vec3 render_pixel(const Estimator& estimate, const Camera& camera, int x, int y, int samples,
+                  RenderCounts& counts) {
     Vec3 pixel;
     const double weight = 1.0 / samples;
     for (int sy = 0; sy < 2; ++sy) {
@@ -106,7 +107,8 @@ void render_row(const Scene& scene, const RenderSettings& settings, int row, std
                             " pixels but the image is " + std::to_string(settings.width) + " wide.");
     }
     RenderCounts counts;
-    render_row_unchecked(scene, Camera(scene.camera, settings.width, settings.height), settings, row, out, counts);
+    render_row_unchecked(scene, Camera(scene.camera, settings.width, settings.height), settings, row, out,
+                         counts);
 }
 
 void render_pixels(const Scene& scene, const RenderSettings& settings, int row, int first_x,

@@ -71,8 +71,6 @@ pt::Scene furnace() {
     return scene;
 }
 
-constexpr int kCornellLight = 8;
-
 TEST(NeeIntegratorTest, furnace_is_unbiased_although_nee_never_samples_the_wall_it_stands_on) {
     // Every vertex lies on the only emitter, which NEE skips: the wall's own light must then be
     // counted by the bounced rays, or the furnace would read 0.4.
@@ -337,7 +335,7 @@ TEST(NeeIntegratorTest, nee_and_path_tracing_agree_on_the_cornell_box_image) {
     for (int y = 0; y < kHeight; ++y) {
         RowTally& row = rows[static_cast<std::size_t>(y)];
         for (int x = 0; x < kWidth; ++x) {
-            const std::size_t bx = static_cast<std::size_t>(x / (kWidth / kBlocksX));
+            const auto bx = static_cast<std::size_t>(x / (kWidth / kBlocksX));
             row.nee[bx].add(pixel_moments(
                 camera, x, y, kNeeSpp, row.bad_samples, [&](const pt::Ray& ray, pt::PathSampler& sampler) {
                     return pt::radiance_nee(scene, emitters, ray, sampler, row.nee_rays);
@@ -364,7 +362,7 @@ TEST(NeeIntegratorTest, nee_and_path_tracing_agree_on_the_cornell_box_image) {
         bad += row.bad_samples;
         nee_rays += row.nee_rays;
     }
-    for (std::size_t b = 0; b < kBlocksX * kBlocksY; ++b) {
+    for (std::size_t b = 0; b + 1 < nee.size(); ++b) {
         nee.back().add(nee[b]);
         path.back().add(path[b]);
     }

@@ -1,5 +1,3 @@
-#include <pt/packet_integrator.hpp>
-
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -8,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <pt/lane_sampler.hpp>
 #include <pt/lanes.hpp>
+#include <pt/packet_integrator.hpp>
 #include <pt/render.hpp>
 #include <pt/sampler.hpp>
 
@@ -21,8 +20,8 @@ struct Rendered {
     pt::RenderCounts counts;
 };
 
-Rendered render_span(const pt::Scene& scene, pt::RenderSettings settings, pt::Kernel kernel, int row, int first_x,
-                     int count) {
+Rendered render_span(const pt::Scene& scene, pt::RenderSettings settings, pt::Kernel kernel, int row,
+                     int first_x, int count) {
     settings.kernel = kernel;
     Rendered r;
     r.pixels.resize(static_cast<std::size_t>(count));
@@ -172,7 +171,8 @@ TEST(LanesTest, exact_conversions_hold_at_their_limits) {
         EXPECT_EQ(static_cast<std::uint64_t>(pt::to_u64_exact(d)[0]), v);
     }
     // floor at and just off the ties that round-to-nearest would get wrong.
-    for (const double v : {0.0, 0.5, 1.0, 1.5, 2.5, 3.4999999999999996, 4.5, std::nextafter(1.0, 0.0), 123456.75}) {
+    for (const double v :
+         {0.0, 0.5, 1.0, 1.5, 2.5, 3.4999999999999996, 4.5, std::nextafter(1.0, 0.0), 123456.75}) {
         EXPECT_EQ(static_cast<double>(pt::floor_nonnegative(pt::Lanes(v))[0]), std::floor(v)) << v;
     }
     EXPECT_EQ(static_cast<std::uint64_t>(pt::mul_32x32(pt::LaneU64(0xffffffffu), 0xffffffffu)[0]),

@@ -45,7 +45,8 @@ public:
     /// `d` instead (up to 1.09 long in the corners) would start the top rows' rays above the ceiling.
     Ray primary_ray(int x, int y, int sx, int sy, double u1, double u2) const {
         Ray ray;
-        primary_ray_from_offsets<double>(x, y, sx, sy, tent_offset(u1), tent_offset(u2), ray.origin, ray.direction);
+        primary_ray_from_offsets<double>(x, y, sx, sy, tent_offset(u1), tent_offset(u2), ray.origin,
+                                         ray.direction);
         return ray;
     }
 

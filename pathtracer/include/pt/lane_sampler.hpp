@@ -16,17 +16,17 @@ namespace pt {
 /// the 32x32-bit products fit whole; lane_sampler_test compares it with Random123 word for word.
 inline std::array<LaneU64, 4> philox4x32_lanes(std::array<LaneU64, 4> counter, std::array<LaneU64, 2> key) {
     constexpr std::uint64_t kLow32 = 0xffffffffu;
-    constexpr std::uint32_t m0 = 0xD2511F53u;  // PHILOX_M4x32_0
-    constexpr std::uint32_t m1 = 0xCD9E8D57u;  // PHILOX_M4x32_1
+    constexpr std::uint32_t kM0 = 0xD2511F53u;  // PHILOX_M4x32_0
+    constexpr std::uint32_t kM1 = 0xCD9E8D57u;  // PHILOX_M4x32_1
     for (int round = 0; round < 10; ++round) {
         if (round > 0) {  // the Weyl key schedule between rounds
             key[0] = (key[0] + 0x9E3779B9u) & kLow32;
             key[1] = (key[1] + 0xBB67AE85u) & kLow32;
         }
-        const LaneU64 product0 = mul_32x32(counter[0], m0);
-        const LaneU64 product1 = mul_32x32(counter[2], m1);
-        counter = {(product1 >> 32) ^ counter[1] ^ key[0], product1 & kLow32, (product0 >> 32) ^ counter[3] ^ key[1],
-                   product0 & kLow32};
+        const LaneU64 product0 = mul_32x32(counter[0], kM0);
+        const LaneU64 product1 = mul_32x32(counter[2], kM1);
+        counter = {(product1 >> 32) ^ counter[1] ^ key[0], product1 & kLow32,
+                   (product0 >> 32) ^ counter[3] ^ key[1], product0 & kLow32};
     }
     return counter;
 }
@@ -59,7 +59,7 @@ public:
         _key_y[lane] = key.y;
         _subpixel[lane] = key.subpixel;
         _sample[lane] = key.sample;
-        _next_block[lane] = static_cast<double>(dimension / 2);
+        _next_block[lane] = static_cast<double>(dimension >> 1u);
         _odd_ready[lane] = false;
     }
 
@@ -84,8 +84,8 @@ private:
     LaneU64 _key_y = 0;
     LaneU64 _subpixel = 0;
     LaneU64 _sample = 0;
-    Lanes _next_block = 0.0;   // the Philox block a lane's next even dimension comes from
-    Lanes _odd = 0.0;          // the odd number of the block last computed
+    Lanes _next_block = 0.0;     // the Philox block a lane's next even dimension comes from
+    Lanes _odd = 0.0;            // the odd number of the block last computed
     LaneMask _odd_ready{false};  // _odd holds the lane's next number
 };
 

@@ -30,8 +30,8 @@ enum class Integrator {
 };
 
 /// Renders the pixels first_x, first_x + 1, ... of camera row `camera_y` (0 = bottom) into `out`
-/// with `integrator`, smallpt's way (2x2 sub-pixels of `samples_per_subpixel` tent-filtered paths, each sub-pixel's mean
-/// clamped, then averaged), following kLaneCount paths at once, one per SIMD lane.
+/// with `integrator`, smallpt's way (2x2 sub-pixels of `samples_per_subpixel` tent-filtered paths, each
+/// sub-pixel's mean clamped, then averaged), following kLaneCount paths at once, one per SIMD lane.
 ///
 /// Gives the very bits of the scalar reference (radiance() or radiance_nee() per sample, summed in
 /// sample order): every

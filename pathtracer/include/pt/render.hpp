@@ -25,7 +25,7 @@ struct RenderSettings {
     int spp = 64;      ///< Samples per pixel, at least 4; as in smallpt each of the 2x2 sub-pixels
                        ///< gets spp / 4 samples, so spp is effectively rounded down to a multiple of 4.
     Integrator integrator = Integrator::path;  ///< The estimator; `nee` converges to the same image faster.
-    Kernel kernel = Kernel::packet;  ///< How paths are traced; changes the speed, never a bit.
+    Kernel kernel = Kernel::packet;            ///< How paths are traced; changes the speed, never a bit.
 };
 
 /// Throws pt::SettingsError (one sentence naming the bad value) unless `settings` can be rendered.

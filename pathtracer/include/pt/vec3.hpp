@@ -25,7 +25,9 @@ struct BasicVec3 {
     /// Negation.
     friend constexpr BasicVec3 operator-(const BasicVec3& a) { return {-a.x, -a.y, -a.z}; }
     /// Scaling by a scalar.
-    friend constexpr BasicVec3 operator*(const BasicVec3& a, const T& s) { return {a.x * s, a.y * s, a.z * s}; }
+    friend constexpr BasicVec3 operator*(const BasicVec3& a, const T& s) {
+        return {a.x * s, a.y * s, a.z * s};
+    }
     /// Scaling by a scalar.
     friend constexpr BasicVec3 operator*(const T& s, const BasicVec3& a) { return a * s; }
     /// Component-wise (Hadamard) product, used to filter a colour by a reflectance.
@@ -43,7 +45,7 @@ struct BasicVec3 {
 
     /// Exact component-wise equality (bitwise for non-NaN values; used by determinism checks).
     /// Deleted for lane packs, whose comparisons give masks.
-    friend constexpr bool operator==(const BasicVec3& a, const BasicVec3& b) = default;
+    friend bool operator==(const BasicVec3& a, const BasicVec3& b) = default;
 };
 
 /// The renderer's scalar vector: a point, direction or colour of one path.
