@@ -1,5 +1,5 @@
-// Microbenchmarks of the renderer core. The whole-image figure compares with smallpt, which renders
-// 256x192 at 64 spp in 3.38 s on one core of the project machine (0.93 M samples/s).
+// Microbenchmarks of the renderer core. The whole-image comparison with smallpt, per kernel and
+// instruction-set level, is bench/scripts/renderer_speed.py (docs/BENCHMARKS.md, "Renderer speed").
 
 #include <cstdint>
 #include <vector>
@@ -60,19 +60,32 @@ void integrator_path_sample(benchmark::State& state) {
 }
 BENCHMARK(integrator_path_sample)->Name("BM_Integrator_PathSample");
 
-void render_256x192_64spp(benchmark::State& state) {
+/// The whole 256x192 image at 64 spp on one thread, with kernel and integrator `Args`: samples and
+/// rays per second.
+void render_256x192_64spp(benchmark::State& state, pt::Kernel kernel, pt::Integrator integrator) {
     const pt::Scene scene = pt::cornell_box();
-    const pt::RenderSettings settings{256, 192, 64};
+    pt::RenderSettings settings{256, 192, 64};
+    settings.kernel = kernel;
+    settings.integrator = integrator;
+    pt::RenderCounts counts;
     for (auto _ : state) {
-        pt::Framebuffer image = pt::render(scene, settings, 1);
+        pt::Framebuffer image = pt::render(scene, settings, 1, counts);
         benchmark::DoNotOptimize(image.data());
     }
-    const double samples = 256.0 * 192.0 * 64.0;
     state.counters["samples_per_s"] =
-        benchmark::Counter(samples * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+        benchmark::Counter(static_cast<double>(counts.samples), benchmark::Counter::kIsRate);
+    state.counters["rays_per_s"] = benchmark::Counter(static_cast<double>(counts.rays), benchmark::Counter::kIsRate);
 }
-BENCHMARK(render_256x192_64spp)
-    ->Name("BM_Render_256x192_64spp")
+BENCHMARK_CAPTURE(render_256x192_64spp, packet_path, pt::Kernel::packet, pt::Integrator::path)
+    ->Name("BM_Render_256x192_64spp/packet/path")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(render_256x192_64spp, scalar_path, pt::Kernel::scalar, pt::Integrator::path)
+    ->Name("BM_Render_256x192_64spp/scalar/path")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(render_256x192_64spp, packet_nee, pt::Kernel::packet, pt::Integrator::nee)
+    ->Name("BM_Render_256x192_64spp/packet/nee")
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 

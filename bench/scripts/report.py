@@ -212,7 +212,7 @@ def run_micro(build, out, quick):
     if render_exe.exists() and not quick:
         log("== single-thread render rate (bench_pathtracer --benchmark_filter=Render)")
         wait_for_quiet()
-        cmd = [str(render_exe), "--benchmark_filter=Render", "--benchmark_repetitions=3",
+        cmd = [str(render_exe), "--benchmark_filter=BM_Render_256x192_64spp/packet/path", "--benchmark_repetitions=3",
                f"--benchmark_out={out / 'render_bench.json'}", "--benchmark_out_format=json"]
         done = subprocess.run(cmd, capture_output=True, text=True, timeout=1800, env=mpi_env(1))
         if done.returncode != 0:
@@ -238,7 +238,7 @@ def micro_tables(rows, render):
         lines += ["", "| render 256x192 at 64 spp, 1 thread | s | M samples/s |", "|---|---:|---:|",
                   f"| this renderer ({render['name']}, median of 3) | {render['median_s']:.3f} | "
                   f"{render['median_samples_per_s'] / 1e6:.3f} |",
-                  "| smallpt -O3 (the floor) | 3.38 | 0.93 |"]
+                  "| smallpt -O3 (measured 2026-12-14; bench/scripts/renderer_speed.py runs it side by side) | 3.38 | 0.93 |"]
     return "\n".join(lines)
 
 

@@ -127,7 +127,10 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"positional_argument", {"image.png"}},
         BadInput{"repeated_option", {"--width", "8", "--width", "9"}},
         BadInput{"abbreviated_option", {"--out", "{dir}/image.png"}},
-        BadInput{"flag_with_value", {"--checksum=yes"}}),
+        BadInput{"flag_with_value", {"--checksum=yes"}},
+        BadInput{"integrator_unknown", {"--integrator", "bidirectional"}},
+        BadInput{"integrator_missing_value", {"--integrator"}},
+        BadInput{"kernel_unknown", {"--kernel", "simd"}}),
     [](const ::testing::TestParamInfo<BadInput>& param_info) { return std::string(param_info.param.name); });
 
 TEST(CliTest, output_that_is_a_directory_is_rejected_before_rendering) {

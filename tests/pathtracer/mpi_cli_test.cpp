@@ -103,6 +103,25 @@ TEST(MpiCli, ranks_started_with_different_strategies_are_told_apart) {
     EXPECT_TRUE(outcome.out.empty()) << outcome.out;
 }
 
+TEST(MpiCli, ranks_started_with_different_integrators_are_told_apart) {
+    // A different integrator gives a different image; a different kernel gives the same one and may differ.
+    const pt_test::TempDir dir;
+    const pt_test::Outcome outcome = mpirun(
+        {program(1, {"--checksum", "--integrator", "nee"}), program(1, {"--checksum", "--integrator", "path"})},
+        dir.path());
+    EXPECT_EQ(outcome.status, 2) << outcome.err;
+    const auto said = ours(outcome.err);
+    ASSERT_EQ(said.size(), 1U) << outcome.err;
+    EXPECT_NE(said[0].find("different configurations"), std::string::npos) << said[0];
+    EXPECT_TRUE(outcome.out.empty()) << outcome.out;
+
+    const pt_test::Outcome mixed = mpirun(
+        {program(1, {"--checksum", "--kernel", "scalar"}), program(1, {"--checksum", "--kernel", "packet"})},
+        dir.path());
+    EXPECT_EQ(mixed.status, 0) << mixed.err;
+    EXPECT_EQ(pt_test::lines(mixed.out).size(), 1U) << mixed.out;
+}
+
 TEST(MpiCli, a_good_run_under_mpirun_prints_only_the_checksum_on_stdout) {
     const pt_test::TempDir dir;
     const pt_test::Outcome outcome =

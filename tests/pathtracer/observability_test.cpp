@@ -306,6 +306,46 @@ TEST(ObservabilityTest, a_bad_trace_path_under_mpirun_is_refused_on_every_rank) 
     EXPECT_TRUE(dir.entries().empty()) << "nothing half-written";
 }
 
+TEST(ObservabilityTest, stats_count_each_ranks_samples_and_rays) {
+    // Each rank's samples are its rows' pixels times spp; every sample traces its camera ray and, in
+    // the Cornell box, bounces further; explicit light sampling adds shadow rays. The image does not
+    // depend on the kernel, so neither do the counts.
+    const std::uint64_t samples_per_row = static_cast<std::uint64_t>(kSmall.width) * kSmall.spp;
+    std::uint64_t path_rays = 0;
+    for (const char* integrator : {"path", "nee"}) {
+        for (const char* kernel : {"packet", "scalar"}) {
+            const pt_test::TempDir dir;
+            const pt_test::Outcome outcome = mpirun(
+                3, render_args({"--strategy", "work_stealing", "--integrator", integrator, "--kernel", kernel,
+                                "--stats", "stats.json", "--quiet"}),
+                dir.path());
+            ASSERT_EQ(outcome.status, 0) << outcome.err;
+            const nlohmann::json stats = nlohmann::json::parse(pt_test::slurp(dir.path() / "stats.json"));
+            ASSERT_EQ(stats.size(), 3U);
+            std::uint64_t samples = 0;
+            std::uint64_t rays = 0;
+            for (const auto& rank : stats) {
+                const auto rank_samples = rank.at("samples").get<std::uint64_t>();
+                const auto rank_rays = rank.at("rays").get<std::uint64_t>();
+                EXPECT_EQ(rank_samples, rank.at("items").get<std::uint64_t>() * samples_per_row) << rank;
+                EXPECT_GE(rank_rays, rank_samples) << rank;
+                samples += rank_samples;
+                rays += rank_rays;
+            }
+            EXPECT_EQ(samples, kRows * samples_per_row) << integrator << " " << kernel;
+            EXPECT_GT(rays, 3 * samples) << integrator << " " << kernel;
+            if (std::string(integrator) == "path") {
+                if (path_rays == 0) {
+                    path_rays = rays;
+                }
+                EXPECT_EQ(rays, path_rays) << "the same paths whatever the kernel and the split over ranks";
+            } else {
+                EXPECT_GT(rays, path_rays) << "shadow rays";
+            }
+        }
+    }
+}
+
 TEST(ObservabilityTest, help_describes_trace_and_costs) {
     const pt_test::TempDir dir;
     const pt_test::Outcome outcome = alone({"--help"}, dir.path());
