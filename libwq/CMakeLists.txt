@@ -55,3 +55,20 @@ configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/wqConfig.cmake.in
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/wqConfigVersion.cmake COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/wqConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/wqConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/wq)
+
+# And a pkg-config file, wq.pc, configured at install time: its prefix is then the folder installed
+# to, also under `cmake --install --prefix`, which a configure-time CMAKE_INSTALL_PREFIX would miss.
+foreach(dir LIBDIR INCLUDEDIR)
+  if(IS_ABSOLUTE "${CMAKE_INSTALL_${dir}}")
+    set(WQ_PC_${dir} "${CMAKE_INSTALL_${dir}}")
+  else()
+    set(WQ_PC_${dir} "\${prefix}/${CMAKE_INSTALL_${dir}}")
+  endif()
+endforeach()
+install(CODE "
+  set(PROJECT_DESCRIPTION [[${PROJECT_DESCRIPTION}]])
+  set(PROJECT_VERSION [[${PROJECT_VERSION}]])
+  set(WQ_PC_LIBDIR [[${WQ_PC_LIBDIR}]])
+  set(WQ_PC_INCLUDEDIR [[${WQ_PC_INCLUDEDIR}]])
+  configure_file([[${CMAKE_CURRENT_SOURCE_DIR}/wq.pc.in]] [[${CMAKE_CURRENT_BINARY_DIR}/wq.pc]] @ONLY)")
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/wq.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)

@@ -35,7 +35,7 @@ target_compile_options(pt PUBLIC -ffp-contract=off -fno-math-errno)
 # One instruction-set level per build, never chosen at run time (cmake/PtArch.cmake): the packet
 # integrator's SIMD width (lanes.hpp) follows it, the image's bits do not.
 include(PtArch)
-target_compile_options(pt PUBLIC -march=${PT_ARCH_RESOLVED})
+target_compile_options(pt PUBLIC ${PT_ARCH_FLAGS})
 set(PT_ARCH_RESOLVED "${PT_ARCH_RESOLVED}" PARENT_SCOPE)  # for tests/pathtracer
 target_link_libraries(pt PRIVATE $<BUILD_INTERFACE:wq_warnings> OpenMP::OpenMP_CXX PNG::PNG)
 

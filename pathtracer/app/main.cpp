@@ -262,11 +262,12 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
             return kExitFailure;  // rank 0 says why
         }
     }
-    // Every rank's samples and rays, for --stats (each rank reaches this line once the render is done).
+    // Every rank's samples and rays, for --stats (each rank reaches this line once the render is done;
+    // every rank parsed the same command line, so all of them take part or none).
     std::vector<pt::RenderCounts> all_counts;
     if (options.strategy == "serial") {
         all_counts.push_back(counts);
-    } else {
+    } else if (options.stats) {
         const std::array<std::uint64_t, 2> mine{counts.samples, counts.rays};
         std::vector<std::uint64_t> gathered;
         boost::mpi::gather(world, mine.data(), static_cast<int>(mine.size()), gathered, 0);

@@ -8,9 +8,6 @@
 namespace pt {
 namespace {
 
-// Caps are grown by this relative amount so that rounding never cuts off a visible sliver.
-constexpr double kCapGrowth = 1e-6;
-
 bool contains(const Sphere& sphere, const Vec3& p) {
     const Vec3 v = p - sphere.center;
     return dot(v, v) <= sphere.radius * sphere.radius;

@@ -1,6 +1,7 @@
-// The packet integrator: smallpt's estimator (integrator.cpp is the scalar reference) on kLaneCount
-// paths at once. One bounce of one path is PacketTracer::bounce(); everything else here is
-// bookkeeping that keeps every lane busy and the result independent of the order lanes finish in.
+// The packet integrator: smallpt's estimator and its explicit-light-sampling variant (integrator.cpp
+// and nee_integrator.cpp are the scalar references) on kLaneCount paths at once. One bounce of one path is
+// PacketTracer::bounce(); everything else here is bookkeeping that keeps every lane busy and the result
+// independent of the order lanes finish in.
 
 #include <algorithm>
 #include <array>
@@ -8,6 +9,7 @@
 #include <numbers>
 #include <vector>
 
+#include <pt/error.hpp>
 #include <pt/integrator.hpp>
 #include <pt/lane_sampler.hpp>
 #include <pt/lanes.hpp>
@@ -116,8 +118,8 @@ void cos_sin_turns(const Lanes& u, Lanes& cos_phi, Lanes& sin_phi) {
     sin_phi = select(q1, c, select(q2, -s, select(q3, -c, s)));
 }
 
-/// smallpt's first frame axis for unit `w`: the cross product of `w` with y, or with x where `w` is
-/// nearly along x... per lane, as `fabs(w.x) > 0.1 ? (0,1,0) : (1,0,0)`.
+/// The axis smallpt crosses with unit `w` to start a frame around it, per lane: y where w has a
+/// sizeable x component, else x (w is then nearly perpendicular to x): `fabs(w.x) > 0.1 ? (0,1,0) : (1,0,0)`.
 LaneVec3 frame_seed(const LaneVec3& w) {
     const LaneMask steep = stdx::abs(w.x) > 0.1;
     return {select(steep, 0.0, 1.0), select(steep, 1.0, 0.0), 0.0};
@@ -143,7 +145,6 @@ struct LaneCap {
 /// cap_to_sample(scene, emitter, x) per lane, with its operations: the wall cap, or the cap facing x
 /// where that is lower, or the whole sphere.
 LaneCap cap_to_sample(const Sphere& sphere, const Emitter& emitter, const LaneVec3& x) {
-    constexpr double kCapGrowth = 1e-6;  // as light_sampling.cpp grows every cap
     const double r = sphere.radius;
     const LaneVec3 to_x = x - broadcast(sphere.center);
     const Lanes d = stdx::sqrt(dot(to_x, to_x));
@@ -177,18 +178,19 @@ LaneVec3 sample_cap_point(const Sphere& sphere, const LaneCap& cap, const Lanes&
 /// sums its samples in sample order exactly as render_pixel() in render.cpp does.
 class OrderedSums {
 public:
-    OrderedSums(std::span<Vec3> out, int samples_per_subpixel)
-        : _out(out), _samples(samples_per_subpixel), _weight(1.0 / samples_per_subpixel) {}
+    /// Sums into `out`; lanes may run up to `window` (>= 1) samples ahead of the oldest unfinished one.
+    OrderedSums(std::span<Vec3> out, int samples_per_subpixel, std::size_t window)
+        : _out(out), _samples(samples_per_subpixel), _weight(1.0 / samples_per_subpixel), _slots(window) {}
 
     /// Samples the lanes may start: they stay within a window of the oldest unfinished one.
-    std::size_t limit() const { return _next + kWindow; }
+    std::size_t limit() const { return _next + _slots.size(); }
 
     /// Records the radiance of sample `index`, then sums every sample now complete in order.
     void finish(std::size_t index, const Vec3& radiance) {
-        Slot& slot = _slots[index % kWindow];
+        Slot& slot = _slots[index % _slots.size()];
         slot.radiance = radiance;
         slot.done = true;
-        for (Slot* next = &_slots[_next % kWindow]; next->done; next = &_slots[_next % kWindow]) {
+        for (Slot* next = &_slots[_next % _slots.size()]; next->done; next = &_slots[_next % _slots.size()]) {
             next->done = false;
             add(next->radiance);
             ++_next;
@@ -196,10 +198,6 @@ public:
     }
 
 private:
-    // Large enough that a long path in one lane rarely holds up the others: they may run this many
-    // samples ahead of it (about 6.6 rays each in the Cornell box).
-    static constexpr std::size_t kWindow = 32 * kLaneCount;
-
     struct Slot {
         Vec3 radiance;
         bool done = false;
@@ -227,8 +225,8 @@ private:
     std::span<Vec3> _out;
     int _samples;
     double _weight;
-    std::array<Slot, kWindow> _slots{};
-    std::size_t _next = 0;  // the oldest sample not yet summed
+    std::vector<Slot> _slots;  // one per sample of the window, by sample index modulo its size
+    std::size_t _next = 0;     // the oldest sample not yet summed
     Vec3 _sum;
     Vec3 _pixel;
     int _sample = 0;
@@ -249,7 +247,7 @@ struct PendingBranch {
 class PacketTracer {
 public:
     PacketTracer(const Scene& scene, const Camera& camera, Integrator integrator, int camera_y, int first_x,
-                 int samples_per_subpixel, std::span<Vec3> out)
+                 int samples_per_subpixel, std::span<Vec3> out, std::size_t window)
         : _scene(scene),
           _nee(integrator == Integrator::nee),
           _emitters(_nee ? find_emitters(scene) : std::vector<Emitter>{}),
@@ -259,7 +257,7 @@ public:
           _first_x(first_x),
           _samples(samples_per_subpixel),
           _sample_count(out.size() * 4 * static_cast<std::size_t>(samples_per_subpixel)),
-          _sums(out, samples_per_subpixel) {}
+          _sums(out, samples_per_subpixel, window) {}
 
     void run(RenderCounts& counts) {
         prepare_primary_rays(0);
@@ -578,8 +576,12 @@ private:
 }  // namespace
 
 void render_pixels_packet(const Scene& scene, const Camera& camera, Integrator integrator, int camera_y,
-                          int first_x, int samples_per_subpixel, std::span<Vec3> out, RenderCounts& counts) {
-    PacketTracer(scene, camera, integrator, camera_y, first_x, samples_per_subpixel, out).run(counts);
+                          int first_x, int samples_per_subpixel, std::span<Vec3> out, RenderCounts& counts,
+                          std::size_t window) {
+    if (window == 0) {
+        throw SettingsError("The packet integrator's window must hold at least one sample.");
+    }
+    PacketTracer(scene, camera, integrator, camera_y, first_x, samples_per_subpixel, out, window).run(counts);
 }
 
 }  // namespace pt

@@ -15,3 +15,20 @@ add_test(NAME find_package_consumer
            --test-command ${CMAKE_CURRENT_BINARY_DIR}/consumer/wq_consumer)
 set_tests_properties(find_package_consumer PROPERTIES FIXTURES_REQUIRED wq_installed TIMEOUT 300
                      ENVIRONMENT "${WQ_MPI_TEST_ENVIRONMENT}")
+
+# The installed pkg-config file: the same install, then a program built with
+# `c++ ... $(pkg-config --cflags --libs wq)` alone and run on 2 ranks (pkg_config_consumer.sh).
+find_package(PkgConfig REQUIRED)
+set(wq_pc_timeout_flags "")
+if(WQ_MPIEXEC_IS_OPEN_MPI)
+  set(wq_pc_timeout_flags --timeout 100)  # ends a hung job before ctest's 300 s do
+endif()
+add_test(NAME pkg_config_consumer
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pkg_config_consumer.sh
+                 ${PKG_CONFIG_EXECUTABLE} ${WQ_TEST_PREFIX} ${CMAKE_INSTALL_LIBDIR} ${PROJECT_VERSION}
+                 ${CMAKE_CXX_COMPILER} ${CMAKE_CURRENT_SOURCE_DIR}/pkg_config_consumer.cpp
+                 ${CMAKE_CURRENT_BINARY_DIR}/pkg_config_consumer
+                 -- ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS} ${WQ_MPIEXEC_FLAGS}
+                    ${wq_pc_timeout_flags})
+set_tests_properties(pkg_config_consumer PROPERTIES FIXTURES_REQUIRED wq_installed TIMEOUT 300 PROCESSORS 2
+                     LABELS "mpi;np2" ENVIRONMENT "${WQ_MPI_TEST_ENVIRONMENT}")

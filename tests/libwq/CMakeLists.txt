@@ -13,6 +13,14 @@ add_executable(engine_test engine_test.cpp)
 target_link_libraries(engine_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
 gtest_discover_tests(engine_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
+# wq::reduce (the same bits for every schedule) and wq::map_local (results stay where computed).
+add_executable(reduce_test reduce_test.cpp)
+target_link_libraries(reduce_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
+gtest_discover_tests(reduce_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+add_executable(mpi_reduce_test mpi_reduce_test.cpp)
+target_link_libraries(mpi_reduce_test PRIVATE wq::wq wq::mpi_gtest_main wq_warnings)
+wq_add_mpi_test(NAME mpi_reduce TARGET mpi_reduce_test RANKS 1 2 3 4 TIMEOUT 120)
+
 add_executable(mpi_strategy_test mpi_strategy_test.cpp)
 target_link_libraries(mpi_strategy_test PRIVATE wq::wq wq::mpi_gtest_main wq_warnings)
 wq_add_mpi_test(NAME mpi_strategy TARGET mpi_strategy_test RANKS 1 2 3 4 TIMEOUT 300)

@@ -71,9 +71,11 @@ add_test(NAME pt.mpi_stress_short
 set_tests_properties(pt.mpi_stress_short PROPERTIES TIMEOUT 600 PROCESSORS 2 LABELS "pathtracer;mpi"
                                                     ENVIRONMENT "${WQ_MPI_TEST_ENVIRONMENT}")
 
-# The same bits at every instruction-set level: the default build (PT_ARCH) against a baseline x86-64
-# build of the path tracer, made by the test itself (about a minute the first time, then kept).
+# The same bits at every instruction-set level: the default build (PT_ARCH) against baseline x86-64
+# and x86-64-v3 builds of the path tracer, made by the test itself (a minute each the first time,
+# then kept).
 add_test(NAME pt.same_bits_at_baseline_x86_64
          COMMAND ${PROJECT_SOURCE_DIR}/tests/arch/same_bits_at_baseline.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}
-                 $<TARGET_FILE:pathtracer> ${PT_ARCH_RESOLVED})
-set_tests_properties(pt.same_bits_at_baseline_x86_64 PROPERTIES TIMEOUT 900 PROCESSORS 2 LABELS pathtracer)
+                 $<TARGET_FILE:pathtracer> ${PT_ARCH_RESOLVED} ${CMAKE_CXX_COMPILER})
+set_tests_properties(pt.same_bits_at_baseline_x86_64 PROPERTIES TIMEOUT 900 PROCESSORS 2 LABELS pathtracer
+                                                                SKIP_RETURN_CODE 77)

@@ -30,14 +30,18 @@ namespace {
 // Small and odd, so that no strategy's arithmetic can hide behind even divisions.
 const pt::RenderSettings kSettings{37, 23, 8};
 
+/// The checksum of the serial render of `settings` by the scalar kernel, one path at a time: the
+/// reference every distributed render (with the packet kernel by default) must match.
 std::uint64_t serial_checksum(const pt::RenderSettings& settings) {
-    static std::map<std::tuple<int, int, int>, std::uint64_t> cache;
-    const auto key = std::make_tuple(settings.width, settings.height, settings.spp);
+    static std::map<std::tuple<int, int, int, pt::Integrator>, std::uint64_t> cache;
+    const auto key = std::make_tuple(settings.width, settings.height, settings.spp, settings.integrator);
     const auto found = cache.find(key);
     if (found != cache.end()) {
         return found->second;
     }
-    return cache[key] = pt::checksum(pt::render(pt::cornell_box(), settings, 1));
+    pt::RenderSettings scalar = settings;
+    scalar.kernel = pt::Kernel::scalar;
+    return cache[key] = pt::checksum(pt::render(pt::cornell_box(), scalar, 1));
 }
 
 std::string describe(const pt::RenderSettings& settings) {
@@ -110,6 +114,23 @@ TEST(MpiRender, one_to_three_threads_with_every_strategy_and_chunk_policy_give_t
 
 // Sizes that catch off-by-ones: fewer rows than ranks (1, 2 and 3 rows), a width under 32 and a
 // multiple of 32, odd and even, one pixel wide.
+TEST(MpiRender, explicit_light_sampling_and_either_kernel_give_the_serial_image) {
+    for (const pt::Integrator integrator : {pt::Integrator::path, pt::Integrator::nee}) {
+        for (const pt::Kernel kernel : {pt::Kernel::packet, pt::Kernel::scalar}) {
+            pt::RenderSettings settings{37, 23, 4};
+            settings.integrator = integrator;
+            settings.kernel = kernel;
+            const std::string what = std::string(integrator == pt::Integrator::nee ? "nee" : "path") + ", " +
+                                     (kernel == pt::Kernel::packet ? "packet" : "scalar") + " kernel, ";
+            for (const std::string& strategy : wq::strategy_names()) {
+                wq::Options options;
+                options.strategy = strategy;
+                expect_serial_bits(options, 2, what + strategy, {}, settings);
+            }
+        }
+    }
+}
+
 TEST(MpiRender, every_image_size_gives_the_serial_image) {
     const std::vector<pt::RenderSettings> sizes = {{37, 23, 4}, {19, 13, 4}, {64, 32, 4}, {32, 3, 4},
                                                    {33, 2, 4},  {8, 1, 4},   {1, 17, 4},  {31, 33, 4}};

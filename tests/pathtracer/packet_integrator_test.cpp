@@ -4,6 +4,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <pt/error.hpp>
 #include <pt/lane_sampler.hpp>
 #include <pt/lanes.hpp>
 #include <pt/packet_integrator.hpp>
@@ -102,6 +103,36 @@ TEST(PacketIntegratorTest, explicit_light_sampling_gives_the_scalar_bits_with_tw
     // Shadow rays: more rays than a path-only render of the same pixels.
     const Rendered path = render_span(scene, {12, 9, 32}, pt::Kernel::packet, 4, 0, 12);
     EXPECT_GT(r.counts.rays, path.counts.rays);
+}
+
+TEST(PacketIntegratorTest, gives_the_scalar_bits_when_lanes_must_wait_for_the_oldest_sample) {
+    // A window smaller than the lanes leaves lanes idle until the oldest sample is summed, and revives
+    // them; a window of one sample runs them one at a time. The bits must not change.
+    const pt::Scene scene = pt::cornell_box();
+    const pt::RenderSettings settings{23, 5, 8};
+    for (const pt::Integrator integrator : {pt::Integrator::path, pt::Integrator::nee}) {
+        pt::RenderSettings scalar_settings = settings;
+        scalar_settings.integrator = integrator;
+        for (int row = 0; row < settings.height; ++row) {
+            const Rendered scalar =
+                render_span(scene, scalar_settings, pt::Kernel::scalar, row, 0, settings.width);
+            for (const std::size_t window :
+                 {std::size_t{1}, std::size_t{3}, pt::kLaneCount, pt::kLaneCount + 1}) {
+                std::vector<pt::Vec3> pixels(static_cast<std::size_t>(settings.width));
+                pt::RenderCounts counts;
+                const pt::Camera camera(scene.camera, settings.width, settings.height);
+                pt::render_pixels_packet(scene, camera, integrator, settings.height - 1 - row, 0,
+                                         settings.spp / 4, pixels, counts, window);
+                ASSERT_EQ(pixels, scalar.pixels) << "row " << row << ", window " << window;
+                ASSERT_EQ(counts.rays, scalar.counts.rays) << "row " << row << ", window " << window;
+            }
+        }
+    }
+    std::vector<pt::Vec3> pixels(3);
+    pt::RenderCounts counts;
+    EXPECT_THROW(pt::render_pixels_packet(scene, pt::Camera(scene.camera, 3, 1), pt::Integrator::path, 0, 0,
+                                          1, pixels, counts, 0),
+                 pt::SettingsError);
 }
 
 TEST(PacketIntegratorTest, counts_every_sample_once) {

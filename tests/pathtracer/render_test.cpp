@@ -70,6 +70,17 @@ TEST(RenderTest, checksum_is_pinned_across_builds_and_machines) {
     EXPECT_EQ(pt::to_hex(pt::checksum(reference())), "ecb51ba1c5d48659");
 }
 
+TEST(RenderTest, explicit_light_sampling_checksum_is_pinned_too) {
+    // The same promise for --integrator nee, whose random numbers per diffuse vertex (two per light,
+    // then two for the bounce) are part of the contract: both kernels, pinned.
+    for (const pt::Kernel kernel : {pt::Kernel::packet, pt::Kernel::scalar}) {
+        pt::RenderSettings settings = kSmall;
+        settings.integrator = pt::Integrator::nee;
+        settings.kernel = kernel;
+        EXPECT_EQ(pt::to_hex(pt::checksum(pt::render(scene(), settings, 2))), "981e7a07e3735191");
+    }
+}
+
 TEST(RenderTest, single_row_rerendered_alone_matches_the_full_render) {
     for (const int row : {0, 11, kSmall.height - 1}) {
         std::vector<pt::Vec3> out(kSmall.width);

@@ -35,6 +35,7 @@
 #include <wq/mpi_transport.hpp>
 #include <wq/options.hpp>
 #include <wq/range.hpp>
+#include <wq/reduce.hpp>
 #include <wq/run.hpp>
 #include <wq/stats.hpp>
 #include <wq/strategy.hpp>

@@ -4,15 +4,14 @@
 #include <cstddef>
 #include <cstdint>
 
-// GCC 12's AVX-512 intrinsics initialise their "undefined" operands from themselves, which its own
-// -Wmaybe-uninitialized and -Wuninitialized then report wherever they are inlined (GCC bug 105593):
-// silenced for these two system headers only.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#pragma GCC diagnostic ignored "-Wuninitialized"
+#include <pt/intrinsics_warnings.hpp>
+
+PT_BEGIN_INTRINSICS_HEADERS
 #include <experimental/simd>
+#if defined(__x86_64__)
 #include <immintrin.h>
-#pragma GCC diagnostic pop
+#endif
+PT_END_INTRINSICS_HEADERS
 
 #include <pt/vec3.hpp>
 
@@ -85,7 +84,9 @@ inline Lanes floor_nonnegative(const Lanes& v) {
 /// (The constant goes in as a broadcast LaneU64: GCC 12's _mm512_set1_epi64 trips its own
 /// -Wmaybe-uninitialized, GCC bug 105593.)
 inline LaneU64 mul_32x32(const LaneU64& a, std::uint32_t m) {
-#if defined(__AVX512F__)
+#if !defined(__x86_64__)
+    return (a & 0xffffffffu) * LaneU64(m);
+#elif defined(__AVX512F__)
     static_assert(kLaneCount == 8);
     return LaneU64(_mm512_mul_epu32(static_cast<__m512i>(a), static_cast<__m512i>(LaneU64(m))));
 #elif defined(__AVX2__)

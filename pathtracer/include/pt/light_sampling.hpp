@@ -8,6 +8,10 @@
 
 namespace pt {
 
+/// The relative amount by which every cap is grown, so that rounding never cuts off a visible sliver
+/// (the cap's area grows with it, so the estimate stays unbiased).
+inline constexpr double kCapGrowth = 1e-6;
+
 /// The part of a sphere's surface within angle alpha_max of `axis`, seen from the centre: a "polar
 /// cap" of height `height` measured along the axis from the pole.
 struct SphereCap {

@@ -29,6 +29,11 @@ enum class Integrator {
     nee,   ///< Path tracing with explicit light sampling at diffuse vertices (radiance_nee()).
 };
 
+/// How many camera samples the lanes may run ahead of the oldest unfinished one (see
+/// render_pixels_packet()): enough that a long path in one lane rarely holds up the others (a sample
+/// takes about 7 rays in the Cornell box).
+inline constexpr std::size_t kDefaultPacketWindow = 256;
+
 /// Renders the pixels first_x, first_x + 1, ... of camera row `camera_y` (0 = bottom) into `out`
 /// with `integrator`, smallpt's way (2x2 sub-pixels of `samples_per_subpixel` tent-filtered paths, each
 /// sub-pixel's mean clamped, then averaged), following kLaneCount paths at once, one per SIMD lane.
@@ -37,9 +42,12 @@ enum class Integrator {
 /// sample order): every
 /// lane computes its path with the scalar code's operations, and the finished samples are summed in
 /// their fixed order whatever order the lanes finish them in. When a lane's path ends it takes the
-/// next camera sample at once, so lanes do not wait for the longest path of a group. Adds what it did
-/// to `counts`.
+/// next camera sample at once, so lanes do not wait for the longest path of a group; finished samples
+/// wait for their turn in a window of `window` samples, and a lane that would start a sample beyond it
+/// waits instead (a smaller window only costs speed; tests use tiny ones). Adds what it did to
+/// `counts`. Throws pt::SettingsError for a window of 0.
 void render_pixels_packet(const Scene& scene, const Camera& camera, Integrator integrator, int camera_y,
-                          int first_x, int samples_per_subpixel, std::span<Vec3> out, RenderCounts& counts);
+                          int first_x, int samples_per_subpixel, std::span<Vec3> out, RenderCounts& counts,
+                          std::size_t window = kDefaultPacketWindow);
 
 }  // namespace pt

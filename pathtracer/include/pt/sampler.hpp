@@ -3,12 +3,11 @@
 #include <array>
 #include <cstdint>
 
-// philox.h pulls in the x86 intrinsics headers; see lanes.hpp for why this warning is silenced there.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
-#pragma GCC diagnostic ignored "-Wuninitialized"
-#include <Random123/philox.h>
-#pragma GCC diagnostic pop
+#include <pt/intrinsics_warnings.hpp>
+
+PT_BEGIN_INTRINSICS_HEADERS
+#include <Random123/philox.h>  // pulls in the x86 intrinsics headers
+PT_END_INTRINSICS_HEADERS
 
 namespace pt {
 
