@@ -14,6 +14,8 @@ option(WQ_BUILD_EXAMPLES "Build the examples" ${PROJECT_IS_TOP_LEVEL})
 option(WQ_BUILD_BENCHMARKS "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(WQ_BUILD_PATHTRACER "Build the path tracer" ${PROJECT_IS_TOP_LEVEL})
 option(WQ_WERROR "Treat warnings as errors" OFF)
+include(${CMAKE_CURRENT_SOURCE_DIR}/python/WqPythonProbe.cmake)  # WQ_PYTHON_FOUND: pybind11 and mpi4py
+option(WQ_BUILD_PYTHON "Build the Python module wq (default: ON if pybind11 and mpi4py are found)" ${WQ_PYTHON_FOUND})
 
 # Warnings for our own targets only; never -ffast-math: the determinism contract forbids it.
 # -Wno-restrict: GCC 12 reports false overlaps in std::string concatenation (GCC bug 105651).
@@ -28,6 +30,9 @@ if(WQ_BUILD_TESTS)
 endif()
 
 add_subdirectory(libwq)
+if(WQ_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 if(WQ_BUILD_PATHTRACER)
   add_subdirectory(pathtracer)
 endif()

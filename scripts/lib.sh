@@ -37,6 +37,11 @@ WQ_PACKAGES=(
     pkg-config
     python3
     python3-matplotlib
+    python3-dev
+    pybind11-dev
+    python3-mpi4py
+    python3-pytest
+    python3-numpy
 )
 # Only scripts/lint needs these.
 # shellcheck disable=SC2034
