@@ -38,6 +38,16 @@ endif()
 # Open MPI session folders of killed tests go here instead of /tmp.
 set(WQ_MPI_TMPDIR "${CMAKE_BINARY_DIR}/ompi-tmp")
 file(MAKE_DIRECTORY "${WQ_MPI_TMPDIR}")
+# Open MPI removes its top session folder when a job leaves it empty, and two jobs starting at once
+# then race to create it: one fails with "mkdir ... File exists" (open-mpi/ompi#8510). A non-empty
+# output-* file keeps the folder (scripts/lib.sh, wq_keep_ompi_session_folder, says more).
+cmake_host_system_information(RESULT _wq_host QUERY HOSTNAME)
+string(REGEX REPLACE "\\..*$" "" _wq_host "${_wq_host}")
+execute_process(COMMAND id -u OUTPUT_VARIABLE _wq_uid OUTPUT_STRIP_TRAILING_WHITESPACE)
+if(_wq_uid MATCHES "^[0-9]+$")
+  file(WRITE "${WQ_MPI_TMPDIR}/ompi.${_wq_host}.${_wq_uid}/output-keep"
+       "Kept so that Open MPI never removes this folder; see cmake/WqMpiTest.cmake.\n")
+endif()
 
 # Keep in step with wq_export_mpi_env in scripts/lib.sh; README.md "Running under MPI" says why.
 set(WQ_MPI_TEST_ENVIRONMENT

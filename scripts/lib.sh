@@ -123,6 +123,22 @@ wq_export_mpi_env() {
     # Session folders of killed jobs land in build/ instead of littering /tmp.
     export OMPI_MCA_orte_tmpdir_base="${OMPI_MCA_orte_tmpdir_base:-$WQ_BUILD_DIR/ompi-tmp}"
     mkdir -p "$OMPI_MCA_orte_tmpdir_base"
+    wq_keep_ompi_session_folder "$OMPI_MCA_orte_tmpdir_base"
+}
+
+# Open MPI removes its top session folder (ompi.<host>.<uid>) when a job ends and leaves it empty,
+# and two jobs starting at the same instant then race to create it again: the loser stops in
+# orte_init with "A call to mkdir was unable to create the desired directory ... File exists"
+# (open-mpi/ompi#8510; seen here with ctest -j2). A non-empty file whose name starts with output- is
+# one Open MPI keeps, and the folder with it. cmake/WqMpiTest.cmake does the same for a bare ctest.
+wq_keep_ompi_session_folder() {
+    local host
+    host="$(hostname)"
+    local top="$1/ompi.${host%%.*}.$(id -u)"
+    mkdir -p "$top"
+    if [[ ! -s "$top/output-keep" ]]; then
+        echo "Kept so that Open MPI never removes this folder; see scripts/lib.sh." >"$top/output-keep"
+    fi
 }
 
 # Configures build/ (Release, Ninja for a new build folder) with extra CMake arguments "$@".
