@@ -28,35 +28,15 @@
 
 #include <wq/wq.hpp>
 
+#include "reduce_reference.hpp"
+
 namespace {
 
-constexpr std::size_t kMillion = 1'000'000;
-
-// Terms from 3 down to 3e-6, of both signs: the order of summation changes the last bits.
-double term(std::size_t item) {
-    return 1.0 / static_cast<double>(item + 1) * (static_cast<double>(item % 7) - 3.0);
-}
-
-// What wq::reduce promises, serially: blocks folded from 0.0 in item order, then the blocks in order.
-double blocked_sum(std::size_t items, std::size_t block_items) {
-    double sum = 0.0;
-    for (std::size_t first = 0; first < items; first += block_items) {
-        double block = 0.0;
-        for (std::size_t item = first; item < std::min(items, first + block_items); ++item)
-            block += term(item);
-        sum += block;
-    }
-    return sum;
-}
-
-double naive_sum(std::size_t items) {
-    double sum = 0.0;
-    for (std::size_t item = 0; item < items; ++item)
-        sum += term(item);
-    return sum;
-}
-
-std::uint64_t bits(double value) { return std::bit_cast<std::uint64_t>(value); }
+using wq::test::bits;
+using wq::test::blocked_sum;
+using wq::test::kMillion;
+using wq::test::naive_sum;
+using wq::test::term;
 
 struct Case {
     std::string strategy;
