@@ -4,6 +4,7 @@ find_package(Boost 1.74 REQUIRED COMPONENTS mpi serialization)
 find_package(Threads REQUIRED)
 
 add_library(wq
+  src/core/broadcast.cpp
   src/core/engine.cpp
   src/core/coordinator.cpp
   src/core/worker.cpp

@@ -1,6 +1,7 @@
 /// @file
-/// The Python module `wq`: wq.map(), wq.map_to() and wq.for_each() over an mpi4py communicator,
-/// with the guarantees of their C++ namesakes (each item once; map's results in index order).
+/// The Python module `wq`: wq.map(), wq.map_to(), wq.for_each() and wq.expand() over an mpi4py
+/// communicator, with the guarantees of their C++ namesakes (each item once; map's results in index
+/// order; expand's in depth-first order).
 ///
 /// How a call works. Every rank parses its arguments, then all of them agree, in one MPI_Allreduce,
 /// that every rank's arguments were valid (so a bad keyword on one rank is a wq.ConfigError on all of
@@ -18,6 +19,7 @@
 
 #include <cstdint>
 #include <exception>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -35,6 +37,7 @@
 
 #include <wq/chunk_policy.hpp>
 #include <wq/error.hpp>
+#include <wq/expand.hpp>
 #include <wq/mpi_transport.hpp>
 #include <wq/options.hpp>
 #include <wq/run.hpp>
@@ -167,8 +170,10 @@ void parse_arguments(Call& call, const py::object& fn, const py::object& n, cons
 
 // Parses the call on every rank of `comm` and checks, collectively, that every rank's arguments were
 // valid: raises wq.ConfigError on every rank if one rank's were not.
+// `more`, if given, checks what only this call has (wq.expand's roots) in the same way.
 Call parse_call(const char* name, const py::object& fn, const py::object& n, const py::object& comm_object,
-                const py::object& strategy, const py::object& chunk, const py::kwargs& options) {
+                const py::object& strategy, const py::object& chunk, const py::kwargs& options,
+                const std::function<void(const Call&)>& more = {}) {
     Call call;
     call.name = name;
     int initialized = 0;
@@ -193,6 +198,10 @@ Call parse_call(const char* name, const py::object& fn, const py::object& n, con
     std::string problem;
     try {
         parse_arguments(call, fn, n, strategy, chunk, options);
+        if (more)
+            more(call);
+    } catch (const py::error_already_set& e) {  // from `more`: a root that does not pickle
+        problem = describe(e);
     } catch (const std::exception& e) {  // ArgumentError, wq::ConfigError
         problem = e.what();
     }
@@ -265,6 +274,40 @@ struct CallState {
             if (PyBytes_AsStringAndSize(bytes.ptr(), &data, &size) != 0)
                 throw py::error_already_set();
             return Bytes(data, data + size);
+        } catch (py::error_already_set& error) {
+            fail(error);
+        }
+    }
+
+    // Pickles `value` into bytes. With the GIL held; raises what pickle raises.
+    Bytes pickle(const py::handle& value) const {
+        const py::object bytes = dumps(value, protocol);
+        char* data = nullptr;
+        Py_ssize_t size = 0;
+        if (PyBytes_AsStringAndSize(bytes.ptr(), &data, &size) != 0)
+            throw py::error_already_set();
+        return Bytes(data, data + size);
+    }
+
+    // wq.expand's body: fn(task) must return (result, children); the children are spawned in order
+    // and the result is returned pickled. Takes the GIL.
+    Bytes expand_task(const Bytes& task, wq::Spawner<Bytes>& spawn) {
+        py::gil_scoped_acquire gil;
+        check_signals();
+        try {
+            const py::object out = fn(unpickle(task));
+            if (!py::isinstance<py::tuple>(out) || py::len(out) != 2) {
+                PyErr_SetString(PyExc_TypeError,
+                                "wq.expand: fn(task) must return a tuple (result, children), children an "
+                                "iterable of follow-up tasks");
+                throw py::error_already_set();
+            }
+            const py::tuple pair = out;
+            if (!pair[1].is_none()) {
+                for (const py::handle child : py::iter(pair[1]))
+                    spawn(pickle(child));
+            }
+            return pickle(pair[0]);
         } catch (py::error_already_set& error) {
             fail(error);
         }
@@ -415,6 +458,36 @@ void py_for_each(const py::object& fn, const py::object& n, const py::object& co
     });
 }
 
+py::object py_expand(const py::object& fn, const py::object& roots, const py::object& comm,
+                     const py::object& strategy, const py::object& chunk, const py::kwargs& options) {
+    CallState state(fn, py::object());
+    std::vector<Bytes> pickled_roots;  // rank 0's; the others' roots are not used
+    const Call call =
+        parse_call("wq.expand", fn, py::int_(0), comm, strategy, chunk, options, [&](const Call& parsed) {
+            if (parsed.rank != 0)
+                return;
+            if (roots.is_none())
+                throw ArgumentError("roots must be an iterable of tasks on rank 0, not None");
+            for (const py::handle root : py::iter(roots))
+                pickled_roots.push_back(state.pickle(root));
+        });
+    wq::TaskTree<Bytes, Bytes> tree;
+    run_without_gil(call, state, [&](wq::Transport& transport) {
+        tree = wq::expand(
+            transport, std::move(pickled_roots),
+            [&](const Bytes& task, wq::Spawner<Bytes>& spawn) { return state.expand_task(task, spawn); },
+            call.options);
+    });
+    if (call.rank != 0)
+        return py::none();
+    py::list values(tree.results.size());
+    for (std::size_t k = 0; k < tree.results.size(); ++k) {
+        values[k] = state.unpickle(tree.results[k]);
+        Bytes().swap(tree.results[k]);
+    }
+    return values;
+}
+
 }  // namespace
 
 PYBIND11_MODULE(wq, module) {
@@ -465,6 +538,16 @@ rank and rank 0 raises sink's exception.)");
                R"(for_each(fn, n, comm=None, strategy="master_worker", chunk=None, **options)
 
 Calls fn(i) for i in range(n), spread over the ranks of comm; results are discarded. Returns None.)");
+    module.def("expand", &py_expand, py::arg("fn"), py::arg("roots"), py::arg("comm") = py::none(),
+               py::arg("strategy") = "master_worker", py::arg("chunk") = py::none(),
+               R"(expand(fn, roots, comm=None, strategy="master_worker", chunk=None, **options)
+
+Open-ended work: runs fn(task) for every task of roots (rank 0's; other ranks may pass None) and for
+every task that a call spawns, until none is left. fn(task) returns (result, children), children an
+iterable of follow-up tasks (or None). Returns on rank 0 the results of all tasks in the order of a
+serial depth-first recursion (a task, then its children's subtrees in order), None elsewhere; the same
+whatever the strategy. Runs generation by generation: each generation is one run of the strategy.
+Tasks and results may be any picklable objects; every task travels to every rank.)");
     module.def("strategy_names", &wq::strategy_names, "The names the strategy argument accepts.");
     module.def("chunk_policy_names", &wq::chunk_policy_names, "The chunk policy names (see libwq's README).");
 }

@@ -32,3 +32,15 @@ add_test(NAME pkg_config_consumer
                     ${wq_pc_timeout_flags})
 set_tests_properties(pkg_config_consumer PROPERTIES FIXTURES_REQUIRED wq_installed TIMEOUT 300 PROCESSORS 2
                      LABELS "mpi;np2" ENVIRONMENT "${WQ_MPI_TEST_ENVIRONMENT}")
+
+# The installed Python module: where python3 finds it for the prefix, and working from there
+# (python_module_installed.sh), on 2 ranks.
+if(WQ_BUILD_PYTHON)
+  add_test(NAME python_module_installed
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/python_module_installed.sh
+                   ${CMAKE_COMMAND} ${CMAKE_BINARY_DIR} ${CMAKE_BINARY_DIR}/install-test-python ${Python_EXECUTABLE}
+                   -- ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS} ${WQ_MPIEXEC_FLAGS}
+                      ${wq_pc_timeout_flags})
+  set_tests_properties(python_module_installed PROPERTIES TIMEOUT 300 PROCESSORS 2 LABELS "mpi;np2;python"
+                       ENVIRONMENT "OMP_NUM_THREADS=1;PYTHONDONTWRITEBYTECODE=1;${WQ_MPI_TEST_ENVIRONMENT}")
+endif()

@@ -51,3 +51,11 @@ target_include_directories(trace_test PRIVATE ${PROJECT_SOURCE_DIR}/libwq/src)  
 target_link_libraries(trace_test PRIVATE wq::wq wq::test_inprocess nlohmann_json::nlohmann_json GTest::gtest_main
                                          wq_warnings)
 gtest_discover_tests(trace_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# wq::expand (open-ended work: tasks that spawn tasks, the serial bits for every schedule).
+add_executable(expand_test expand_test.cpp)
+target_link_libraries(expand_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
+gtest_discover_tests(expand_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+add_executable(mpi_expand_test mpi_expand_test.cpp)
+target_link_libraries(mpi_expand_test PRIVATE wq::wq wq::mpi_gtest_main wq_warnings)
+wq_add_mpi_test(NAME mpi_expand TARGET mpi_expand_test RANKS 1 2 3 4 TIMEOUT 120)

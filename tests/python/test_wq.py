@@ -6,6 +6,7 @@ Every test makes the same wq calls on every rank, in the same order, and asserts
 calls, so that a failed assertion on one rank never leaves the others waiting in a collective call.
 """
 
+import math
 import os
 import signal
 import threading
@@ -321,3 +322,120 @@ def test_map_on_a_sub_communicator():
 def test_the_communicator_is_usable_for_mpi4py_afterwards():
     wq.map(square, 10)
     assert COMM.allreduce(1) == SIZE
+
+
+# wq.expand: open-ended work. An adaptive Simpson quadrature (as tests/libwq/quadrature.hpp): an
+# interval whose halves disagree with the whole by more than 15 times its tolerance is split in two.
+def f(x):
+    return math.sin(1.0 / x)
+
+
+def simpson(a, b, fa, fm, fb):
+    return (b - a) / 6.0 * (fa + 4.0 * fm + fb)
+
+
+def interval(a, b, tolerance):
+    m = 0.5 * (a + b)
+    return (a, b, f(a), f(m), f(b), simpson(a, b, f(a), f(m), f(b)), tolerance)
+
+
+def refine(task):
+    """(leaf estimate or None, the halves to refine) of one interval."""
+    a, b, fa, fm, fb, whole, tolerance = task
+    m = 0.5 * (a + b)
+    flm, frm = f(0.5 * (a + m)), f(0.5 * (m + b))
+    left, right = simpson(a, m, fa, flm, fm), simpson(m, b, fm, frm, fb)
+    delta = left + right - whole
+    if abs(delta) <= 15.0 * tolerance:
+        return left + right + delta / 15.0, ()
+    return None, [(a, m, fa, flm, fm, left, 0.5 * tolerance), (m, b, fm, frm, fb, right, 0.5 * tolerance)]
+
+
+def serial_quadrature(task, leaves):
+    value, children = refine(task)
+    if value is not None:
+        leaves.append(value)
+    for child in children:
+        serial_quadrature(child, leaves)
+
+
+QUADRATURE_ROOTS = [interval(0.05 + 0.95 * k / 3, 0.05 + 0.95 * (k + 1) / 3, 1e-8 / 3) for k in range(3)]
+
+
+@pytest.mark.parametrize("strategy", STRATEGIES)
+def test_expand_adaptive_quadrature_gives_the_serial_leaves_in_order(strategy):
+    expected = []
+    for root in QUADRATURE_ROOTS:
+        serial_quadrature(root, expected)
+    roots = QUADRATURE_ROOTS if RANK == 0 else None  # only rank 0's roots are used
+    results = wq.expand(refine, roots, strategy=strategy)
+    if RANK == 0:
+        leaves = [value for value in results if value is not None]
+        assert len(leaves) == len(expected) > 50
+        assert leaves == expected  # the same floats, in the serial order
+        assert sum(leaves) == sum(expected)
+    else:
+        assert results is None
+
+
+def test_expand_returns_results_in_depth_first_order():
+    def spell(word):
+        return word.upper(), [word + "a", word + "b"] if len(word) < 3 else None
+
+    expected = []
+
+    def serial(word):
+        expected.append(word.upper())
+        if len(word) < 3:
+            serial(word + "a")
+            serial(word + "b")
+
+    for root in ["x", "yz"]:
+        serial(root)
+    results = wq.expand(spell, ["x", "yz"], strategy="work_stealing")
+    if RANK == 0:
+        assert results == expected
+
+
+def test_expand_of_no_roots_and_a_bad_fn():
+    empty = wq.expand(refine, [])
+    error = None
+    try:
+        wq.expand(lambda task: task, [1, 2, 3])  # not a (result, children) pair
+    except wq.Error as e:
+        error = e
+    if RANK == 0:
+        assert empty == []
+        assert isinstance(error, wq.RemoteError) and "tuple (result, children)" in str(error)
+    else:
+        assert isinstance(error, wq.AbortedError)
+
+
+def test_expand_exception_in_a_later_generation():
+    def fn(depth):
+        if depth == 3:
+            raise Boom("too deep")
+        return depth, [depth + 1, depth + 1]
+
+    error = None
+    try:
+        wq.expand(fn, [0])
+    except wq.Error as e:
+        error = e
+    after = wq.expand(lambda d: (d, [d + 1] if d < 4 else []), [0])
+    if RANK == 0:
+        assert isinstance(error, wq.RemoteError) and "too deep" in str(error)
+        assert after == [0, 1, 2, 3, 4]
+    else:
+        assert isinstance(error, wq.AbortedError)
+
+
+def test_expand_roots_that_do_not_pickle_are_a_config_error_on_every_rank():
+    error = None
+    try:
+        wq.expand(refine, [lambda: 0])
+    except wq.ConfigError as e:
+        error = e
+    assert error is not None
+    if RANK == 0:
+        assert "pickle" in str(error).lower()

@@ -22,7 +22,8 @@
 ///   }
 // clang-format on
 /// @endcode
-/// wq::map_to() hands results to a sink as they arrive instead, wq::for_each() has no results, and a
+/// wq::map_to() hands results to a sink as they arrive instead, wq::for_each() has no results,
+/// wq::reduce() folds them where they are computed, wq::expand() runs tasks that spawn tasks, and a
 /// body may take a wq::Range to compute a contiguous run of items at once. Any MPI threading level
 /// works (wq::CoordinatorMode). In tests, the same code runs on ranks that are threads of one
 /// process: wq::run_in_process(4, [](wq::Transport& t) { ... }); wq/testing.hpp makes ranks slower
@@ -30,6 +31,7 @@
 
 #include <wq/chunk_policy.hpp>
 #include <wq/error.hpp>
+#include <wq/expand.hpp>
 #include <wq/inprocess_transport.hpp>
 #include <wq/mpi_threading.hpp>
 #include <wq/mpi_transport.hpp>

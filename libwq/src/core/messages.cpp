@@ -69,6 +69,10 @@ std::string tag_name(int tag) {
             return "abort";
         case Tag::bye:
             return "bye";
+        case Tag::shared:
+            return "shared";
+        case Tag::shared_failure:
+            return "shared_failure";
         case Tag::mw_request:
             return "mw_request";
         case Tag::mw_chunk:

@@ -45,6 +45,11 @@ enum class Tag : int {
     abort = 7,         ///< coordinator -> worker: Failure (origin and text of the error).
     bye = 8,           ///< coordinator -> worker: empty; the run is over.
 
+    // Between runs (broadcast.cpp): rank 0's bytes for every rank, such as wq::expand()'s next
+    // generation of tasks; no run is in progress, so nothing else is in the worker mailbox.
+    shared = 20,         ///< rank 0 -> worker: the bytes.
+    shared_failure = 21, ///< rank 0 -> worker: Failure; rank 0 could not make the bytes.
+
     // master_worker (master_worker.cpp).
     mw_request = 100,  ///< worker -> master: ChunkAsk, alone (the first 1 + prefetch requests).
     mw_chunk = 101,    ///< master -> worker: ChunkGrant, the next chunk or "no more".

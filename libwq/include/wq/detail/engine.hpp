@@ -5,6 +5,7 @@
 
 #include <functional>
 #include <span>
+#include <string>
 #include <vector>
 
 #include <wq/options.hpp>
@@ -49,5 +50,14 @@ using DeliverFn = std::function<void(Range, std::span<const std::byte>)>;
 /// (other ranks may pass an empty function) and the full report; other ranks get their own entry.
 RunReport run_erased(Transport& transport, std::size_t items, const ComputeFn& compute,
                      const DeliverFn& deliver, const Options& options);
+
+/// Between runs: rank 0's `bytes` on every rank. Collective; rank 0 passes the bytes (and gets them
+/// back), the other ranks pass nothing and wait for them without spinning. Point to point through
+/// the worker mailboxes, which are empty between runs.
+Bytes share_from_rank0(Transport& transport, Bytes bytes);
+
+/// Between runs, on rank 0 instead of share_from_rank0(): tells every other rank that rank 0 failed
+/// with `text`, so that their share_from_rank0() throws wq::AbortedError instead of waiting forever.
+void share_failure_from_rank0(Transport& transport, const std::string& text);
 
 }  // namespace wq::detail
