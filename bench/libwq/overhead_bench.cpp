@@ -50,6 +50,37 @@ void run_overhead(benchmark::State& state, const std::string& strategy, const st
         total_chunks > 0 ? total_s * 1e6 / static_cast<double>(total_chunks) : 0.0;
 }
 
+// What a generation of wq::expand() costs beyond its tasks: a chain of `generations` empty tasks,
+// each spawning the next, is nothing but generations. us_per_generation is the time of one such run
+// over its generations, in microseconds.
+void run_expand_chain(benchmark::State& state, const std::string& strategy) {
+    const boost::mpi::communicator world;
+    wq::MpiTransport transport(world);
+    wq::Options options;
+    options.strategy = strategy;
+    constexpr int generations = 200;
+    double total_s = 0.0;
+    std::size_t total_generations = 0;
+    for (auto _ : state) {
+        const auto start = std::chrono::steady_clock::now();
+        const auto tree = wq::expand(
+            transport, std::vector<int>{0},
+            [](const int& depth, wq::Spawner<int>& spawn) {
+                if (depth + 1 < generations)
+                    spawn(depth + 1);
+                return depth;
+            },
+            options);
+        const double elapsed_s =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        state.SetIterationTime(elapsed_s);
+        total_s += elapsed_s;
+        total_generations += tree.generations.size();
+    }
+    state.counters["us_per_generation"] =
+        total_generations > 0 ? total_s * 1e6 / static_cast<double>(total_generations) : 0.0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -75,6 +106,14 @@ int main(int argc, char** argv) {
                     ->Unit(benchmark::kMillisecond);
             }
         }
+    }
+    for (const char* strategy : {"static_block", "master_worker", "work_stealing", "adaptive"}) {
+        benchmark::RegisterBenchmark(
+            (std::string("BM_ExpandGeneration_") + strategy).c_str(),
+            [strategy](benchmark::State& state) { run_expand_chain(state, strategy); })
+            ->Iterations(5)
+            ->UseManualTime()
+            ->Unit(benchmark::kMillisecond);
     }
     // Only rank 0 writes --benchmark_out: the other ranks' local reports (their own stats only) would
     // otherwise overwrite the same file with their counters.
