@@ -42,6 +42,7 @@ WQ_PACKAGES=(
     python3-mpi4py
     python3-pytest
     python3-numpy
+    procps
 )
 # Only scripts/lint needs these.
 # shellcheck disable=SC2034

@@ -24,3 +24,11 @@ foreach(ranks 1 2 3 4)
                LABELS "mpi;np${ranks};python"
                ENVIRONMENT "OMP_NUM_THREADS=1;PYTHONDONTWRITEBYTECODE=1;PYTHONPATH=$<TARGET_FILE_DIR:wq_python>;${WQ_MPI_TEST_ENVIRONMENT}")
 endforeach()
+
+# Ctrl-C at the terminal (SIGINT to the launcher) ends a job whose rank 0 only waits
+# (ctrl_c_ends_the_job.sh).
+add_test(NAME python.ctrl_c_ends_the_job
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/ctrl_c_ends_the_job.sh ${Python_EXECUTABLE} $<TARGET_FILE_DIR:wq_python>
+                 -- ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS} ${WQ_MPIEXEC_FLAGS})
+set_tests_properties(python.ctrl_c_ends_the_job PROPERTIES PROCESSORS 2 TIMEOUT 120 LABELS "mpi;np2;python"
+                     ENVIRONMENT "OMP_NUM_THREADS=1;PYTHONDONTWRITEBYTECODE=1;${WQ_MPI_TEST_ENVIRONMENT}")
