@@ -8,7 +8,8 @@
 /// them, never a hang). The call then releases the GIL and runs libwq over an MpiTransport on a
 /// duplicate of the communicator. The body takes the GIL only to call `fn` and pickle its result;
 /// results travel as pickled bytes (std::vector<std::uint8_t>: raw bytes through libwq's codec) and
-/// are unpickled on rank 0.
+/// are unpickled on rank 0, large buffers (NumPy arrays) out of band: copied once from the array into
+/// the message, and viewed, not copied, by the array unpickled from it (out_of_band.hpp).
 ///
 /// Where Python runs on rank 0. With MPI_THREAD_MULTIPLE (what mpi4py asks for by default) libwq's
 /// coordinator runs on a thread of its own, which must never wait for the GIL: rank 0's worker holds
@@ -42,6 +43,8 @@
 #include <wq/options.hpp>
 #include <wq/run.hpp>
 #include <wq/strategy.hpp>
+
+#include "out_of_band.hpp"
 
 namespace py = pybind11;
 
@@ -223,10 +226,8 @@ Call parse_call(const char* name, const py::object& fn, const py::object& n, con
 // What one call's callbacks share with it: the Python objects, and what went wrong where.
 struct CallState {
     py::object fn;
-    py::object sink;   // map_to only
-    py::object dumps;  // pickle.dumps
-    py::object loads;  // pickle.loads
-    int protocol = 5;
+    py::object sink;             // map_to only
+    wq_python::Pickler pickler;  // pickle with buffers out of band (out_of_band.hpp)
     std::thread::id caller = std::this_thread::get_id();
     bool interrupted = false;  // a KeyboardInterrupt on this rank ended the run
     py::object local_error;    // the first exception of fn on this rank: the cause of what is raised
@@ -236,12 +237,7 @@ struct CallState {
     std::mutex pending_mutex;
     std::vector<std::pair<std::size_t, Bytes>> pending;
 
-    CallState(py::object fn_, py::object sink_) : fn(std::move(fn_)), sink(std::move(sink_)) {
-        const py::module_ pickle = py::module_::import("pickle");
-        dumps = pickle.attr("dumps");
-        loads = pickle.attr("loads");
-        protocol = pickle.attr("HIGHEST_PROTOCOL").cast<int>();
-    }
+    CallState(py::object fn_, py::object sink_) : fn(std::move(fn_)), sink(std::move(sink_)) {}
     CallState(const CallState&) = delete;
     CallState& operator=(const CallState&) = delete;
     // Turns the Python exception of a callback into a C++ one that aborts the run. With the GIL held.
@@ -268,26 +264,14 @@ struct CallState {
         check_signals();
         deliver_pending();
         try {
-            const py::object bytes = dumps(fn(item), protocol);
-            char* data = nullptr;
-            Py_ssize_t size = 0;
-            if (PyBytes_AsStringAndSize(bytes.ptr(), &data, &size) != 0)
-                throw py::error_already_set();
-            return Bytes(data, data + size);
+            return pickler.dump(fn(item));
         } catch (py::error_already_set& error) {
             fail(error);
         }
     }
 
     // Pickles `value` into bytes. With the GIL held; raises what pickle raises.
-    Bytes pickle(const py::handle& value) const {
-        const py::object bytes = dumps(value, protocol);
-        char* data = nullptr;
-        Py_ssize_t size = 0;
-        if (PyBytes_AsStringAndSize(bytes.ptr(), &data, &size) != 0)
-            throw py::error_already_set();
-        return Bytes(data, data + size);
-    }
+    Bytes pickle(const py::handle& value) const { return pickler.dump(value); }
 
     // wq.expand's body: fn(task) must return (result, children); the children are spawned in order
     // and the result is returned pickled. Takes the GIL.
@@ -295,7 +279,7 @@ struct CallState {
         py::gil_scoped_acquire gil;
         check_signals();
         try {
-            const py::object out = fn(unpickle(task));
+            const py::object out = fn(unpickle(Bytes(task)));
             if (!py::isinstance<py::tuple>(out) || py::len(out) != 2) {
                 PyErr_SetString(PyExc_TypeError,
                                 "wq.expand: fn(task) must return a tuple (result, children), children an "
@@ -324,9 +308,8 @@ struct CallState {
         }
     }
 
-    py::object unpickle(const Bytes& bytes) const {
-        return loads(py::memoryview::from_memory(bytes.data(), static_cast<py::ssize_t>(bytes.size())));
-    }
+    // The value of a result or task; takes the bytes, which the value's large buffers then view.
+    py::object unpickle(Bytes&& bytes) const { return pickler.load(std::move(bytes)); }
 
     // map_to's C++ sink: hands the result to the Python sink now if on the calling thread, else queues it.
     void receive(std::size_t item, Bytes&& bytes) {
@@ -337,7 +320,7 @@ struct CallState {
         }
         py::gil_scoped_acquire gil;
         deliver_pending();
-        deliver(item, bytes);
+        deliver(item, std::move(bytes));
     }
 
     // Calls the Python sink on each queued result. With the GIL held, on the calling thread.
@@ -349,13 +332,13 @@ struct CallState {
             const std::lock_guard lock(pending_mutex);
             ready.swap(pending);
         }
-        for (const auto& [item, bytes] : ready)
-            deliver(item, bytes);
+        for (auto& [item, bytes] : ready)
+            deliver(item, std::move(bytes));
     }
 
-    void deliver(std::size_t item, const Bytes& bytes) {
+    void deliver(std::size_t item, Bytes&& bytes) {
         try {
-            sink(item, unpickle(bytes));
+            sink(item, unpickle(std::move(bytes)));
         } catch (py::error_already_set& error) {
             if (!sink_error)
                 sink_error = error;
@@ -428,8 +411,7 @@ py::object py_map(const py::object& fn, const py::object& n, const py::object& c
         return py::none();
     py::list values(results.size());
     for (std::size_t item = 0; item < results.size(); ++item) {
-        values[item] = state.unpickle(results[item]);
-        Bytes().swap(results[item]);  // one copy of each result at a time
+        values[item] = state.unpickle(std::move(results[item]));  // the value's buffers keep the bytes
     }
     return values;
 }
@@ -482,8 +464,7 @@ py::object py_expand(const py::object& fn, const py::object& roots, const py::ob
         return py::none();
     py::list values(tree.results.size());
     for (std::size_t k = 0; k < tree.results.size(); ++k) {
-        values[k] = state.unpickle(tree.results[k]);
-        Bytes().swap(tree.results[k]);
+        values[k] = state.unpickle(std::move(tree.results[k]));
     }
     return values;
 }
@@ -493,9 +474,10 @@ py::object py_expand(const py::object& fn, const py::object& roots, const py::ob
 PYBIND11_MODULE(wq, module) {
     module.doc() =
         "Dynamic load balancing of independent work items over MPI (libwq), on an mpi4py communicator.\n\n"
-        "Call map, map_to and for_each on every rank of the communicator with the same arguments.";
+        "Call map, map_to, for_each and expand on every rank of the communicator with the same arguments.";
     if (import_mpi4py() < 0)  // imports mpi4py.MPI, which starts MPI
         throw py::error_already_set();
+    wq_python::register_message_buffer(module);
 
     exception_types.error = add_exception(module, "Error", py::make_tuple(py::handle(PyExc_RuntimeError)),
                                           "Base of libwq's errors.");

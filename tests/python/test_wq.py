@@ -128,6 +128,45 @@ def test_results_that_are_numpy_arrays():
             np.testing.assert_array_equal(array, np.arange(i * 10, dtype=np.float64).reshape(-1, 2) * i)
 
 
+def owning_buffer(array):
+    """The object at the end of an array's .base chain (the array itself if it owns its data)."""
+    while getattr(array, "base", None) is not None:
+        array = array.base
+    if isinstance(array, memoryview):
+        array = array.obj
+    return array
+
+
+def test_numpy_results_travel_out_of_band_and_are_not_copied_on_rank_0():
+    n = 8
+    kinds = [
+        lambda i: np.arange(1000, dtype=np.float64) + i,                      # C order
+        lambda i: np.asfortranarray(np.arange(600, dtype=np.int32).reshape(20, 30) * i),  # F order
+        lambda i: np.arange(2000, dtype=np.int16)[::3] * i,                     # not contiguous: in band
+        lambda i: {"a": np.full(50, i, dtype=np.uint8), "b": [np.ones(7) * i, bytearray(b"x" * i)]},
+    ]
+    got = [wq.map(kind, n, chunk="fixed:3") for kind in kinds]
+    if RANK == 0:
+        for kind, results in zip(kinds, got):
+            for i, result in enumerate(results):
+                expected = kind(i)
+                if isinstance(expected, dict):
+                    np.testing.assert_array_equal(result["a"], expected["a"])
+                    np.testing.assert_array_equal(result["b"][0], expected["b"][0])
+                    assert result["b"][1] == expected["b"][1]
+                else:
+                    np.testing.assert_array_equal(result, expected)
+                    assert result.dtype == expected.dtype
+                    assert result.flags.f_contiguous == expected.flags.f_contiguous
+        # A contiguous array is a view of the received message: libwq's buffer, not a copy.
+        first = got[0][3]
+        assert type(owning_buffer(first)).__name__ == "_MessageBuffer", type(owning_buffer(first))
+        assert first.flags.writeable and first.ctypes.data % 16 == 0
+        first[0] = -1.0  # writable, and writing changes no other result
+        assert got[0][2][0] == 2.0 and got[0][4][0] == 4.0
+        assert type(owning_buffer(got[1][5])).__name__ == "_MessageBuffer"
+
+
 def test_results_larger_than_a_message():
     # Each result (2.4 MB) is larger than max_message_bytes (1 MiB by default) and travels alone.
     n = 6
