@@ -24,4 +24,12 @@ if(WQ_BUILD_TESTS)
                   ARGS --points 2000 --threading single --strategy work_stealing --check)
   wq_add_mpi_test(NAME example_sweep_dedicated TARGET wq_sweep RANKS 2 3 TIMEOUT 120
                   ARGS --points 2000 --coordinator dedicated --strategy adaptive --check)
+  # The SLURM job scripts of examples/slurm, outside SLURM and under a faked srun (3 local ranks).
+  if(WQ_BUILD_PATHTRACER)
+    add_test(NAME example_slurm_scripts
+             COMMAND bash ${PROJECT_SOURCE_DIR}/tests/support/slurm_scripts.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}
+                     ${MPIEXEC_EXECUTABLE} ${MPIEXEC_PREFLAGS} ${WQ_MPIEXEC_FLAGS})
+    set_tests_properties(example_slurm_scripts PROPERTIES TIMEOUT 300 PROCESSORS 2 LABELS "mpi;np3"
+                         ENVIRONMENT "${WQ_MPI_TEST_ENVIRONMENT}")
+  endif()
 endif()
