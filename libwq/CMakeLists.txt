@@ -9,6 +9,7 @@ add_library(wq
   src/core/coordinator.cpp
   src/core/worker.cpp
   src/core/handshake.cpp
+  src/core/journal.cpp
   src/core/messages.cpp
   src/core/options.cpp
   src/core/testing.cpp
@@ -34,6 +35,10 @@ add_library(wq
   src/chunk/af.cpp
 )
 add_library(wq::wq ALIAS wq)
+# xxHash, header-only (XXH_INLINE_ALL), for the resume journal's checksums: nothing to link, so
+# consumers of the installed library need nothing of it.
+find_path(WQ_XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
+target_include_directories(wq SYSTEM PRIVATE $<BUILD_INTERFACE:${WQ_XXHASH_INCLUDE_DIR}>)
 target_compile_features(wq PUBLIC cxx_std_20)
 target_include_directories(wq PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -59,3 +59,8 @@ gtest_discover_tests(expand_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 add_executable(mpi_expand_test mpi_expand_test.cpp)
 target_link_libraries(mpi_expand_test PRIVATE wq::wq wq::mpi_gtest_main wq_warnings)
 wq_add_mpi_test(NAME mpi_expand TARGET mpi_expand_test RANKS 1 2 3 4 TIMEOUT 120)
+
+# The resume journal: replayed results, only the missing items computed, damaged journals cut back.
+add_executable(journal_test journal_test.cpp)
+target_link_libraries(journal_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
+gtest_discover_tests(journal_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

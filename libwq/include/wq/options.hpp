@@ -86,6 +86,27 @@ struct Options {
     std::function<void(std::size_t done, std::size_t total)> on_progress;
     /// Rank 0 only: the least time between two on_progress calls (the last is always made); >= 0.
     double progress_interval_s = 0.1;
+
+    /// Resume after a killed run: if not empty, rank 0 appends every delivered piece of results to an
+    /// append-only journal at this path (a header with the run's identity, then records of item range,
+    /// result bytes and checksum), so that a later run can pick up where this one was stopped. Without
+    /// `resume` the file is created anew (emptied if it exists). A journal that cannot be created is a
+    /// wq::ConfigError on every rank before any work; a write that fails later aborts the run with an
+    /// error naming the file. Every rank must agree on whether there is a journal (the path itself
+    /// matters only on rank 0).
+    std::string journal;
+    /// How often, at most, delivered results wait in memory before the journal is flushed to the file
+    /// (the coordinator looks whenever it handles a message, and at the end of the run); > 0.
+    double journal_flush_s = 1.0;
+    /// With `journal`: continue that journal. Its complete, checksum-valid records are replayed to the
+    /// sink first (RunReport::replayed_items counts their items), and the run computes only the items
+    /// they lack, with any strategy; a torn or corrupt tail is cut off with a warning
+    /// (RunReport::journal_warning, also printed on stderr). A missing journal, or one written for
+    /// another item count or another Options::fingerprint or result type, is a wq::ConfigError on every
+    /// rank naming what differs. With resume, RunReport::costs is indexed by the caller's items but
+    /// holds only the items this run computed, and the trace's ranges count the run's items (only
+    /// the missing ones, in order).
+    bool resume = false;
 };
 
 }  // namespace wq

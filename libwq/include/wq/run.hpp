@@ -189,7 +189,7 @@ requires(ItemBody<Body> || RangeBody<Body>) RunReport
         detail::decode_results<R>(
             bytes, range.count, [&](std::size_t k, R&& result) { sink(range.first + k, std::move(result)); });
     };
-    return detail::run_erased(transport, items, compute, deliver, options);
+    return detail::run_erased(transport, items, compute, deliver, options, detail::encoding_name<R>());
 }
 
 /// Like map_to(), but collects the results: rank 0 gets all `items` results in index order, the other
@@ -218,7 +218,7 @@ requires(ItemBody<Body> || RangeBody<Body>) RunReport
                                           detail::PieceSink& pieces) {
         detail::compute_without_results(body, range, timing, pieces);
     };
-    return detail::run_erased(transport, items, compute, detail::DeliverFn{}, options);
+    return detail::run_erased(transport, items, compute, detail::DeliverFn{}, options, "none (for_each)");
 }
 
 }  // namespace wq

@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include <wq/options.hpp>
@@ -55,6 +56,10 @@ struct RunReport {
     std::vector<TraceEvent> events;
     /// With Options::record_costs, on rank 0: one entry per item, indexed by item.
     std::vector<ItemCost> costs;
+    /// With Options::resume, on rank 0: the items whose results came from the journal, not from this run.
+    std::size_t replayed_items = 0;
+    /// With Options::resume, on rank 0: what was cut off a damaged journal, and why (empty if nothing).
+    std::string journal_warning;
 };
 
 }  // namespace wq

@@ -1,6 +1,7 @@
 #include "coordinator.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <exception>
 
 #include "handshake.hpp"
@@ -8,8 +9,9 @@
 namespace wq::detail {
 
 Coordinator::Coordinator(Transport& transport, std::size_t items, const Options& options,
-                         const DeliverFn& deliver, WorkerLayout layout)
+                         const DeliverFn& deliver, WorkerLayout layout, std::string result_encoding)
     : _transport(transport),
+      _caller_items(items),
       _items(items),
       _options(options),
       _deliver(deliver),
@@ -17,7 +19,8 @@ Coordinator::Coordinator(Transport& transport, std::size_t items, const Options&
       _context(transport, items, options, layout),
       _hellos(static_cast<std::size_t>(transport.size())),
       _done(static_cast<std::size_t>(transport.size()), false),
-      _seen(items, false) {
+      _seen(items, false),
+      _result_encoding(std::move(result_encoding)) {
     _outcome.report.ranks.resize(static_cast<std::size_t>(transport.size()));
 }
 
@@ -34,6 +37,13 @@ bool Coordinator::pump() {
             break;
         any = true;
         handle(std::move(*message));
+    }
+    if (_journal && _phase == Phase::running) {
+        try {
+            _journal->flush_if_due();
+        } catch (const std::exception& e) {
+            begin_abort(0, e.what());
+        }
     }
     return any;
 }
@@ -89,10 +99,21 @@ void Coordinator::on_hello(const Message& message) {
     for (auto& h : _hellos)
         hellos.push_back(std::move(*h));
     _outcome.config_problem = check_hellos(hellos);
+    Bytes go;
+    if (_outcome.config_problem.empty() && !_options.journal.empty()) {
+        try {
+            go = open_journal();
+        } catch (const ConfigError& e) {
+            _outcome.config_problem = e.what();
+        } catch (const std::exception& e) {  // the sink's, while the journal is replayed
+            _outcome.config_problem =
+                std::string("while replaying journal ") + _options.journal + ": " + e.what();
+        }
+    }
     _context.start_clock();  // the coordinator's origin of the trace's time base
     for (int rank = 0; rank < _transport.size(); ++rank) {
         if (_outcome.config_problem.empty()) {
-            _transport.send(rank, Mailbox::worker, tag_value(Tag::go), {});
+            _transport.send(rank, Mailbox::worker, tag_value(Tag::go), go);
         } else {
             _transport.send(rank, Mailbox::worker, tag_value(Tag::config_error),
                             ConfigProblem{_outcome.config_problem}.encode());
@@ -103,6 +124,65 @@ void Coordinator::on_hello(const Message& message) {
         return;
     }
     start_run();
+}
+
+// Replays a resumed journal's results to the sink and lays the run's items over the missing ones,
+// or starts a new journal; returns the go message's payload. ConfigError if the journal cannot be
+// read or written or is another run's; what the sink throws while replaying passes through.
+Bytes Coordinator::open_journal() {
+    const std::string identity =
+        "application configuration '" + _options.fingerprint + "'; results " + _result_encoding;
+    const auto flush_every = std::chrono::duration<double>(_options.journal_flush_s);
+    if (!_options.resume) {
+        _journal.emplace(_options.journal, _caller_items, identity, flush_every);
+        return {};
+    }
+    JournalContents contents = read_journal(_options.journal, _caller_items, identity);
+    if (!contents.warning.empty()) {
+        _outcome.report.journal_warning = contents.warning;
+        std::fprintf(stderr, "wq: warning: %s\n", contents.warning.c_str());
+    }
+    std::vector<bool> done(_caller_items, false);
+    for (const auto& record : contents.records) {
+        if (_deliver)
+            _deliver(record.range,
+                     std::span<const std::byte>(contents.bytes).subspan(record.offset, record.size));
+        std::fill_n(done.begin() + static_cast<std::ptrdiff_t>(record.range.first), record.range.count, true);
+        _replayed += record.range.count;
+    }
+    Bytes().swap(contents.bytes);
+    std::vector<Range> missing;
+    for (std::size_t item = 0; item < _caller_items;) {
+        if (done[item]) {
+            ++item;
+            continue;
+        }
+        const std::size_t first = item;
+        while (item < _caller_items && !done[item])
+            ++item;
+        missing.push_back(Range{first, item - first});
+    }
+    _journal.emplace(_options.journal, contents.valid_end, flush_every);
+    _map = ItemMap(missing);
+    _items = _map.size();
+    _seen.assign(_items, false);
+    _context.set_items(_items);
+    _outcome.report.replayed_items = _replayed;
+    return RangeList{missing}.encode();
+}
+
+void Coordinator::close_journal() {
+    if (!_journal)
+        return;
+    try {
+        _journal->close();
+    } catch (const std::exception& e) {
+        if (!_aborting && _outcome.error_origin < 0) {
+            _outcome.error_origin = 0;
+            _outcome.error_text = e.what();
+        }
+    }
+    _journal.reset();
 }
 
 void Coordinator::start_run() {
@@ -132,8 +212,15 @@ void Coordinator::on_result(const Message& message) {
         _seen[item] = true;
     }
     _delivered += range.count;
-    if (_deliver && !range.empty())
-        _deliver(range, piece.results);
+    if (!range.empty() && (_deliver || _journal)) {
+        const Range caller = _map.to_caller(range);
+        if (_deliver)
+            _deliver(caller, piece.results);
+        if (_journal) {
+            _journal->append(caller, piece.results);
+            _journal->flush_if_due();
+        }
+    }
     if (_role && (!range.empty() || !piece.note.empty()))
         _role->on_result(_context, _layout.worker_of(message.source), range, piece.note);
     if (_options.on_progress)
@@ -148,7 +235,7 @@ void Coordinator::report_progress() {
         return;
     }
     _last_progress = now;
-    _options.on_progress(_delivered, _items);
+    _options.on_progress(_replayed + _delivered, _caller_items);
 }
 
 // A rank's statistics, and the events and costs it recorded.
@@ -199,6 +286,13 @@ void Coordinator::finish() {
         _outcome.error_origin = 0;
         _outcome.error_text = "libwq bug: " + std::to_string(_delivered) + " of " + std::to_string(_items) +
                               " items were computed";
+    }
+    close_journal();  // also after an abort: what was delivered is kept for the next run
+    if (_map.remapped() && !_outcome.report.costs.empty()) {  // the caller's items, not the run's
+        std::vector<ItemCost> costs(_caller_items);
+        for (std::size_t item = 0; item < _outcome.report.costs.size(); ++item)
+            costs[_map.caller_item(item)] = _outcome.report.costs[item];
+        _outcome.report.costs = std::move(costs);
     }
     for (int rank = 0; rank < _transport.size(); ++rank)
         _transport.send(rank, Mailbox::worker, tag_value(Tag::bye), {});

@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "item_map.hpp"
+#include "journal.hpp"
 #include "run_context.hpp"
 
 namespace wq::detail {
@@ -25,8 +27,9 @@ struct CoordinatorOutcome {
 
 class Coordinator final : public CoordinatorPump {
 public:
+    /// `result_encoding` names the results' type and encoding, for the journal's identity.
     Coordinator(Transport& transport, std::size_t items, const Options& options, const DeliverFn& deliver,
-                WorkerLayout layout);
+                WorkerLayout layout, std::string result_encoding);
 
     /// Handles what is in the mailbox now, without waiting. Not thread-safe: one caller at a time.
     bool pump() override;
@@ -48,6 +51,8 @@ private:
     void handle_one(Message& message);
     void on_hello(const Message& message);
     void start_run();
+    Bytes open_journal();  // the go message's payload
+    void close_journal();
     void on_result(const Message& message);
     void on_done(const Message& message);
     void on_strategy_message(const Message& message);
@@ -56,6 +61,7 @@ private:
     void finish();
 
     Transport& _transport;
+    std::size_t _caller_items;  // the caller's items; the run's (_items) are fewer if resumed
     std::size_t _items;
     const Options& _options;
     const DeliverFn& _deliver;
@@ -73,6 +79,10 @@ private:
     std::optional<Clock::time_point> _last_progress;
     bool _aborting = false;
     CoordinatorOutcome _outcome;
+    std::string _result_encoding;
+    ItemMap _map;                           // the run's items among the caller's (resumed runs)
+    std::optional<JournalWriter> _journal;  // Options::journal
+    std::size_t _replayed = 0;              // items delivered from the journal
 };
 
 }  // namespace wq::detail

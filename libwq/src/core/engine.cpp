@@ -142,6 +142,17 @@ private:
     double _cpu_s = 0.0;
 };
 
+// The map of a resumed run's go: ascending, disjoint, non-empty runs of the caller's items.
+ItemMap item_map_of(RangeList list, std::size_t items) {
+    std::size_t end = 0;
+    for (const Range& run : list.ranges) {
+        if (run.count == 0 || run.first < end || run.first > items || run.count > items - run.first)
+            throw ProtocolError("the coordinator's go holds an invalid list of items to compute");
+        end = run.end();
+    }
+    return ItemMap(std::move(list.ranges));
+}
+
 // Hello, and the coordinator's answer: returns on go, throws ConfigError on config_error.
 void handshake(Transport& transport, std::size_t items, const Options& options, WorkerContext& context) {
     transport.send(0, Mailbox::coordinator, tag_value(Tag::hello),
@@ -150,8 +161,11 @@ void handshake(Transport& transport, std::size_t items, const Options& options, 
         const Message answer = context.next_message(/*soon=*/true);
         if (answer.tag == tag_value(Tag::config_error))
             throw ConfigError(ConfigProblem::decode(answer.payload).text);
-        if (answer.tag == tag_value(Tag::go))
+        if (answer.tag == tag_value(Tag::go)) {
+            if (!answer.payload.empty())
+                context.set_item_map(item_map_of(RangeList::decode(answer.payload), items));
             return;
+        }
         // Before go, a worker's mailbox can only hold leftovers of an earlier run on this transport
         // that was aborted while peers were messaging each other (a late steal request, say): no rank
         // sends a strategy message of this run before every rank has been told to go (strategies whose
@@ -207,7 +221,7 @@ std::string finish(Transport& transport, WorkerContext& context, Clock::time_poi
 }  // namespace
 
 RunReport run_erased(Transport& transport, std::size_t items, const ComputeFn& compute,
-                     const DeliverFn& deliver, const Options& options) {
+                     const DeliverFn& deliver, const Options& options, std::string_view result_encoding) {
     const int rank = transport.rank();
     const CoordinatorMode mode = resolve(options.coordinator, transport);
     const WorkerLayout layout{mode == CoordinatorMode::dedicated ? 1 : 0, transport.size()};
@@ -217,7 +231,7 @@ RunReport run_erased(Transport& transport, std::size_t items, const ComputeFn& c
     std::optional<TimedPump> pump;
     CoordinatorThread coordinator_thread;
     if (rank == 0) {
-        coordinator.emplace(transport, items, options, deliver, layout);
+        coordinator.emplace(transport, items, options, deliver, layout, std::string(result_encoding));
         if (mode == CoordinatorMode::thread) {
             coordinator_thread.start(*coordinator);
             pump.emplace(coordinator_thread);

@@ -17,7 +17,8 @@ std::vector<Setting> settings_of(std::size_t items, const Options& options) {
             {"coordinator", std::string(coordinator_mode_name(options.coordinator))},
             {"trace", options.trace ? "on" : "off"},
             {"record costs", options.record_costs ? "on" : "off"},
-            {"application configuration", options.fingerprint}};
+            {"application configuration", options.fingerprint},
+            {"journal", options.journal.empty() ? "off" : options.resume ? "resumed" : "new"}};
 }
 
 std::string validate(const Options& options, const Transport& transport) {
@@ -55,6 +56,10 @@ std::string validate(const Options& options, const Transport& transport) {
     }
     if (!(options.progress_interval_s >= 0.0))
         return "the progress interval must be at least 0 seconds";
+    if (!(options.journal_flush_s > 0.0))
+        return "the journal's flush interval must be more than 0 seconds";
+    if (options.resume && options.journal.empty())
+        return "resume needs a journal to resume from (Options::journal is empty)";
     return "";
 }
 

@@ -37,7 +37,8 @@ namespace wq::detail {
 enum class Tag : int {
     // The engine.
     hello = 1,         ///< worker -> coordinator: Hello.
-    go = 2,            ///< coordinator -> worker: empty; configurations agree, start.
+    go = 2,            ///< coordinator -> worker: configurations agree, start; empty, or (a resumed
+                       ///< run) the RangeList of the caller's items the run computes (item_map.hpp).
     config_error = 3,  ///< coordinator -> worker: ConfigProblem.
     result = 4,        ///< worker -> coordinator: ResultPiece.
     done = 5,          ///< worker -> coordinator: Done.

@@ -19,6 +19,7 @@
 #include <wq/detail/engine.hpp>
 #include <wq/error.hpp>
 
+#include "item_map.hpp"
 #include "messages.hpp"
 #include "trace_buffer.hpp"
 
@@ -58,7 +59,15 @@ public:
     [[nodiscard]] int rank() const { return _layout.worker_of(_transport.rank()); }
     /// The number of workers.
     [[nodiscard]] int size() const { return _layout.workers(); }
+    /// The run's items (fewer than the caller's if the run was resumed from a journal); strategies
+    /// schedule 0..items()-1, and compute() hands the body the caller's items they stand for.
     [[nodiscard]] std::size_t items() const { return _items; }
+    /// Engine side, from the coordinator's go: the run's items among the caller's.
+    void set_item_map(ItemMap map) {
+        _map = std::move(map);
+        if (_map.remapped())
+            _items = _map.size();
+    }
     [[nodiscard]] const Options& options() const { return _options; }
 
     /// A note for the coordinator, made from the chunk's measurements once it is computed.
@@ -117,6 +126,7 @@ private:
     const ComputeFn& _compute;
     WorkerLayout _layout;
     CoordinatorPump* _pump;
+    ItemMap _map;
     RankStats _stats;
     TraceBuffer _trace;
     std::vector<MeasuredCost> _costs;
@@ -136,9 +146,12 @@ public:
           _trace(options.trace, 0, coordinator_thread) {}
     /// The number of workers.
     [[nodiscard]] int size() const { return _layout.workers(); }
+    /// The run's items (fewer than the caller's if the run was resumed from a journal).
     [[nodiscard]] std::size_t items() const { return _items; }
     [[nodiscard]] const Options& options() const { return _options; }
     [[nodiscard]] const WorkerLayout& layout() const { return _layout; }
+    /// Engine side: the run's items once the journal has been read.
+    void set_items(std::size_t items) { _items = items; }
     void send_to_worker(int worker, Tag tag, Bytes payload) {
         _transport.send(_layout.rank_of(worker), Mailbox::worker, tag_value(tag), std::move(payload));
     }

@@ -89,6 +89,25 @@ private:
     std::optional<Held> _last;  // the last piece, held until the chunk's timing is known (only with a note)
 };
 
+// A resumed run's pieces: the body's ranges are the caller's items, the coordinator's the run's.
+// Only the piece that ends the run's range is the last.
+class RunItemsSink final : public PieceSink {
+public:
+    RunItemsSink(PieceSink& sender, const ItemMap& map, bool ends_range)
+        : _sender(sender), _map(map), _ends_range(ends_range) {}
+    [[nodiscard]] std::size_t max_bytes() const override { return _sender.max_bytes(); }
+    void piece(Range range, Bytes bytes, bool last) override {
+        _sender.piece(range.empty() ? Range{} : _map.to_run(range), std::move(bytes), last && _ends_range);
+    }
+    void between_items() override { _sender.between_items(); }
+    [[nodiscard]] std::size_t max_items_per_call() const override { return _sender.max_items_per_call(); }
+
+private:
+    PieceSink& _sender;
+    const ItemMap& _map;
+    bool _ends_range;
+};
+
 WorkerContext::WorkerContext(Transport& transport, std::size_t items, const Options& options,
                              const ComputeFn& compute, WorkerLayout layout, CoordinatorPump* pump)
     : _transport(transport),
@@ -110,7 +129,15 @@ ChunkTiming WorkerContext::compute(Range range, const NoteFn& note) {
     }
     ResultSender sender(*this, note);
     try {
-        _compute(range, timing, sender);
+        if (!_map.remapped()) {
+            _compute(range, timing, sender);
+        } else {
+            // The body computes the caller's items; its pieces go out as the run's items again.
+            _map.split(range, [&](Range run_items, Range caller_items) {
+                RunItemsSink to_run(sender, _map, run_items.end() == range.end());
+                _compute(caller_items, timing, to_run);
+            });
+        }
     } catch (const std::exception& e) {
         report_error(e.what());
         throw Unwind{};

@@ -16,6 +16,7 @@
 #include <sstream>
 #include <string>
 #include <type_traits>
+#include <typeinfo>
 #include <utility>
 #include <vector>
 
@@ -39,6 +40,17 @@ template <class R>
 inline constexpr Encoding encoding_of = std::is_trivially_copyable_v<R>  ? Encoding::raw
                                         : is_vector_of_trivial<R>::value ? Encoding::raw_vectors
                                                                          : Encoding::boost_archive;
+
+/// The results' type and encoding as text, for a resume journal's identity: a journal written for
+/// other results is refused rather than decoded into garbage. (The type's name is the compiler's, so
+/// a journal is for programs built alike.)
+template <class R>
+std::string encoding_name() {
+    const char* kind = encoding_of<R> == Encoding::raw           ? "raw"
+                       : encoding_of<R> == Encoding::raw_vectors ? "raw vectors"
+                                                                 : "boost archive";
+    return std::string(kind) + " of " + typeid(R).name() + " (" + std::to_string(sizeof(R)) + " bytes)";
+}
 
 /// Appends the encodings of results, one at a time.
 template <class R>

@@ -6,6 +6,7 @@
 #include <functional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <wq/options.hpp>
@@ -48,8 +49,10 @@ using DeliverFn = std::function<void(Range, std::span<const std::byte>)>;
 /// Runs one distributed loop over items 0..items-1 on every rank of `transport`. Collective: every rank
 /// calls it with the same items and options. Rank 0 gets every range's results through `deliver`
 /// (other ranks may pass an empty function) and the full report; other ranks get their own entry.
+/// `result_encoding` names the results' type and encoding (encoding_name()), which a resume journal
+/// must match.
 RunReport run_erased(Transport& transport, std::size_t items, const ComputeFn& compute,
-                     const DeliverFn& deliver, const Options& options);
+                     const DeliverFn& deliver, const Options& options, std::string_view result_encoding);
 
 /// Between runs: rank 0's `bytes` on every rank. Collective; rank 0 passes the bytes (and gets them
 /// back), the other ranks pass nothing and wait for them without spinning. Point to point through
