@@ -119,6 +119,11 @@ wq::Options wq_options(const pt::app::Options& options, int ranks) {
     wq.coordinator = wq::parse_coordinator_mode(options.coordinator);
     wq.trace = options.trace.has_value();
     wq.record_costs = options.costs.has_value();
+    if (options.checkpoint) {
+        wq.journal = options.checkpoint->string();
+        wq.resume = options.resume;
+        wq.journal_flush_s = options.checkpoint_interval_s;
+    }
     const int workers = wq.coordinator == wq::CoordinatorMode::dedicated ? ranks - 1 : ranks;
     try {
         if (workers < 1)
@@ -192,6 +197,8 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
                     pt::app::check_writable(*parsed->trace);
                 if (parsed->costs)
                     pt::app::check_writable(*parsed->costs);
+                if (parsed->checkpoint)
+                    pt::app::check_checkpoint(*parsed->checkpoint, parsed->resume);
             }
         }
     } catch (const pt::app::UsageError& e) {

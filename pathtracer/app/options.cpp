@@ -75,7 +75,7 @@ po::options_description describe() {
         "the MPI threading level to ask for: multiple (default), serialized, funneled or single");
     add("stats", po::value<std::string>()->value_name("FILE.json"),
         "write one JSON object per rank: rank, items, chunks, busy_s, idle_s, messages, peak_rss_bytes, "
-        "wall_s, samples, rays");
+        "wall_s, samples, rays; rank 0's also replayed_items (rows taken from --checkpoint)");
     add("slowdown", po::value<std::string>()->value_name("R=F,..."),
         "for experiments: rank R takes F times as long per row (e.g. 1=3)");
     add("random-delay", po::value<double>()->value_name("SECONDS"),
@@ -87,6 +87,12 @@ po::options_description describe() {
     add("costs", po::value<std::string>()->value_name("FILE.csv"),
         "write 'item,rank,seconds': each row's render time and the rank that rendered it, sorted by row "
         "(not with --strategy serial)");
+    add("checkpoint", po::value<std::string>()->value_name("FILE"),
+        "journal every row as it arrives at rank 0 (flushed every second), so that a killed render can be "
+        "continued with --resume; FILE must not exist yet (or be empty) unless --resume is given");
+    add("resume",
+        "continue the render in --checkpoint FILE: its rows are taken as they are and only the missing "
+        "ones are rendered (with any strategy and rank count; the other options must be the same)");
     add("quiet",
         "print nothing on stderr except errors; otherwise rank 0 shows progress there (a bar on a terminal, "
         "else a line every 2 s)");
@@ -97,7 +103,9 @@ po::options_description describe() {
 po::options_description hidden() {
     po::options_description description("Hidden");
     description.add_options()("progress-interval", po::value<double>()->value_name("SECONDS"),
-                              "progress as plain lines on stderr at most every SECONDS, even off a terminal");
+                              "progress as plain lines on stderr at most every SECONDS, even off a terminal")(
+        "checkpoint-interval", po::value<double>()->value_name("SECONDS"),
+        "flush --checkpoint at most SECONDS after a row arrives (default 1)");
     return description;
 }
 
@@ -120,9 +128,10 @@ std::filesystem::path checked_path(const po::variables_map& vm, const char* name
 /// Two outputs naming one file would overwrite each other.
 void check_distinct_outputs(const Options& options) {
     using Output = std::pair<const char*, const std::optional<std::filesystem::path>*>;
-    const std::array<Output, 4> outputs = {
+    const std::array<Output, 5> outputs = {
         Output{"--output", &options.output}, Output{"--stats", &options.stats},
-        Output{"--trace", &options.trace}, Output{"--costs", &options.costs}};
+        Output{"--trace", &options.trace}, Output{"--costs", &options.costs},
+        Output{"--checkpoint", &options.checkpoint}};
     for (std::size_t i = 0; i < outputs.size(); ++i) {
         for (std::size_t j = i + 1; j < outputs.size(); ++j) {
             const auto& a = *outputs[i].second;
@@ -248,6 +257,18 @@ Options parse_options(int argc, const char* const* argv) {
         throw UsageError(std::string(options.trace ? "--trace" : "--costs") +
                          " needs a libwq strategy; --strategy serial renders without one.");
     }
+    if (vm.count("checkpoint") != 0)
+        options.checkpoint = checked_path(vm, "checkpoint");
+    options.resume = vm.count("resume") != 0;
+    if (options.resume && !options.checkpoint)
+        throw UsageError("--resume needs --checkpoint FILE, the render to continue.");
+    if (options.strategy == "serial" && options.checkpoint)
+        throw UsageError("--checkpoint needs a libwq strategy; --strategy serial renders without one.");
+    if (vm.count("checkpoint-interval") != 0) {
+        options.checkpoint_interval_s = vm["checkpoint-interval"].as<double>();
+        if (!(options.checkpoint_interval_s > 0.0 && options.checkpoint_interval_s <= 3600.0))
+            throw UsageError("--checkpoint-interval must be more than 0 and at most 3600 seconds.");
+    }
     if (vm.count("progress-interval") != 0) {
         options.progress_interval_s = vm["progress-interval"].as<double>();
         if (!(*options.progress_interval_s >= 0.0 && *options.progress_interval_s <= 3600.0)) {
@@ -282,6 +303,22 @@ void check_output_path(const std::filesystem::path& path) {
         image_format_for(path);
     } catch (const ImageError& e) {
         throw UsageError(e.what());
+    }
+    check_writable(path);
+}
+
+void check_checkpoint(const std::filesystem::path& path, bool resume) {
+    std::error_code error;
+    const bool exists = std::filesystem::exists(path, error);
+    if (resume) {
+        if (!exists)
+            throw UsageError("Cannot resume: the checkpoint '" + path.string() + "' does not exist.");
+        if (std::filesystem::is_directory(path, error))
+            throw UsageError("The checkpoint '" + path.string() + "' is a directory, not a file.");
+    } else if (exists && !(std::filesystem::is_regular_file(path, error) &&
+                           std::filesystem::file_size(path, error) == 0)) {
+        throw UsageError("The checkpoint '" + path.string() +
+                         "' exists: pass --resume to continue its render, or remove it to start again.");
     }
     check_writable(path);
 }

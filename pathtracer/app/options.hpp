@@ -42,6 +42,11 @@ struct Options {
     // Observability: files from what libwq records (wq/trace.hpp), progress on stderr.
     std::optional<std::filesystem::path> trace;  ///< Chrome trace of the run's chunks and messages.
     std::optional<std::filesystem::path> costs;  ///< "item,rank,seconds" per row as CSV.
+
+    // Resume after a killed job (libwq's journal, Options::journal).
+    std::optional<std::filesystem::path> checkpoint;  ///< Journal of delivered rows; none = no journal.
+    bool resume = false;                              ///< Continue the render --checkpoint holds.
+    double checkpoint_interval_s = 1.0;  ///< Hidden --checkpoint-interval: flush at most this late.
     /// Hidden --progress-interval: progress on stderr as plain lines at most this often, even when
     /// stderr is not a terminal or the render is short (for tests). None: a bar on a terminal, else a
     /// line every 2 s.
@@ -59,6 +64,11 @@ std::string usage();
 /// Throws UsageError unless an image can be written at `path`: its extension names a known format,
 /// it is not a directory, and its directory exists and is writable. Creates nothing.
 void check_output_path(const std::filesystem::path& path);
+
+/// Throws UsageError unless --checkpoint can be used as asked: with --resume the file must exist;
+/// without, it must not exist or be empty (a render's rows are not thrown away unasked), and its
+/// directory must be writable. Creates nothing.
+void check_checkpoint(const std::filesystem::path& path, bool resume);
 
 /// Throws UsageError unless a file can be created at `path` (its directory exists and is writable, it
 /// is not a directory). Creates nothing.

@@ -28,6 +28,7 @@ std::string stats_json(const wq::RunReport& report, const std::vector<RenderCoun
         ranks[0]["coordinator"] = std::string(wq::coordinator_mode_name(report.coordinator));
         ranks[0]["coordinator_cpu_s"] = report.coordinator_cpu_s;
         ranks[0]["coordinator_thread_cpu_s"] = report.coordinator_thread_cpu_s;
+        ranks[0]["replayed_items"] = report.replayed_items;  // rows taken from --checkpoint (--resume)
     }
     return ranks.dump(2) + "\n";
 }

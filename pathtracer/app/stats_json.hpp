@@ -5,6 +5,7 @@
 #include <vector>
 
 #include <pt/packet_integrator.hpp>
+
 #include <wq/stats.hpp>
 
 namespace pt::app {

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -15,9 +16,12 @@
 #include <mutex>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <wq/wq.hpp>
@@ -370,6 +374,32 @@ TEST_F(JournalTest, a_missing_or_foreign_file_and_an_unwritable_path_are_config_
     });
     ASSERT_EQ(errors.size(), 2U);
     EXPECT_NE(errors[0].find("journal"), std::string::npos) << errors[0];
+}
+
+TEST_F(JournalTest, a_journal_that_cannot_be_written_later_ends_the_run_with_an_error_naming_it) {
+    // Files of this process may grow to 16 KiB: the header fits, the results do not. Writes beyond
+    // fail with EFBIG once SIGXFSZ is ignored.
+    rlimit old{};
+    ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &old), 0);
+    const auto previous = ::signal(SIGXFSZ, SIG_IGN);
+    rlimit small = old;
+    small.rlim_cur = 16 * 1024;
+    ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &small), 0);
+    wq::Options options = journal_options(path, false);
+    options.journal_flush_s = 1e-3;
+    const Outcome o = run_map(
+        3, options, [](std::size_t) { std::this_thread::sleep_for(std::chrono::microseconds(20)); },
+        std::size_t{50'000});
+    ::setrlimit(RLIMIT_FSIZE, &old);
+    ::signal(SIGXFSZ, previous);
+    ASSERT_EQ(o.errors.size(), 3U) << "the run must fail on every rank";
+    for (const auto& e : o.errors)
+        EXPECT_NE(e.find("journal " + path), std::string::npos) << e;
+    EXPECT_LT(o.computed, 50'000U) << "the run ended early";
+    // What reached the file before the failure still resumes.
+    const Outcome resumed = run_map(2, journal_options(path, true), std::size_t{50'000});
+    ASSERT_TRUE(resumed.errors.empty()) << resumed.errors.front();
+    EXPECT_EQ(resumed.values, expected_values(50'000));
 }
 
 }  // namespace

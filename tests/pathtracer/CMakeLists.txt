@@ -79,3 +79,13 @@ add_test(NAME pt.same_bits_at_baseline_x86_64
                  $<TARGET_FILE:pathtracer> ${PT_ARCH_RESOLVED} ${CMAKE_CXX_COMPILER})
 set_tests_properties(pt.same_bits_at_baseline_x86_64 PROPERTIES TIMEOUT 900 PROCESSORS 2 LABELS pathtracer
                                                                 SKIP_RETURN_CODE 77)
+
+# Resume after a killed render: every strategy killed twice with SIGKILL (mpirun, then one rank),
+# resumed to the serial checksum, at 1, 2 and 3 ranks; damaged checkpoints (kill_and_resume.sh).
+foreach(ranks 1 2 3)
+  add_test(NAME pt.kill_and_resume.np${ranks}
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kill_and_resume.sh $<TARGET_FILE:pathtracer> ${ranks}
+                   -- ${MPIEXEC_EXECUTABLE} ${MPIEXEC_PREFLAGS} ${WQ_MPIEXEC_FLAGS})
+  set_tests_properties(pt.kill_and_resume.np${ranks} PROPERTIES TIMEOUT 600 PROCESSORS 2
+                       LABELS "pathtracer;mpi;np${ranks}" ENVIRONMENT "${WQ_MPI_TEST_ENVIRONMENT}")
+endforeach()

@@ -130,8 +130,51 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"flag_with_value", {"--checksum=yes"}},
         BadInput{"integrator_unknown", {"--integrator", "bidirectional"}},
         BadInput{"integrator_missing_value", {"--integrator"}},
-        BadInput{"kernel_unknown", {"--kernel", "simd"}}),
+        BadInput{"kernel_unknown", {"--kernel", "simd"}},
+        BadInput{"resume_without_checkpoint", {"--resume", "--checksum"}},
+        BadInput{"resume_of_a_missing_checkpoint",
+                 {"--checkpoint", "{dir}/none.ckpt", "--resume", "--checksum"}},
+        BadInput{"checkpoint_with_serial",
+                 {"--strategy", "serial", "--checkpoint", "{dir}/c.ckpt", "--checksum"}},
+        BadInput{"checkpoint_directory_missing", {"--checkpoint", "{dir}/no/c.ckpt", "--checksum"}},
+        BadInput{"checkpoint_is_the_output", {"--checkpoint", "{dir}/a.png", "--output", "{dir}/a.png"}},
+        BadInput{"checkpoint_interval_zero", {"--checkpoint", "{dir}/c.ckpt", "--checkpoint-interval", "0"}}),
     [](const ::testing::TestParamInfo<BadInput>& param_info) { return std::string(param_info.param.name); });
+
+TEST(CliTest, an_existing_checkpoint_is_not_overwritten_without_resume_nor_resumed_by_another_render) {
+    const pt_test::TempDir dir;
+    const std::vector<std::string> size = {"--width", "12", "--height", "8", "--spp", "4", "--threads", "1"};
+    const auto with = [&](std::vector<std::string> more) {
+        std::vector<std::string> args = size;
+        args.insert(args.end(), more.begin(), more.end());
+        return args;
+    };
+    const std::string checkpoint = (dir.path() / "render.ckpt").string();
+    const pt_test::Outcome first =
+        run(with({"--checkpoint", checkpoint, "--checksum", "--quiet"}), dir.path());
+    ASSERT_EQ(first.status, 0) << first.err;
+    const auto bytes = std::filesystem::file_size(checkpoint);
+    ASSERT_GT(bytes, 8U * 24U) << "the checkpoint holds the rows";
+
+    const pt_test::Outcome again = run(with({"--checkpoint", checkpoint, "--checksum"}), dir.path());
+    EXPECT_EQ(again.status, 2);
+    EXPECT_NE(again.err.find("exists: pass --resume"), std::string::npos) << again.err;
+    EXPECT_EQ(std::filesystem::file_size(checkpoint), bytes) << "an existing checkpoint was touched";
+
+    std::vector<std::string> other = with({"--checkpoint", checkpoint, "--resume", "--checksum"});
+    other[5] = "8";  // --spp 8: another render
+    const pt_test::Outcome foreign = run(other, dir.path());
+    EXPECT_EQ(foreign.status, 2);
+    EXPECT_NE(foreign.err.find("belongs to another run"), std::string::npos) << foreign.err;
+    EXPECT_NE(foreign.err.find("spp 4"), std::string::npos) << foreign.err;
+    EXPECT_EQ(foreign.out, "");
+    EXPECT_EQ(std::filesystem::file_size(checkpoint), bytes);
+
+    const pt_test::Outcome resumed =
+        run(with({"--checkpoint", checkpoint, "--resume", "--checksum", "--quiet"}), dir.path());
+    EXPECT_EQ(resumed.status, 0) << resumed.err;
+    EXPECT_EQ(resumed.out, first.out) << "a complete checkpoint gives the image again";
+}
 
 TEST(CliTest, output_that_is_a_directory_is_rejected_before_rendering) {
     const pt_test::TempDir dir;

@@ -130,14 +130,13 @@ void Coordinator::on_hello(const Message& message) {
 // or starts a new journal; returns the go message's payload. ConfigError if the journal cannot be
 // read or written or is another run's; what the sink throws while replaying passes through.
 Bytes Coordinator::open_journal() {
-    const std::string identity =
-        "application configuration '" + _options.fingerprint + "'; results " + _result_encoding;
+    const JournalIdentity identity{_caller_items, _options.fingerprint, _result_encoding};
     const auto flush_every = std::chrono::duration<double>(_options.journal_flush_s);
     if (!_options.resume) {
-        _journal.emplace(_options.journal, _caller_items, identity, flush_every);
+        _journal.emplace(_options.journal, identity, flush_every);
         return {};
     }
-    JournalContents contents = read_journal(_options.journal, _caller_items, identity);
+    JournalContents contents = read_journal(_options.journal, identity);
     if (!contents.warning.empty()) {
         _outcome.report.journal_warning = contents.warning;
         std::fprintf(stderr, "wq: warning: %s\n", contents.warning.c_str());
@@ -171,18 +170,22 @@ Bytes Coordinator::open_journal() {
     return RangeList{missing}.encode();
 }
 
-void Coordinator::close_journal() {
+// Closes the journal; true if that failed (the run then fails with its error).
+bool Coordinator::close_journal() {
     if (!_journal)
-        return;
+        return false;
+    bool failed = false;
     try {
         _journal->close();
     } catch (const std::exception& e) {
-        if (!_aborting && _outcome.error_origin < 0) {
+        failed = true;
+        if (_outcome.error_origin < 0) {
             _outcome.error_origin = 0;
             _outcome.error_text = e.what();
         }
     }
     _journal.reset();
+    return failed;
 }
 
 void Coordinator::start_run() {
@@ -287,7 +290,12 @@ void Coordinator::finish() {
         _outcome.error_text = "libwq bug: " + std::to_string(_delivered) + " of " + std::to_string(_items) +
                               " items were computed";
     }
-    close_journal();  // also after an abort: what was delivered is kept for the next run
+    if (close_journal() && !_aborting) {  // also after an abort: what was delivered is kept for the next run
+        // The results are all in, but not all on disk: every rank fails, as for an error mid-run.
+        const Bytes abort = Failure{0, _outcome.error_text}.encode();
+        for (int rank = 0; rank < _transport.size(); ++rank)
+            _transport.send(rank, Mailbox::worker, tag_value(Tag::abort), abort);
+    }
     if (_map.remapped() && !_outcome.report.costs.empty()) {  // the caller's items, not the run's
         std::vector<ItemCost> costs(_caller_items);
         for (std::size_t item = 0; item < _outcome.report.costs.size(); ++item)

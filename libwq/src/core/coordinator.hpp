@@ -52,7 +52,7 @@ private:
     void on_hello(const Message& message);
     void start_run();
     Bytes open_journal();  // the go message's payload
-    void close_journal();
+    bool close_journal();
     void on_result(const Message& message);
     void on_done(const Message& message);
     void on_strategy_message(const Message& message);

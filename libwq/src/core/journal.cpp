@@ -38,6 +38,10 @@ void put_u64(Bytes& out, std::uint64_t value) {
     out.insert(out.end(), begin, begin + kU64);
 }
 
+std::string identity_text(const JournalIdentity& identity) {
+    return identity.fingerprint + "\n" + identity.encoding;
+}
+
 Bytes header_bytes(std::size_t items, const std::string& identity) {
     Bytes header;
     const auto* magic = reinterpret_cast<const std::byte*>(kHeaderMagic);
@@ -58,7 +62,8 @@ std::string quoted(const std::string& text) {
 
 }  // namespace
 
-JournalContents read_journal(const std::string& path, std::size_t items, const std::string& identity) {
+JournalContents read_journal(const std::string& path, const JournalIdentity& expected) {
+    const std::size_t items = expected.items;
     std::ifstream in(path, std::ios::binary);
     if (!in)
         throw ConfigError("cannot resume from journal " + path + ": " + system_error_text());
@@ -83,9 +88,16 @@ JournalContents read_journal(const std::string& path, std::size_t items, const s
     if (load_u64(file.data() + fixed + identity_size) != XXH64(file.data(), fixed + identity_size, 0))
         throw ConfigError("the header of journal " + path + " is corrupt (checksum mismatch)");
     const std::string journal_identity(reinterpret_cast<const char*>(file.data() + fixed), identity_size);
-    if (journal_identity != identity) {
+    const std::size_t newline = journal_identity.rfind('\n');
+    const std::string fingerprint = journal_identity.substr(0, newline);
+    const std::string encoding = newline == std::string::npos ? "" : journal_identity.substr(newline + 1);
+    if (fingerprint != expected.fingerprint) {
         throw ConfigError("journal " + path + " belongs to another run: it was written for " +
-                          quoted(journal_identity) + ", this run is " + quoted(identity));
+                          quoted(fingerprint) + ", this run is " + quoted(expected.fingerprint));
+    }
+    if (encoding != expected.encoding) {
+        throw ConfigError("journal " + path + " belongs to another run: its results are " + quoted(encoding) +
+                          ", this run's are " + quoted(expected.encoding));
     }
     if (journal_items != items) {
         throw ConfigError("journal " + path + " belongs to another run: it was written for " +
@@ -143,13 +155,13 @@ JournalContents read_journal(const std::string& path, std::size_t items, const s
     return contents;
 }
 
-JournalWriter::JournalWriter(const std::string& path, std::size_t items, const std::string& identity,
+JournalWriter::JournalWriter(const std::string& path, const JournalIdentity& identity,
                              std::chrono::duration<double> flush_every)
     : _path(path), _flush_every(flush_every), _last_flush(std::chrono::steady_clock::now()) {
     _file = std::fopen(path.c_str(), "wb");
     if (_file == nullptr)
         throw ConfigError("cannot write journal " + path + ": " + system_error_text());
-    const Bytes header = header_bytes(items, identity);
+    const Bytes header = header_bytes(identity.items, identity_text(identity));
     write(header.data(), header.size());
     flush();  // a journal that cannot be written says so before any work is done
 }

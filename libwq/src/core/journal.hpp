@@ -4,8 +4,8 @@
 // and computes only the items it lacks (item_map.hpp). Only rank 0 touches the file.
 //
 // The file, all integers little-endian u64 unless said otherwise:
-//   header:  "WQJRNL01" (8 bytes), items, identity length, identity (the application's fingerprint
-//            and the results' encoding, as text), XXH64 of everything before it;
+//   header:  "WQJRNL01" (8 bytes), items, identity length, identity (the application's fingerprint,
+//            a newline, the results' encoding), XXH64 of everything before it;
 //   records: "WQREC001" (8 bytes), first item, item count, byte count, the results' bytes (as the
 //            sink gets them), XXH64 of the four fields and the bytes before it.
 // A record counts only if it is complete, its checksum matches and its items lie in 0..items-1 and
@@ -38,11 +38,17 @@ struct JournalContents {
     std::string warning;        ///< Non-empty if something was cut off: what, and why.
 };
 
-/// Reads the journal at `path`, which must exist and belong to a run of `items` items whose identity
-/// is `identity`; throws ConfigError saying what differs otherwise (or that the file is missing or is
-/// not a journal).
-[[nodiscard]] JournalContents read_journal(const std::string& path, std::size_t items,
-                                           const std::string& identity);
+/// What a journal must match to be resumed: the run's item count, the application's configuration
+/// (Options::fingerprint) and the results' type and encoding.
+struct JournalIdentity {
+    std::size_t items = 0;
+    std::string fingerprint;
+    std::string encoding;
+};
+
+/// Reads the journal at `path`, which must exist and have been written for `identity`; throws
+/// ConfigError saying what differs otherwise (or that the file is missing or is not a journal).
+[[nodiscard]] JournalContents read_journal(const std::string& path, const JournalIdentity& identity);
 
 /// Appends records to a journal: a new one (header written at once) or, after read_journal(), the
 /// good part of an old one. Buffered, flushed when flush_if_due() finds flush_every passed since the
@@ -50,7 +56,7 @@ struct JournalContents {
 class JournalWriter {
 public:
     /// Creates (or empties) `path` and writes its header.
-    JournalWriter(const std::string& path, std::size_t items, const std::string& identity,
+    JournalWriter(const std::string& path, const JournalIdentity& identity,
                   std::chrono::duration<double> flush_every);
     /// Continues `path`, cut back to `valid_end` (JournalContents::valid_end).
     JournalWriter(const std::string& path, std::size_t valid_end, std::chrono::duration<double> flush_every);

@@ -11,6 +11,7 @@
 ///   boost_archive: u64 archive size, then a binary archive (no header) of the value.
 
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <span>
 #include <sstream>
@@ -19,6 +20,10 @@
 #include <typeinfo>
 #include <utility>
 #include <vector>
+
+#if __has_include(<cxxabi.h>)
+#include <cxxabi.h>
+#endif
 
 #include <boost/archive/binary_iarchive.hpp>
 #include <boost/archive/binary_oarchive.hpp>
@@ -44,12 +49,26 @@ inline constexpr Encoding encoding_of = std::is_trivially_copyable_v<R>  ? Encod
 /// The results' type and encoding as text, for a resume journal's identity: a journal written for
 /// other results is refused rather than decoded into garbage. (The type's name is the compiler's, so
 /// a journal is for programs built alike.)
+/// A type's name as the compiler spells it in source (demangled where the ABI allows).
+inline std::string type_name(const std::type_info& type) {
+#if __has_include(<cxxabi.h>)
+    int status = 0;
+    char* name = abi::__cxa_demangle(type.name(), nullptr, nullptr, &status);
+    if (status == 0 && name != nullptr) {
+        std::string text(name);
+        std::free(name);  // NOLINT(cppcoreguidelines-no-malloc): __cxa_demangle's buffer is malloc'd
+        return text;
+    }
+#endif
+    return type.name();
+}
+
 template <class R>
 std::string encoding_name() {
     const char* kind = encoding_of<R> == Encoding::raw           ? "raw"
                        : encoding_of<R> == Encoding::raw_vectors ? "raw vectors"
                                                                  : "boost archive";
-    return std::string(kind) + " of " + typeid(R).name() + " (" + std::to_string(sizeof(R)) + " bytes)";
+    return std::string(kind) + " of " + type_name(typeid(R)) + " (" + std::to_string(sizeof(R)) + " bytes)";
 }
 
 /// Appends the encodings of results, one at a time.
