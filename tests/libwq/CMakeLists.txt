@@ -64,3 +64,8 @@ wq_add_mpi_test(NAME mpi_expand TARGET mpi_expand_test RANKS 1 2 3 4 TIMEOUT 120
 add_executable(journal_test journal_test.cpp)
 target_link_libraries(journal_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
 gtest_discover_tests(journal_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# Retries of failing items: computed again on another rank, the run succeeds or ends naming the item.
+add_executable(retry_test retry_test.cpp)
+target_link_libraries(retry_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
+gtest_discover_tests(retry_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

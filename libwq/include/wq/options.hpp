@@ -87,6 +87,13 @@ struct Options {
     /// Rank 0 only: the least time between two on_progress calls (the last is always made); >= 0.
     double progress_interval_s = 0.1;
 
+    /// How many times an item whose body throws is computed again before the run is aborted (with
+    /// the body's error, as with 0, the default). A retry goes to another rank than the one that
+    /// failed, when there is one; the items of the failed chunk that had not been sent go with it.
+    /// RunReport::retries names each retried item. For bodies that fail now and then (a node's
+    /// scratch disk, a flaky service), not for bugs: a deterministic error fails every attempt.
+    int retries = 0;
+
     /// Resume after a killed run: if not empty, rank 0 appends every delivered piece of results to an
     /// append-only journal at this path (a header with the run's identity, then records of item range,
     /// result bytes and checksum), so that a later run can pick up where this one was stopped. Without

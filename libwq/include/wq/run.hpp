@@ -72,11 +72,29 @@ inline void check_result_count(std::size_t results, std::size_t items) {
 /// adaptive chunk policies; so are range bodies, called per item, when the costs are recorded.
 /// Otherwise a range body is called on sub-ranges sized to fit a piece, from `bytes_per_item`, the
 /// estimate that this function keeps up to date across calls (0: unknown yet, so one item first).
+template <class Body, class R>
+void compute_pieces_unguarded(Body& body, Range range, RangeTiming& timing, PieceSink& sink,
+                              double& bytes_per_item, ResultEncoder<R>& encoder, std::size_t& first);
+
 template <class Body>
 void compute_pieces(Body& body, Range range, RangeTiming& timing, PieceSink& sink, double& bytes_per_item) {
     using R = typename body_result<Body>::type;
     ResultEncoder<R> encoder;
     std::size_t first = range.first;  // the first item not yet handed to the sink
+    try {
+        compute_pieces_unguarded(body, range, timing, sink, bytes_per_item, encoder, first);
+    } catch (const BodyFailure& failure) {
+        // The results computed before the failure are kept: only the items from it on are lost.
+        if (failure.item > first && encoder.count() == failure.item - first)
+            sink.piece(Range{first, failure.item - first}, encoder.take(), false);
+        throw;
+    }
+}
+
+/// compute_pieces() without its handling of a failing body.
+template <class Body, class R>
+void compute_pieces_unguarded(Body& body, Range range, RangeTiming& timing, PieceSink& sink,
+                              double& bytes_per_item, ResultEncoder<R>& encoder, std::size_t& first) {
     const auto flush_if_full = [&](std::size_t end) {
         if (encoder.bytes() >= sink.max_bytes()) {
             const std::size_t full = encoder.bytes();
@@ -100,7 +118,9 @@ void compute_pieces(Body& body, Range range, RangeTiming& timing, PieceSink& sin
                     encoder.reserve(static_cast<std::size_t>(bytes_per_item * static_cast<double>(count)) +
                                     256);
                 {  // the results are gone before the piece is sent: a worker holds one copy at a time
-                    const std::vector<R> results = body(Range{first, count});
+                    const std::vector<R> results = call_body(first, [&] {
+                        return body(Range{first, count});
+                    });
                     check_result_count(results.size(), count);
                     for (const R& result : results)
                         encoder.add(result);
@@ -113,7 +133,7 @@ void compute_pieces(Body& body, Range range, RangeTiming& timing, PieceSink& sin
             return;
         }
         for_each_item_timed(range, timing, [&](std::size_t item) {
-            const std::vector<R> one = body(Range{item, 1});
+            const std::vector<R> one = call_body(item, [&] { return body(Range{item, 1}); });
             check_result_count(one.size(), 1);
             encoder.add(one.front());
             flush_if_full(item + 1);
@@ -121,7 +141,7 @@ void compute_pieces(Body& body, Range range, RangeTiming& timing, PieceSink& sin
         });
     } else {
         for_each_item_timed(range, timing, [&](std::size_t item) {
-            encoder.add(body(item));
+            encoder.add(call_body(item, [&] { return body(item); }));
             flush_if_full(item + 1);
             sink.between_items();
         });
@@ -130,29 +150,36 @@ void compute_pieces(Body& body, Range range, RangeTiming& timing, PieceSink& sin
         sink.piece(Range{first, range.end() - first}, encoder.take(), true);
 }
 
-/// Runs a body without results over `range` and hands the sink one empty piece for it.
+/// Runs a body without results over `range` and hands the sink one empty piece for it (and, if the
+/// body fails, one for the items before the failure, which are done).
 template <class Body>
 void compute_without_results(Body& body, Range range, RangeTiming& timing, PieceSink& sink) {
-    if constexpr (RangeBody<Body>) {
-        if (!timing.item_s) {
-            timing.sum_sq_item_s = -1.0;
-            for (std::size_t first = range.first; first < range.end();) {
-                const std::size_t count = std::min(range.end() - first, sink.max_items_per_call());
-                (void)body(Range{first, count});
-                first += count;
-                sink.between_items();
+    try {
+        if constexpr (RangeBody<Body>) {
+            if (!timing.item_s) {
+                timing.sum_sq_item_s = -1.0;
+                for (std::size_t first = range.first; first < range.end();) {
+                    const std::size_t count = std::min(range.end() - first, sink.max_items_per_call());
+                    call_body(first, [&] { (void)body(Range{first, count}); });
+                    first += count;
+                    sink.between_items();
+                }
+            } else {
+                for_each_item_timed(range, timing, [&](std::size_t item) {
+                    call_body(item, [&] { (void)body(Range{item, 1}); });
+                    sink.between_items();
+                });
             }
         } else {
             for_each_item_timed(range, timing, [&](std::size_t item) {
-                (void)body(Range{item, 1});
+                call_body(item, [&] { (void)body(item); });
                 sink.between_items();
             });
         }
-    } else {
-        for_each_item_timed(range, timing, [&](std::size_t item) {
-            (void)body(item);
-            sink.between_items();
-        });
+    } catch (const BodyFailure& failure) {
+        if (failure.item > range.first)
+            sink.piece(Range{range.first, failure.item - range.first}, Bytes{}, false);
+        throw;
     }
     sink.piece(range, Bytes{}, true);
 }

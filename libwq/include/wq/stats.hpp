@@ -35,6 +35,13 @@ struct ItemCost {
     double seconds = 0.0;  ///< The body's time for the item alone (wrappers such as wq::testing's included).
 };
 
+/// An item whose body threw and was computed again (Options::retries).
+struct RetriedItem {
+    std::size_t item = 0;  ///< The item whose body threw.
+    int rank = -1;         ///< The rank where it threw.
+    std::string error;     ///< What it said.
+};
+
 /// The outcome of a run. Complete on rank 0; other ranks hold only their own entry in `ranks` and
 /// nothing in `events` and `costs`.
 struct RunReport {
@@ -56,6 +63,9 @@ struct RunReport {
     std::vector<TraceEvent> events;
     /// With Options::record_costs, on rank 0: one entry per item, indexed by item.
     std::vector<ItemCost> costs;
+    /// With Options::retries, on rank 0: every failure that was retried, in the order they happened
+    /// (an item that failed twice is here twice).
+    std::vector<RetriedItem> retries;
     /// With Options::resume, on rank 0: the items whose results came from the journal, not from this run.
     std::size_t replayed_items = 0;
     /// With Options::resume, on rank 0: what was cut off a damaged journal, and why (empty if nothing).

@@ -64,6 +64,12 @@ void Coordinator::handle_one(Message& message) {
             case Tag::result:
                 on_result(message);
                 break;
+            case Tag::retry_result:
+                on_result(message, /*retry=*/true);
+                break;
+            case Tag::failed:
+                on_failed(message);
+                break;
             case Tag::done:
                 on_done(message);
                 break;
@@ -78,7 +84,8 @@ void Coordinator::handle_one(Message& message) {
     } catch (const std::exception& e) {
         begin_abort(0, e.what());
     }
-    if (_done_count == _transport.size())
+    // Every rank done, and every item in (retries are computed after a rank's done, too).
+    if (_done_count == _transport.size() && (_delivered == _items || _aborting))
         finish();
 }
 
@@ -200,7 +207,41 @@ void Coordinator::start_run() {
     }
 }
 
-void Coordinator::on_result(const Message& message) {
+// A body failed (Options::retries > 0): the strategy counts the lost items as computed by the
+// rank that lost them (it handed them out), and the engine has them computed again, by another
+// rank when there is one, or aborts the run once the failing item has used its retries.
+void Coordinator::on_failed(const Message& message) {
+    if (_aborting)
+        return;
+    const ItemFailed failed = ItemFailed::decode(message.payload);
+    if (failed.unit.end() > _items)
+        throw ProtocolError("rank " + std::to_string(message.source) +
+                            " reported items outside the run as failed");
+    const std::size_t caller_item = _map.caller_item(failed.item);
+    int& attempts = _attempts[failed.item];
+    ++attempts;
+    if (attempts > _options.retries) {
+        begin_abort(message.source, failed.text + " (item " + std::to_string(caller_item) + ", after " +
+                                        std::to_string(_options.retries) + " retr" +
+                                        (_options.retries == 1 ? "y" : "ies") + ")");
+        return;
+    }
+    _outcome.report.retries.push_back(RetriedItem{caller_item, message.source, failed.text});
+    if (!failed.from_retry && _role)
+        _role->on_result(_context, _layout.worker_of(message.source), failed.unit, {});
+    // Another computing rank than the one that failed, in turn; the same if it is the only one.
+    const int workers = _layout.workers();
+    const int from = _layout.worker_of(message.source);
+    int to = from;
+    if (workers > 1) {
+        to = (from + 1 + _next_retry_offset % (workers - 1)) % workers;
+        ++_next_retry_offset;
+    }
+    _transport.send(_layout.rank_of(to), Mailbox::worker, tag_value(Tag::retry),
+                    RetryAsk{failed.unit, failed.item}.encode());
+}
+
+void Coordinator::on_result(const Message& message, bool retry) {
     if (_aborting)
         return;
     const ResultPiece piece = ResultPiece::decode(message.payload);
@@ -224,7 +265,7 @@ void Coordinator::on_result(const Message& message) {
             _journal->flush_if_due();
         }
     }
-    if (_role && (!range.empty() || !piece.note.empty()))
+    if (!retry && _role && (!range.empty() || !piece.note.empty()))
         _role->on_result(_context, _layout.worker_of(message.source), range, piece.note);
     if (_options.on_progress)
         report_progress();

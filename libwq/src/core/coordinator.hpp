@@ -6,6 +6,7 @@
 // calls pump() (engine.cpp decides who).
 
 #include <chrono>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -53,7 +54,8 @@ private:
     void start_run();
     Bytes open_journal();  // the go message's payload
     bool close_journal();
-    void on_result(const Message& message);
+    void on_result(const Message& message, bool retry = false);
+    void on_failed(const Message& message);
     void on_done(const Message& message);
     void on_strategy_message(const Message& message);
     void report_progress();
@@ -83,6 +85,8 @@ private:
     ItemMap _map;                           // the run's items among the caller's (resumed runs)
     std::optional<JournalWriter> _journal;  // Options::journal
     std::size_t _replayed = 0;              // items delivered from the journal
+    std::map<std::size_t, int> _attempts;   // failed attempts by run item (Options::retries)
+    int _next_retry_offset = 0;             // spreads retries over the other ranks
 };
 
 }  // namespace wq::detail

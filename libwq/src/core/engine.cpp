@@ -209,6 +209,13 @@ std::string finish(Transport& transport, WorkerContext& context, Clock::time_poi
         const Message message = context.next_message(/*soon=*/true);
         if (message.tag == tag_value(Tag::bye))
             break;
+        if (message.tag == tag_value(Tag::retry) && abort_text.empty() && context.abort_text().empty()) {
+            try {  // the coordinator sends retries until every item is in, done or not
+                context.compute_retry(RetryAsk::decode(message.payload));
+            } catch (const Unwind&) {  // a retry's body failed with retries off: cannot happen
+            }
+            continue;
+        }
         if (message.tag == tag_value(Tag::abort) && abort_text.empty()) {
             const Failure failure = Failure::decode(message.payload);
             abort_text = "rank " + std::to_string(failure.origin) + ": " + failure.text;

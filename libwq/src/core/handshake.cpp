@@ -18,7 +18,10 @@ std::vector<Setting> settings_of(std::size_t items, const Options& options) {
             {"trace", options.trace ? "on" : "off"},
             {"record costs", options.record_costs ? "on" : "off"},
             {"application configuration", options.fingerprint},
-            {"journal", options.journal.empty() ? "off" : options.resume ? "resumed" : "new"}};
+            {"journal", options.journal.empty() ? "off"
+                        : options.resume        ? "resumed"
+                                                : "new"},
+            {"retries", std::to_string(options.retries)}};
 }
 
 std::string validate(const Options& options, const Transport& transport) {
@@ -56,6 +59,8 @@ std::string validate(const Options& options, const Transport& transport) {
     }
     if (!(options.progress_interval_s >= 0.0))
         return "the progress interval must be at least 0 seconds";
+    if (options.retries < 0 || options.retries > 1000)
+        return "retries must be from 0 to 1000, not " + std::to_string(options.retries);
     if (!(options.journal_flush_s > 0.0))
         return "the journal's flush interval must be more than 0 seconds";
     if (options.resume && options.journal.empty())

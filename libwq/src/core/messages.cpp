@@ -69,6 +69,12 @@ std::string tag_name(int tag) {
             return "abort";
         case Tag::bye:
             return "bye";
+        case Tag::failed:
+            return "failed";
+        case Tag::retry:
+            return "retry";
+        case Tag::retry_result:
+            return "retry_result";
         case Tag::shared:
             return "shared";
         case Tag::shared_failure:
@@ -211,6 +217,45 @@ Failure Failure::decode(std::span<const std::byte> payload) {
     failure.text = reader.get_string();
     reader.expect_end();
     return failure;
+}
+
+Bytes ItemFailed::encode() const {
+    Writer writer;
+    put_range(writer, unit).put<std::uint64_t>(item).put<std::uint8_t>(from_retry ? 1 : 0).put_string(text);
+    return std::move(writer).take();
+}
+
+ItemFailed ItemFailed::decode(std::span<const std::byte> payload) {
+    Reader reader(payload);
+    ItemFailed failed;
+    failed.unit = get_range(reader);
+    failed.item = reader.get<std::uint64_t>();
+    const auto flag = reader.get<std::uint8_t>();
+    if (flag > 1)
+        throw ProtocolError("a failed message with a malformed flag");
+    failed.from_retry = flag == 1;
+    failed.text = reader.get_string();
+    reader.expect_end();
+    if (failed.unit.empty() || failed.item < failed.unit.first || failed.item >= failed.unit.end())
+        throw ProtocolError("a failed message whose item is not among its items");
+    return failed;
+}
+
+Bytes RetryAsk::encode() const {
+    Writer writer;
+    put_range(writer, unit).put<std::uint64_t>(item);
+    return std::move(writer).take();
+}
+
+RetryAsk RetryAsk::decode(std::span<const std::byte> payload) {
+    Reader reader(payload);
+    RetryAsk ask;
+    ask.unit = get_range(reader);
+    ask.item = reader.get<std::uint64_t>();
+    reader.expect_end();
+    if (ask.unit.empty() || ask.item < ask.unit.first || ask.item >= ask.unit.end())
+        throw ProtocolError("a retry message whose item is not among its items");
+    return ask;
 }
 
 Bytes ChunkAsk::encode() const {

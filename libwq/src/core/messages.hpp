@@ -36,20 +36,23 @@ namespace wq::detail {
 /// Every message tag of libwq. The engine's are below 100; each strategy has its own hundred.
 enum class Tag : int {
     // The engine.
-    hello = 1,         ///< worker -> coordinator: Hello.
-    go = 2,            ///< coordinator -> worker: configurations agree, start; empty, or (a resumed
-                       ///< run) the RangeList of the caller's items the run computes (item_map.hpp).
-    config_error = 3,  ///< coordinator -> worker: ConfigProblem.
-    result = 4,        ///< worker -> coordinator: ResultPiece.
-    done = 5,          ///< worker -> coordinator: Done.
-    error = 6,         ///< worker -> coordinator: Failure (the body's exception).
-    abort = 7,         ///< coordinator -> worker: Failure (origin and text of the error).
-    bye = 8,           ///< coordinator -> worker: empty; the run is over.
+    hello = 1,          ///< worker -> coordinator: Hello.
+    go = 2,             ///< coordinator -> worker: configurations agree, start; empty, or (a resumed
+                        ///< run) the RangeList of the caller's items the run computes (item_map.hpp).
+    config_error = 3,   ///< coordinator -> worker: ConfigProblem.
+    result = 4,         ///< worker -> coordinator: ResultPiece.
+    done = 5,           ///< worker -> coordinator: Done.
+    error = 6,          ///< worker -> coordinator: Failure (the body's exception).
+    abort = 7,          ///< coordinator -> worker: Failure (origin and text of the error).
+    bye = 8,            ///< coordinator -> worker: empty; the run is over.
+    failed = 9,         ///< worker -> coordinator: ItemFailed; a body threw and Options::retries > 0.
+    retry = 10,         ///< coordinator -> worker: RetryAsk; compute these items again.
+    retry_result = 11,  ///< worker -> coordinator: ResultPiece of a retry (not the strategy's).
 
     // Between runs (broadcast.cpp): rank 0's bytes for every rank, such as wq::expand()'s next
     // generation of tasks; no run is in progress, so nothing else is in the worker mailbox.
-    shared = 20,         ///< rank 0 -> worker: the bytes.
-    shared_failure = 21, ///< rank 0 -> worker: Failure; rank 0 could not make the bytes.
+    shared = 20,          ///< rank 0 -> worker: the bytes.
+    shared_failure = 21,  ///< rank 0 -> worker: Failure; rank 0 could not make the bytes.
 
     // master_worker (master_worker.cpp).
     mw_request = 100,  ///< worker -> master: ChunkAsk, alone (the first 1 + prefetch requests).
@@ -140,6 +143,27 @@ struct Failure {
 
     [[nodiscard]] Bytes encode() const;
     [[nodiscard]] static Failure decode(std::span<const std::byte> payload);
+};
+
+/// failed: the items of a chunk (or of a retry) that were not computed because the body threw on
+/// `item`, the first of them whose body ran and failed; `text` is what it said.
+struct ItemFailed {
+    Range unit;
+    std::size_t item = 0;
+    bool from_retry = false;  ///< The unit was a retry: the strategy has counted it already.
+    std::string text;
+
+    [[nodiscard]] Bytes encode() const;
+    [[nodiscard]] static ItemFailed decode(std::span<const std::byte> payload);
+};
+
+/// retry: compute `unit` again (its item `item` failed before).
+struct RetryAsk {
+    Range unit;
+    std::size_t item = 0;
+
+    [[nodiscard]] Bytes encode() const;
+    [[nodiscard]] static RetryAsk decode(std::span<const std::byte> payload);
 };
 
 // ---- master_worker. --------------------------------------------------------------------------------

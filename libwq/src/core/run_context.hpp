@@ -13,6 +13,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include <wq/chunk_policy.hpp>
@@ -77,6 +78,10 @@ public:
     /// to the coordinator and throws Unwind.
     ChunkTiming compute(Range range, const NoteFn& note = {});
 
+    /// Computes the items of a retry (Options::retries) and sends their results as retry_result, or
+    /// reports them failed again. Called for a retry message, during the strategy or after done.
+    void compute_retry(const RetryAsk& ask);
+
     /// The next strategy message in this worker's mailbox, if any; its source is a worker number
     /// (-1: the coordinator's rank, when it computes nothing). Throws Unwind on `abort`.
     [[nodiscard]] std::optional<Message> poll();
@@ -119,6 +124,10 @@ public:
 
 private:
     class ResultSender;
+    /// Runs the compute function over `range`; returns the failing item (a run item) and its error
+    /// if the body threw and retries are on, else reports the error and throws Unwind.
+    std::optional<std::pair<std::size_t, std::string>> run_body(Range range, RangeTiming& timing,
+                                                                PieceSink& sender);
 
     Transport& _transport;
     std::size_t _items;

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <string>
+#include <utility>
 
 #include "../util/backoff.hpp"
 #include "run_context.hpp"
@@ -33,11 +35,18 @@ constexpr std::size_t kPiggybackBytes = 2048;
 // piece the note goes alone (kPiggybackBytes says why).
 class WorkerContext::ResultSender final : public PieceSink {
 public:
-    ResultSender(WorkerContext& context, const NoteFn& note) : _context(context), _note(note) {}
+    /// `retry`: the pieces of a retry (Tag::retry_result), which the strategy does not see.
+    ResultSender(WorkerContext& context, const NoteFn& note, Range range, bool retry = false)
+        : _context(context), _note(note), _sent_end(range.first), _retry(retry) {}
+
+    /// The end of the pieces sent (or held) so far: the items before it are computed.
+    [[nodiscard]] std::size_t sent_end() const noexcept { return _sent_end; }
 
     [[nodiscard]] std::size_t max_bytes() const override { return _context._options.max_message_bytes; }
 
     void piece(Range range, Bytes bytes, bool last) override {
+        if (!range.empty())
+            _sent_end = std::max(_sent_end, range.end());
         if (!last || !_note) {
             send(range, std::move(bytes), {});
             return;
@@ -53,10 +62,14 @@ public:
                    : PieceSink::max_items_per_call();
     }
 
-    // Sends the last piece with the note made from the chunk's `timing`.
+    // Sends the last piece with the note made from the chunk's `timing`; after a failure (no last
+    // piece), the note alone.
     void finish(const ChunkTiming& timing) {
-        if (!_last)
+        if (!_last) {
+            if (_note && _failed)
+                send(Range{_sent_end, 0}, {}, _note(timing));
             return;
+        }
         const Bytes note = _note(timing);
         if (_last->bytes.size() > kPiggybackBytes) {
             send(Range{_last->range.first, 0}, {}, note);
@@ -66,6 +79,9 @@ public:
         }
         _last.reset();
     }
+
+    // The body failed: the chunk ends without its last piece.
+    void failed() { _failed = true; }
 
 private:
     struct Held {
@@ -81,12 +97,15 @@ private:
         stats.result_bytes += bytes.size();
         Bytes message = ResultPiece::encode(range, note, std::move(bytes));
         stats.largest_message_bytes = std::max<std::uint64_t>(stats.largest_message_bytes, message.size());
-        _context.send_to_coordinator(Tag::result, std::move(message));
+        _context.send_to_coordinator(_retry ? Tag::retry_result : Tag::result, std::move(message));
     }
 
     WorkerContext& _context;
     const NoteFn& _note;
     std::optional<Held> _last;  // the last piece, held until the chunk's timing is known (only with a note)
+    std::size_t _sent_end;
+    bool _retry;
+    bool _failed = false;
 };
 
 // A resumed run's pieces: the body's ranges are the caller's items, the coordinator's the run's.
@@ -127,23 +146,14 @@ ChunkTiming WorkerContext::compute(Range range, const NoteFn& note) {
         _item_s.clear();
         timing.item_s = &_item_s;
     }
-    ResultSender sender(*this, note);
-    try {
-        if (!_map.remapped()) {
-            _compute(range, timing, sender);
-        } else {
-            // The body computes the caller's items; its pieces go out as the run's items again.
-            _map.split(range, [&](Range run_items, Range caller_items) {
-                RunItemsSink to_run(sender, _map, run_items.end() == range.end());
-                _compute(caller_items, timing, to_run);
-            });
-        }
-    } catch (const std::exception& e) {
-        report_error(e.what());
-        throw Unwind{};
-    } catch (...) {
-        report_error("the body threw an exception that is not a std::exception");
-        throw Unwind{};
+    ResultSender sender(*this, note, range);
+    std::size_t lost = 0;  // items not computed because the body failed and will be retried
+    if (const auto failure = run_body(range, timing, sender)) {
+        lost = range.end() - sender.sent_end();
+        send_to_coordinator(
+            Tag::failed,
+            ItemFailed{Range{sender.sent_end(), lost}, failure->first, false, failure->second}.encode());
+        sender.failed();
     }
     ChunkTiming chunk{range.count, std::chrono::duration<double>(Clock::now() - start).count(), 0.0};
     // Range bodies timed as a whole: assume equal items, the least variance the total allows.
@@ -159,14 +169,68 @@ ChunkTiming WorkerContext::compute(Range range, const NoteFn& note) {
     for (std::size_t k = 0; k < _item_s.size(); ++k)
         _costs.push_back(MeasuredCost{range.first + k, _item_s[k]});
     _item_s.clear();
-    _stats.items += range.count;
+    _stats.items += range.count - lost;
     _stats.chunks += 1;
     _stats.busy_s += chunk.busy_s;
     pump_coordinator();
     return chunk;
 }
 
+std::optional<std::pair<std::size_t, std::string>> WorkerContext::run_body(Range range, RangeTiming& timing,
+                                                                           PieceSink& sender) {
+    try {
+        if (!_map.remapped()) {
+            _compute(range, timing, sender);
+        } else {
+            // The body computes the caller's items; its pieces go out as the run's items again.
+            _map.split(range, [&](Range run_items, Range caller_items) {
+                RunItemsSink to_run(sender, _map, run_items.end() == range.end());
+                _compute(caller_items, timing, to_run);
+            });
+        }
+    } catch (const BodyFailure& failure) {
+        if (_options.retries == 0) {
+            report_error(failure.what());
+            throw Unwind{};
+        }
+        const std::size_t item = _map.remapped() ? _map.to_run(Range{failure.item, 1}).first : failure.item;
+        return std::pair{item, std::string(failure.what())};
+    } catch (const std::exception& e) {
+        report_error(e.what());
+        throw Unwind{};
+    } catch (...) {
+        report_error("the body threw an exception that is not a std::exception");
+        throw Unwind{};
+    }
+    return std::nullopt;
+}
+
+void WorkerContext::compute_retry(const RetryAsk& ask) {
+    if (ask.unit.end() > _items)
+        throw ProtocolError("a retry of items outside the run");
+    const auto start = Clock::now();
+    RangeTiming timing;
+    const NoteFn no_note;
+    ResultSender sender(*this, no_note, ask.unit, /*retry=*/true);
+    std::size_t lost = 0;
+    if (const auto failure = run_body(ask.unit, timing, sender)) {
+        lost = ask.unit.end() - sender.sent_end();
+        send_to_coordinator(
+            Tag::failed,
+            ItemFailed{Range{sender.sent_end(), lost}, failure->first, true, failure->second}.encode());
+    }
+    sender.finish(ChunkTiming{});
+    const auto end = Clock::now();
+    _trace.record(TraceKind::chunk, start, end, ask.unit, -1, -1);
+    _stats.items += ask.unit.count - lost;
+    _stats.busy_s += std::chrono::duration<double>(end - start).count();
+}
+
 std::optional<Message> WorkerContext::filter(Message message) {
+    if (message.tag == tag_value(Tag::retry)) {
+        compute_retry(RetryAsk::decode(message.payload));
+        return std::nullopt;
+    }
     if (message.tag == tag_value(Tag::abort)) {
         if (!_abort_seen) {
             _abort_seen = true;

@@ -5,6 +5,7 @@
 
 #include <functional>
 #include <span>
+#include <stdexcept>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -15,6 +16,28 @@
 #include <wq/transport.hpp>
 
 namespace wq::detail {
+
+/// Thrown out of a compute function when the body throws: `item` is the item whose call threw (for a
+/// range body, the first item of that call), what() what it said. Every result before `item` has
+/// been handed to the sink by then, so the items from `item` on are exactly the ones not computed.
+class BodyFailure : public std::runtime_error {
+public:
+    BodyFailure(std::size_t failed_item, const std::string& what)
+        : std::runtime_error(what), item(failed_item) {}
+    std::size_t item;
+};
+
+/// Calls `call()`, the body's call for `item`, turning what it throws into a BodyFailure.
+template <class Call>
+decltype(auto) call_body(std::size_t item, Call&& call) {
+    try {
+        return call();
+    } catch (const std::exception& e) {
+        throw BodyFailure(item, e.what());
+    } catch (...) {
+        throw BodyFailure(item, "the body threw an exception that is not a std::exception");
+    }
+}
 
 /// What the computing side measured over one range, for the adaptive chunk policies and the costs.
 struct RangeTiming {
