@@ -3,6 +3,8 @@
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(PNG REQUIRED)
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
+# Scene files (src/scene_file.cpp) and the program's --stats JSON.
+find_package(nlohmann_json 3 REQUIRED)
 # Header-only dependencies: Random123 (Philox) and xxHash (used with XXH_INLINE_ALL).
 find_path(PT_RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
 find_path(PT_XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
@@ -19,7 +21,8 @@ add_library(pt STATIC
   src/png_writer.cpp
   src/ppm_writer.cpp
   src/render.cpp
-  src/scene.cpp)
+  src/scene.cpp
+  src/scene_file.cpp)
 add_library(pt::pt ALIAS pt)
 target_compile_features(pt PUBLIC cxx_std_20)
 target_include_directories(pt PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
@@ -37,14 +40,13 @@ target_compile_options(pt PUBLIC -ffp-contract=off -fno-math-errno)
 include(PtArch)
 target_compile_options(pt PUBLIC ${PT_ARCH_FLAGS})
 set(PT_ARCH_RESOLVED "${PT_ARCH_RESOLVED}" PARENT_SCOPE)  # for tests/pathtracer
-target_link_libraries(pt PRIVATE $<BUILD_INTERFACE:wq_warnings> OpenMP::OpenMP_CXX PNG::PNG)
+target_link_libraries(pt PRIVATE $<BUILD_INTERFACE:wq_warnings> OpenMP::OpenMP_CXX PNG::PNG nlohmann_json::nlohmann_json)
 
 # pt_wq: rendering over MPI ranks with libwq (the only part of the path tracer that knows libwq).
 add_library(pt_wq STATIC app/distributed.cpp)
 target_include_directories(pt_wq PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/app)
 target_link_libraries(pt_wq PUBLIC pt::pt wq::wq PRIVATE OpenMP::OpenMP_CXX $<BUILD_INTERFACE:wq_warnings>)
 
-find_package(nlohmann_json 3 REQUIRED)
 add_executable(pathtracer app/main.cpp app/options.cpp app/stats_json.cpp app/observability.cpp app/progress.cpp)
 target_link_libraries(pathtracer PRIVATE pt_wq pt::pt wq::wq nlohmann_json::nlohmann_json Boost::program_options OpenMP::OpenMP_CXX
                                          $<BUILD_INTERFACE:wq_warnings>)

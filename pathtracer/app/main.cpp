@@ -1,4 +1,4 @@
-// pathtracer: renders smallpt's Cornell box, serially, with OpenMP, or over MPI ranks with any libwq
+// pathtracer: renders smallpt's Cornell box or a scene file, serially, with OpenMP, or over MPI ranks with any libwq
 // strategy, and writes the image and/or its checksum. The image is bit-identical whichever way it
 // was rendered.
 //
@@ -29,6 +29,7 @@
 #include <pt/image_io.hpp>
 #include <pt/render.hpp>
 #include <pt/scene.hpp>
+#include <pt/scene_file.hpp>
 #include <sys/resource.h>
 #include <unistd.h>
 
@@ -175,11 +176,19 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
     std::optional<pt::app::Options> parsed;
     wq::Options wq;
     wq::testing::Heterogeneity heterogeneity;
+    pt::Scene scene;
     std::string problem;
     try {
         parsed = pt::app::parse_options(argc, argv);
         if (!parsed->help) {
+            // Every rank reads the scene itself; the fingerprint makes sure they all read the same one.
+            try {
+                scene = parsed->scene ? pt::load_scene(*parsed->scene) : pt::cornell_box();
+            } catch (const pt::SceneFileError& e) {
+                throw pt::app::UsageError(e.what());
+            }
             wq = wq_options(*parsed, world.size());
+            wq.fingerprint += " scene " + pt::to_hex(pt::checksum(scene));
             heterogeneity = heterogeneity_of(*parsed, world.size());
             if (!heterogeneity.none())
                 wq.fingerprint += " " + heterogeneity.describe();
@@ -213,7 +222,6 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
     const int threads = options.threads_given ? options.threads
                                               : std::max(1, omp_get_num_procs() / ranks_on_this_node(world));
 
-    const pt::Scene scene = pt::cornell_box();
     std::optional<pt::Framebuffer> image;
     wq::RunReport report;
     pt::RenderCounts counts;  // this rank's

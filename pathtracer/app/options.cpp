@@ -50,6 +50,9 @@ po::options_description describe() {
     add("threads", po::value<int>()->value_name("N"), threads.c_str());
     add("output", po::value<std::string>()->value_name("FILE"), output);
     add("checksum", checksum);
+    add("scene", po::value<std::string>()->value_name("FILE.json"),
+        "the scene to render, a JSON file of spheres and a camera (docs/SCENES.md; smallpt's scenes are in "
+        "pathtracer/scenes/); default: smallpt's Cornell box, built in");
     add("integrator", po::value<std::string>()->value_name("NAME"),
         "path (smallpt's path tracing, the default) or nee (explicit light sampling at diffuse surfaces: "
         "the same image in expectation, with far less noise at equal time)");
@@ -230,6 +233,8 @@ Options parse_options(int argc, const char* const* argv) {
         if (options.stats->empty())
             throw UsageError("--stats needs a file name.");
     }
+    if (vm.count("scene") != 0)
+        options.scene = checked_path(vm, "scene");
     if (vm.count("slowdown") != 0)
         options.slowdown = vm["slowdown"].as<std::string>();
     if (vm.count("random-delay") != 0) {
@@ -272,7 +277,8 @@ Options parse_options(int argc, const char* const* argv) {
 std::string usage() {
     std::ostringstream text;
     text << "Usage: pathtracer [options]\n"
-            "Renders smallpt's Cornell box by Monte Carlo path tracing.\n\n"
+            "Renders a scene of spheres (smallpt's Cornell box unless --scene says otherwise) by Monte Carlo\n"
+            "path tracing.\n\n"
          << describe();
     return text.str();
 }

@@ -19,6 +19,7 @@ public:
 /// Everything the command line asks for, validated.
 struct Options {
     RenderSettings render;                        ///< Image size and samples per pixel.
+    std::optional<std::filesystem::path> scene;   ///< Scene file (docs/SCENES.md); none = the built-in Cornell box.
     int threads = 1;                              ///< OpenMP threads for rendering, >= 1.
     std::optional<std::filesystem::path> output;  ///< Where to write the image; none = write no image.
     bool checksum = false;                        ///< Print "checksum: <hex>" on stdout.

@@ -1,5 +1,6 @@
 #include <array>
 #include <cstdio>
+#include <vector>
 
 #include <pt/checksum.hpp>
 
@@ -11,6 +12,22 @@ namespace pt {
 
 std::uint64_t checksum(const Framebuffer& framebuffer) {
     return XXH64(framebuffer.data(), framebuffer.size() * sizeof(Vec3), 0);
+}
+
+std::uint64_t checksum(const Scene& scene) {
+    std::vector<double> numbers;
+    const auto add = [&numbers](const Vec3& v) { numbers.insert(numbers.end(), {v.x, v.y, v.z}); };
+    for (const Sphere& s : scene.spheres) {
+        numbers.push_back(s.radius);
+        add(s.center);
+        add(s.emission);
+        add(s.colour);
+        numbers.push_back(static_cast<double>(s.material));
+    }
+    add(scene.camera.origin);
+    add(scene.camera.direction);
+    numbers.push_back(scene.camera.film_scale);
+    return XXH64(numbers.data(), numbers.size() * sizeof(double), 0);
 }
 
 std::string to_hex(std::uint64_t value) {

@@ -65,7 +65,7 @@ std::vector<Emitter> find_emitters(const Scene& scene) {
         if (is_black(emitter.emission)) {
             continue;
         }
-        Emitter found{static_cast<int>(e), std::nullopt};
+        Emitter found{static_cast<int>(e), std::nullopt, -1};
         for (std::size_t w = 0; w < scene.spheres.size(); ++w) {
             const Sphere& wall = scene.spheres[w];
             // Glass lets paths through, and a wall around the emitter's centre does not cut it down
@@ -77,6 +77,7 @@ std::vector<Emitter> find_emitters(const Scene& scene) {
             const std::optional<SphereCap> cap = cap_inside(emitter, wall);
             if (cap && (!found.wall_cap || cap->height < found.wall_cap->height)) {
                 found.wall_cap = cap;
+                found.wall = static_cast<int>(w);
             }
         }
         emitters.push_back(found);
@@ -89,7 +90,11 @@ SphereCap cap_to_sample(const Scene& scene, const Emitter& emitter, const Vec3& 
     const double r = sphere.radius;
     const Vec3 to_x = x - sphere.center;
     const double d2 = dot(to_x, to_x);
-    std::optional<SphereCap> cap = emitter.wall_cap;
+    // Outside the wall the emitter may be seen beyond it: the wall cap holds only inside.
+    std::optional<SphereCap> cap;
+    if (emitter.wall_cap && within_wall(scene.spheres[static_cast<std::size_t>(emitter.wall)], x)) {
+        cap = emitter.wall_cap;
+    }
     if (const double d = std::sqrt(d2); d > r) {
         // Seen from outside at distance d, the visible part is bounded by the tangent cone, whose
         // circle of contact lies R^2/d from the centre: height R - R^2/d = R (d - R) / d.

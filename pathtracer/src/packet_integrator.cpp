@@ -142,9 +142,9 @@ struct LaneCap {
     Lanes height;
 };
 
-/// cap_to_sample(scene, emitter, x) per lane, with its operations: the wall cap, or the cap facing x
-/// where that is lower, or the whole sphere.
-LaneCap cap_to_sample(const Sphere& sphere, const Emitter& emitter, const LaneVec3& x) {
+/// cap_to_sample(scene, emitter, x) per lane, with its operations: the wall cap in lanes within the
+/// wall, or the cap facing x where that is lower, or the whole sphere.
+LaneCap cap_to_sample(const Scene& scene, const Sphere& sphere, const Emitter& emitter, const LaneVec3& x) {
     const double r = sphere.radius;
     const LaneVec3 to_x = x - broadcast(sphere.center);
     const Lanes d = stdx::sqrt(dot(to_x, to_x));
@@ -153,8 +153,14 @@ LaneCap cap_to_sample(const Sphere& sphere, const Emitter& emitter, const LaneVe
     LaneMask facing = d > r && facing_height > 0.0;
     LaneCap cap{{0.0, 0.0, 1.0}, 2.0 * r};  // the whole sphere
     if (emitter.wall_cap) {
-        facing = facing && facing_height < emitter.wall_cap->height;
-        cap = {broadcast(emitter.wall_cap->axis), emitter.wall_cap->height};
+        // within_wall() per lane; lanes outside the wall keep the whole sphere.
+        const Sphere& wall = scene.spheres[static_cast<std::size_t>(emitter.wall)];
+        const LaneVec3 v = x - broadcast(wall.center);
+        const double reach = wall.radius + kWallTolerance;
+        const LaneMask inside = dot(v, v) <= reach * reach;
+        facing = facing && (!inside || facing_height < emitter.wall_cap->height);
+        cap = {select(inside, broadcast(emitter.wall_cap->axis), cap.axis),
+               select(inside, Lanes(emitter.wall_cap->height), cap.height)};
     }
     return {select(facing, to_x * (1.0 / d), cap.axis), select(facing, facing_height, cap.height)};
 }
@@ -366,7 +372,7 @@ private:
             if (!stdx::any_of(cast)) {
                 continue;
             }
-            const LaneCap cap = cap_to_sample(light, emitter, x);
+            const LaneCap cap = cap_to_sample(_scene, light, emitter, x);
             const LaneVec3 y = sample_cap_point(light, cap, u1, u2);
             const LaneVec3 to_y = y - x;
             const Lanes dist2 = dot(to_y, to_y);

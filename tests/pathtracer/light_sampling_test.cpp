@@ -179,6 +179,32 @@ TEST(LightSamplingTest, cornell_box_has_one_light_cut_down_to_what_the_ceiling_l
     EXPECT_NEAR(pt::length(rim - ceiling.center), ceiling.radius, 1e-5);
 }
 
+TEST(LightSamplingTest, the_wall_cap_is_used_only_inside_its_wall) {
+    // Inside the box (and on the ceiling's inner surface, where rounding may put a point just outside
+    // the ceiling's sphere) only the part of the light below the ceiling can be seen: the wall cap.
+    // Above the ceiling (where a very wide image starts some camera rays) the rest of the light can
+    // be seen too, so the cap must be the one facing the point, which is much higher.
+    const pt::Scene scene = pt::cornell_box();
+    const std::vector<pt::Emitter> emitters = pt::find_emitters(scene);
+    ASSERT_EQ(emitters.size(), 1u);
+    ASSERT_TRUE(emitters[0].wall_cap);
+    EXPECT_EQ(emitters[0].wall, kCornellCeiling);
+    const double wall_height = emitters[0].wall_cap->height;
+    const pt::Sphere& ceiling = scene.spheres[kCornellCeiling];
+    const double ceiling_y = ceiling.center.y + ceiling.radius;  // the top of the box, below the light
+    for (const pt::Vec3& x : {pt::Vec3{50.0, 40.0, 81.6}, pt::Vec3{50.0, ceiling_y, 81.6},
+                              pt::Vec3{50.0, ceiling_y + 0.5 * pt::kWallTolerance, 81.6}}) {
+        EXPECT_TRUE(pt::within_wall(ceiling, x)) << x.y;
+        EXPECT_EQ(pt::cap_to_sample(scene, emitters[0], x).height, wall_height) << x.y;
+    }
+    const pt::Vec3 above{-400.0, 90.0, 81.6};  // beside the light, above the ceiling
+    EXPECT_FALSE(pt::within_wall(ceiling, above));
+    const pt::SphereCap cap = pt::cap_to_sample(scene, emitters[0], above);
+    EXPECT_GT(cap.height, 100.0 * wall_height);
+    const pt::Sphere& light = scene.spheres[kCornellLight];
+    EXPECT_NEAR(pt::dot(cap.axis, pt::normalize(above - light.center)), 1.0, 1e-12);
+}
+
 TEST(LightSamplingTest, lowest_wall_cap_wins_and_glass_or_walls_away_from_the_camera_do_not_count) {
     pt::Scene scene;
     scene.camera = {{0.0, -140.0, 0.0}, {0.0, 1.0, 0.0}};  // rays start at the origin
