@@ -264,7 +264,7 @@ public:
             lit = lit || !is_black(s.emission);
         }
         if (!lit) {
-            fail("spheres", "no sphere emits light (every emission is 0), so the image would be black");
+            fail("spheres", "no sphere of spheres emits light (every emission is 0), so the image would be black");
         }
         return scene;
     }
@@ -289,8 +289,8 @@ private:
                 expected += (i == 0 ? "" : i + 1 == known.size() ? " or " : ", ") + known[i];
             }
             const std::string full = path.empty() ? key : path + "." + key;
-            fail(full, "unknown key " + full + (key == "color" ? " (the key is spelt colour)" : "") +
-                           " (expected " + expected + ")");
+            fail(full, "unknown key " + full + " (expected " + expected +
+                           (key == "color" ? "; colour is spelt with a u" : "") + ")");
         }
     }
 

@@ -29,6 +29,17 @@ pt_add_test(cli_test)
 target_compile_definitions(cli_test PRIVATE PATHTRACER_EXE="$<TARGET_FILE:pathtracer>")
 add_dependencies(cli_test pathtracer)
 
+# Scene files: the shipped scenes (pinned checksums, both kernels), the loader's errors, and the
+# program given good and bad files (bad_scenes/), alone and under mpirun.
+set(PT_SCENE_DIRS PT_SCENES_DIR="${PROJECT_SOURCE_DIR}/pathtracer/scenes"
+                  PT_BAD_SCENES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/bad_scenes")
+pt_add_test(scene_file_test)
+target_compile_definitions(scene_file_test PRIVATE ${PT_SCENE_DIRS})
+pt_add_test(scene_cli_test)
+target_compile_definitions(scene_cli_test PRIVATE ${PT_SCENE_DIRS} PATHTRACER_EXE="$<TARGET_FILE:pathtracer>"
+                                                  MPIEXEC_EXE="${MPIEXEC_EXECUTABLE}")
+add_dependencies(scene_cli_test pathtracer)
+
 # Bit-identical images over MPI, for every strategy, chunk policy, rank and thread count.
 add_executable(mpi_render_test mpi_render_test.cpp)
 target_link_libraries(mpi_render_test PRIVATE pt_wq wq::mpi_gtest_main $<BUILD_INTERFACE:wq_warnings>)
@@ -38,6 +49,12 @@ wq_add_mpi_test(NAME pt.mpi_render_funneled TARGET mpi_render_test RANKS 1 2 3 4
                 ARGS --mpi-threading=funneled)
 wq_add_mpi_test(NAME pt.mpi_render_single TARGET mpi_render_test RANKS 1 2 3 4 TIMEOUT 300
                 ARGS --mpi-threading=single)
+
+# Every shipped scene over MPI with work_stealing and adaptive, against its serial render.
+add_executable(mpi_scene_test mpi_scene_test.cpp)
+target_link_libraries(mpi_scene_test PRIVATE pt_wq wq::mpi_gtest_main $<BUILD_INTERFACE:wq_warnings>)
+target_compile_definitions(mpi_scene_test PRIVATE ${PT_SCENE_DIRS})
+wq_add_mpi_test(NAME pt.mpi_scenes TARGET mpi_scene_test RANKS 1 2 3 4 TIMEOUT 300)
 
 # The program under mpirun: bad input and mismatched ranks (spawns mpiexec itself).
 pt_add_test(mpi_cli_test)
