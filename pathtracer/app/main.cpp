@@ -1,5 +1,5 @@
-// pathtracer: renders smallpt's Cornell box or a scene file, serially, with OpenMP, or over MPI ranks with any libwq
-// strategy, and writes the image and/or its checksum. The image is bit-identical whichever way it
+// pathtracer: renders smallpt's Cornell box or a scene file, serially, with OpenMP, or over MPI ranks with
+// any libwq strategy, and writes the image and/or its checksum. The image is bit-identical whichever way it
 // was rendered.
 //
 // Exit status, the same on every rank: 0 on success, 2 for bad input (one sentence on stderr from

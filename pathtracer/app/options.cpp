@@ -276,10 +276,11 @@ Options parse_options(int argc, const char* const* argv) {
 
 std::string usage() {
     std::ostringstream text;
-    text << "Usage: pathtracer [options]\n"
-            "Renders a scene of spheres (smallpt's Cornell box unless --scene says otherwise) by Monte Carlo\n"
-            "path tracing.\n\n"
-         << describe();
+    text
+        << "Usage: pathtracer [options]\n"
+           "Renders a scene of spheres (smallpt's Cornell box unless --scene says otherwise) by Monte Carlo\n"
+           "path tracing.\n\n"
+        << describe();
     return text.str();
 }
 

@@ -16,7 +16,9 @@ std::uint64_t checksum(const Framebuffer& framebuffer) {
 
 std::uint64_t checksum(const Scene& scene) {
     std::vector<double> numbers;
-    const auto add = [&numbers](const Vec3& v) { numbers.insert(numbers.end(), {v.x, v.y, v.z}); };
+    const auto add = [&numbers](const Vec3& v) {
+        numbers.insert(numbers.end(), {v.x, v.y, v.z});
+    };
     for (const Sphere& s : scene.spheres) {
         numbers.push_back(s.radius);
         add(s.center);

@@ -143,7 +143,8 @@ public:
         const std::size_t at = position == 0 ? 0 : std::min(position - 1, _text.size());
         const std::size_t line_start = _text.rfind('\n', at == 0 ? 0 : at - 1);
         const std::size_t column = line_start == std::string::npos || at == 0 ? at + 1 : at - line_start;
-        const int line = 1 + static_cast<int>(std::count(_text.begin(), _text.begin() + static_cast<long>(at), '\n'));
+        const int line =
+            1 + static_cast<int>(std::count(_text.begin(), _text.begin() + static_cast<long>(at), '\n'));
         const std::string where = _frames.empty() ? "" : " in " + value_path();
         if (error.id == 406) {  // out_of_range.406: a number beyond the largest double
             throw SceneFileError(prefix(_name, line) + "the number " + last_token + where +
@@ -160,8 +161,8 @@ private:
     struct Frame {
         std::string path;  // of the object or array
         bool array;
-        std::size_t index;      // arrays: the next element's
-        std::string key;        // objects: the member being read
+        std::size_t index;           // arrays: the next element's
+        std::string key;             // objects: the member being read
         std::set<std::string> keys;  // objects: the keys seen so far
     };
 
@@ -180,7 +181,7 @@ private:
 
     /// value_path(), noting the line of an array element as it starts.
     std::string element_path() {
-        const std::string path = value_path();
+        std::string path = value_path();
         if (!_frames.empty() && _frames.back().array) {
             _lines.emplace(path, current_line());
         }
@@ -253,8 +254,8 @@ public:
             fail("spheres", "spheres is empty; a scene needs at least one sphere");
         }
         if (spheres.size() > kMaxSceneSpheres) {
-            fail("spheres", "spheres holds " + std::to_string(spheres.size()) + " spheres, more than the limit of " +
-                                std::to_string(kMaxSceneSpheres));
+            fail("spheres", "spheres holds " + std::to_string(spheres.size()) +
+                                " spheres, more than the limit of " + std::to_string(kMaxSceneSpheres));
         }
         for (std::size_t i = 0; i < spheres.size(); ++i) {
             scene.spheres.push_back(sphere(spheres[i], "spheres[" + std::to_string(i) + "]"));
@@ -264,7 +265,8 @@ public:
             lit = lit || !is_black(s.emission);
         }
         if (!lit) {
-            fail("spheres", "no sphere of spheres emits light (every emission is 0), so the image would be black");
+            fail("spheres",
+                 "no sphere of spheres emits light (every emission is 0), so the image would be black");
         }
         return scene;
     }
@@ -275,7 +277,8 @@ private:
     }
 
     /// Fails on the first key of `object` (at `path`) not in `known`.
-    void check_keys(const json& object, const std::string& path, const std::vector<std::string>& known) const {
+    void check_keys(const json& object, const std::string& path,
+                    const std::vector<std::string>& known) const {
         for (const auto& [key, value] : object.items()) {
             bool found = false;
             for (const std::string& k : known) {
@@ -286,11 +289,17 @@ private:
             }
             std::string expected;
             for (std::size_t i = 0; i < known.size(); ++i) {
-                expected += (i == 0 ? "" : i + 1 == known.size() ? " or " : ", ") + known[i];
+                expected += i == 0 ? "" : i + 1 == known.size() ? " or " : ", ";
+                expected += known[i];
             }
-            const std::string full = path.empty() ? key : path + "." + key;
-            fail(full, "unknown key " + full + " (expected " + expected +
-                           (key == "color" ? "; colour is spelt with a u" : "") + ")");
+            if (key == "color") {
+                expected += "; colour is spelt with a u";
+            }
+            std::string full = path.empty() ? "" : path + ".";
+            full += key;
+            std::string what = "unknown key " + full;
+            what += " (expected " + expected + ")";
+            fail(full, what);
         }
     }
 
@@ -326,7 +335,9 @@ private:
         const Vec3 v = vec3(value, path);
         for (const double x : {v.x, v.y, v.z}) {
             if (!(x >= low && x <= high)) {
-                fail(path, path + " must have every component " + rule + ", not " + number_text(x));
+                std::string what = path + " must have every component ";
+                what += rule;
+                fail(path, what + ", not " + number_text(x));
             }
         }
         return v;
@@ -336,11 +347,13 @@ private:
 
     CameraPose camera(const json& value) const {
         if (!value.is_object()) {
-            fail("camera", "camera must be an object {position, direction, film_scale}, not " + value_text(value));
+            fail("camera",
+                 "camera must be an object {position, direction, film_scale}, not " + value_text(value));
         }
         check_keys(value, "camera", {"position", "direction", "film_scale"});
         CameraPose pose = smallpt_camera();
-        const std::string extent = "between -" + number_text(kMaxSceneExtent) + " and " + number_text(kMaxSceneExtent);
+        const std::string extent =
+            "between -" + number_text(kMaxSceneExtent) + " and " + number_text(kMaxSceneExtent);
         if (value.contains("position")) {
             pose.origin =
                 bounded_vec3(value["position"], "camera.position", -kMaxSceneExtent, kMaxSceneExtent, extent);
@@ -353,8 +366,10 @@ private:
             const Vec3 n = normalize(d);
             if (!(std::isfinite(n.x) && std::isfinite(n.y) && std::isfinite(n.z)) ||
                 !(std::sqrt(n.y * n.y + n.z * n.z) > 1e-6)) {
-                fail("camera.direction", "camera.direction must have a non-zero y or z component (the film's "
-                                         "horizontal axis is x), not " + value_text(value["direction"]));
+                fail("camera.direction",
+                     "camera.direction must have a non-zero y or z component (the film's "
+                     "horizontal axis is x), not " +
+                         value_text(value["direction"]));
             }
             pose.direction = n;
         }
@@ -362,7 +377,8 @@ private:
             pose.film_scale = number(value["film_scale"], "camera.film_scale");
             if (!(pose.film_scale > 0.0 && pose.film_scale <= kMaxFilmScale)) {
                 fail("camera.film_scale", "camera.film_scale must be above 0 and at most " +
-                                              number_text(kMaxFilmScale) + ", not " + number_text(pose.film_scale));
+                                              number_text(kMaxFilmScale) + ", not " +
+                                              number_text(pose.film_scale));
             }
         }
         return pose;
@@ -384,11 +400,12 @@ private:
         Sphere s;
         s.radius = number(value["radius"], path + ".radius");
         if (!(s.radius > 0.0 && s.radius <= kMaxSceneExtent)) {
-            fail(path + ".radius", path + ".radius must be positive and at most " + number_text(kMaxSceneExtent) +
-                                       ", not " + number_text(s.radius));
+            fail(path + ".radius", path + ".radius must be positive and at most " +
+                                       number_text(kMaxSceneExtent) + ", not " + number_text(s.radius));
         }
-        s.center = bounded_vec3(value["position"], path + ".position", -kMaxSceneExtent, kMaxSceneExtent,
-                                "between -" + number_text(kMaxSceneExtent) + " and " + number_text(kMaxSceneExtent));
+        s.center =
+            bounded_vec3(value["position"], path + ".position", -kMaxSceneExtent, kMaxSceneExtent,
+                         "between -" + number_text(kMaxSceneExtent) + " and " + number_text(kMaxSceneExtent));
         if (value.contains("emission")) {
             s.emission = bounded_vec3(value["emission"], path + ".emission", 0.0, kMaxSceneEmission,
                                       "between 0 and " + number_text(kMaxSceneEmission));
@@ -400,7 +417,7 @@ private:
             const json& m = value["material"];
             const std::string where = path + ".material";
             if (!m.is_string()) {
-                fail(where, where + " must be \"diffuse\", \"specular\" or \"glass\", not " + value_text(m));
+                fail(where, where + R"( must be "diffuse", "specular" or "glass", not )" + value_text(m));
             }
             const std::string material = m.get<std::string>();
             if (material == "diffuse") {
@@ -410,7 +427,8 @@ private:
             } else if (material == "glass") {
                 s.material = Material::glass;
             } else {
-                fail(where, "unknown " + where + " \"" + material + "\" (expected diffuse, specular or glass)");
+                fail(where,
+                     "unknown " + where + " \"" + material + "\" (expected diffuse, specular or glass)");
             }
         }
         return s;

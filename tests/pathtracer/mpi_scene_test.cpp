@@ -25,8 +25,8 @@
 
 namespace {
 
-const std::vector<std::string> kSceneNames = {"cornell", "sky",     "nightsky", "island", "vista",
-                                              "overlap", "wada",    "wada2",    "forest"};
+const std::vector<std::string> kSceneNames = {"cornell", "sky",  "nightsky", "island", "vista",
+                                              "overlap", "wada", "wada2",    "forest"};
 
 TEST(MpiScene, every_shipped_scene_gives_the_serial_image_with_work_stealing_and_adaptive) {
     const boost::mpi::communicator world;
@@ -44,8 +44,8 @@ TEST(MpiScene, every_shipped_scene_gives_the_serial_image_with_work_stealing_and
                 serial = pt::to_hex(pt::checksum(pt::render(scene, scalar, 1)));
             }
             for (const std::string strategy : {"work_stealing", "adaptive"}) {
-                const std::string what = name + (integrator == pt::Integrator::nee ? " nee " : " path ") + strategy +
-                                         ", " + std::to_string(world.size()) + " rank(s)";
+                std::string what = name + (integrator == pt::Integrator::nee ? " nee " : " path ");
+                what += strategy + ", " + std::to_string(world.size()) + " rank(s)";
                 wq::Options options;
                 options.strategy = strategy;
                 wq::RunReport report;

@@ -41,7 +41,8 @@ pt_test::Outcome run(const std::vector<std::string>& args, const std::filesystem
     return pt_test::spawn(command, cwd);
 }
 
-pt_test::Outcome mpirun(const std::vector<std::vector<std::string>>& blocks, const std::filesystem::path& cwd) {
+pt_test::Outcome mpirun(const std::vector<std::vector<std::string>>& blocks,
+                        const std::filesystem::path& cwd) {
     std::vector<std::string> command = {MPIEXEC_EXE,           "--oversubscribe", "--bind-to", "none",
                                         "--allow-run-as-root", "--timeout",       "60"};
     for (std::size_t b = 0; b < blocks.size(); ++b) {
@@ -126,7 +127,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadScene{"unknown_top_level_key", "unknown_top_level_key.json", 5, "unknown key lights"},
         BadScene{"unknown_material", "unknown_material.json", 5, "spheres[1].material \"metal\""},
         BadScene{"too_few_values", "wrong_count.json", 6, "spheres[1].position must be a list of 3 numbers"},
-        BadScene{"too_many_values", "too_many_values.json", 3, "spheres[0].emission must be a list of 3 numbers"},
+        BadScene{"too_many_values", "too_many_values.json", 3,
+                 "spheres[0].emission must be a list of 3 numbers"},
         BadScene{"not_a_number", "not_a_number.json", 5, "spheres[1].radius must be a number"},
         BadScene{"negative_radius", "negative_radius.json", 5, "spheres[1].radius must be positive"},
         BadScene{"zero_radius", "zero_radius.json", 3, "spheres[0].radius must be positive"},
@@ -137,7 +139,8 @@ INSTANTIATE_TEST_SUITE_P(
         BadScene{"empty_scene", "empty_scene.json", 3, "spheres is empty"},
         BadScene{"no_spheres", "no_spheres_key.json", 1, "no \"spheres\""},
         BadScene{"too_many_spheres", "too_many_spheres.json", 3, "more than the limit of 1000"},
-        BadScene{"huge_radius", "huge_radius.json", 5, "spheres[1].radius must be positive and at most 1e+07"},
+        BadScene{"huge_radius", "huge_radius.json", 5,
+                 "spheres[1].radius must be positive and at most 1e+07"},
         BadScene{"huge_coordinate", "huge_coordinate.json", 5, "spheres[1].position"},
         BadScene{"colour_above_one", "colour_above_one.json", 5, "spheres[1].colour"},
         BadScene{"negative_emission", "negative_emission.json", 4, "spheres[0].emission"},
@@ -168,8 +171,9 @@ std::string checksum_line(const std::vector<std::string>& args) {
 
 TEST(SceneCli, the_shipped_cornell_box_file_renders_the_built_in_boxs_bits) {
     for (const char* integrator : {"path", "nee"}) {
-        const std::vector<std::string> args = {"--width", "48",   "--height",     "36",       "--spp",
-                                               "8",       "--checksum", "--quiet", "--integrator", integrator};
+        const std::vector<std::string> args = {"--width",      "48",      "--height",   "36",
+                                               "--spp",        "8",       "--checksum", "--quiet",
+                                               "--integrator", integrator};
         std::vector<std::string> with_file = args;
         with_file.insert(with_file.end(), {"--scene", kScenes + "/cornell.json"});
         const std::string built_in = checksum_line(args);
@@ -179,7 +183,8 @@ TEST(SceneCli, the_shipped_cornell_box_file_renders_the_built_in_boxs_bits) {
 }
 
 TEST(SceneCli, another_scene_gives_another_image) {
-    const std::vector<std::string> args = {"--width", "16", "--height", "12", "--spp", "4", "--checksum", "--quiet"};
+    const std::vector<std::string> args = {"--width", "16", "--height",   "12",
+                                           "--spp",   "4",  "--checksum", "--quiet"};
     std::vector<std::string> sky = args;
     sky.insert(sky.end(), {"--scene", kScenes + "/sky.json"});
     EXPECT_NE(checksum_line(sky), checksum_line(args));

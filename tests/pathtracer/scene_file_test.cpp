@@ -2,7 +2,10 @@
 // bit, every shipped scene renders the same bits with both kernels (and its checksum is pinned), and
 // errors name the file, the line and the key.
 
+#include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <filesystem>
 #include <string>
@@ -24,7 +27,9 @@ namespace {
 const std::filesystem::path kScenes = PT_SCENES_DIR;
 
 /// Bitwise equality of two doubles (so that -0.0 and 0.0 differ, as they would in a checksum).
-bool same_bits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+bool same_bits(double a, double b) {
+    return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
+}
 
 bool same_bits(const pt::Vec3& a, const pt::Vec3& b) {
     return same_bits(a.x, b.x) && same_bits(a.y, b.y) && same_bits(a.z, b.z);
@@ -98,7 +103,8 @@ TEST(SceneFileTest, every_shipped_scene_renders_the_same_bits_with_both_kernels_
     for (const Shipped& s : kShipped) {
         const pt::Scene scene = pt::load_scene(kScenes / (std::string(s.name) + ".json"));
         for (const pt::Integrator integrator : {pt::Integrator::path, pt::Integrator::nee}) {
-            const std::string what = std::string(s.name) + (integrator == pt::Integrator::nee ? " nee" : " path");
+            const std::string what =
+                std::string(s.name) + (integrator == pt::Integrator::nee ? " nee" : " path");
             pt::RenderSettings settings{32, 24, 4};
             settings.integrator = integrator;
             settings.kernel = pt::Kernel::scalar;
@@ -123,9 +129,10 @@ TEST(SceneFileTest, every_shipped_scene_renders_the_same_bits_with_both_kernels_
 }
 
 TEST(SceneFileTest, defaults_are_smallpts_camera_a_black_diffuse_sphere_and_no_emission) {
-    const pt::Scene scene = pt::parse_scene(R"({"spheres": [{"radius": 2, "position": [1, 2, 3], "emission": [1, 1, 1]},
+    const pt::Scene scene =
+        pt::parse_scene(R"({"spheres": [{"radius": 2, "position": [1, 2, 3], "emission": [1, 1, 1]},
                                                             {"radius": 1e5, "position": [0, -100000, 0]}]})",
-                                            "t.json");
+                        "t.json");
     ASSERT_EQ(scene.spheres.size(), 2u);
     const pt::Sphere& s = scene.spheres[1];
     EXPECT_EQ(s.radius, 1e5);  // an integer in the file is the same double
@@ -168,7 +175,8 @@ TEST(SceneFileTest, the_limits_are_inclusive) {
     }
     EXPECT_EQ(error_of(many + "]}"), "");
     const std::string one_more = many + R"(, {"radius": 1, "position": [0, 0, 0]}]})";
-    EXPECT_NE(error_of(one_more).find("more than the limit of 1000"), std::string::npos) << error_of(one_more);
+    EXPECT_NE(error_of(one_more).find("more than the limit of 1000"), std::string::npos)
+        << error_of(one_more);
 }
 
 TEST(SceneFileTest, errors_name_the_file_the_line_and_the_key) {
@@ -177,28 +185,34 @@ TEST(SceneFileTest, errors_name_the_file_the_line_and_the_key) {
         std::string expected_start;  ///< the message's beginning: file and line
         std::string key;
     };
-    const std::string light = std::string(kLight) + ",\n";
+    // '|' stands for a line break.
+    const auto text = [](std::string t) {
+        std::replace(t.begin(), t.end(), '|', '\n');
+        return t;
+    };
+    const std::string light = std::string(kLight) + ",|";
     const std::vector<Case> cases = {
         // A key's line is its own, also when its value is on the next line...
-        {"{\"spheres\": [\n" + light + "{\"position\": [0, 0, 0],\n \"radius\":\n -2}]}", "Scene file 't.json', line 4: ",
-         "spheres[1].radius"},
-        // ...and a number that ends a line belongs to that line, not the next.
-        {"{\"spheres\": [\n" + light + "{\"position\": [0, 0, 0], \"radius\":\n1e999\n}]}",
+        {text(R"({"spheres": [|)" + light + R"({"position": [0, 0, 0],| "radius":| -2}]})"),
          "Scene file 't.json', line 4: ", "spheres[1].radius"},
-        {"{\n\"spheres\": [\n" + light + "{\"position\": [0, 0], \"radius\": 1}]}", "Scene file 't.json', line 4: ",
-         "spheres[1].position"},
-        {"{\"spheres\": [" + light + "\n\n {\"radius\": 1, \"position\": [0, 0, 0], \"material\": \"wood\"}]}",
+        // ...and a number that ends a line belongs to that line, not the next.
+        {text(R"({"spheres": [|)" + light + R"({"position": [0, 0, 0], "radius":|1e999|}]})"),
+         "Scene file 't.json', line 4: ", "spheres[1].radius"},
+        {text(R"({|"spheres": [|)" + light + R"({"position": [0, 0], "radius": 1}]})"),
+         "Scene file 't.json', line 4: ", "spheres[1].position"},
+        {text(R"({"spheres": [)" + light +
+              R"(|| {"radius": 1, "position": [0, 0, 0], "material": "wood"}]})"),
          "Scene file 't.json', line 4: ", "spheres[1].material"},
-        {"{\"spheres\": [" + light + "{\"radius\": 1,\n\"radius\": 2, \"position\": [0, 0, 0]}]}",
+        {text(R"({"spheres": [)" + light + R"({"radius": 1,|"radius": 2, "position": [0, 0, 0]}]})"),
          "Scene file 't.json', line 3: ", "spheres[1].radius"},
-        {"{\"spheres\": [" + light + "{\"radius\": 1, \"position\": [0, 0, 0], \"shine\": 1}]}",
+        {text(R"({"spheres": [)" + light + R"({"radius": 1, "position": [0, 0, 0], "shine": 1}]})"),
          "Scene file 't.json', line 2: ", "spheres[1].shine"},
-        {"{\n\n\"camera\": {\"direction\": [0, 0, 0]}, \"spheres\": [" + std::string(kLight) + "]}",
-         "Scene file 't.json', line 3: ",
-         "camera.direction"},
-        {"{\"spheres\": [\n" + light + "{\"radius\": 1 \"position\": [0, 0, 0]}]}", "Scene file 't.json', line 3, column ",
-         "spheres[1]"},
-        {"{\"spheres\": [\n{\"radius\": 1, \"position\": [0, 0, 0]}]}", "Scene file 't.json', line 1: ", "spheres"},
+        {text(R"({||"camera": {"direction": [0, 0, 0]}, "spheres": [)" + std::string(kLight) + "]}"),
+         "Scene file 't.json', line 3: ", "camera.direction"},
+        {text(R"({"spheres": [|)" + light + R"({"radius": 1 "position": [0, 0, 0]}]})"),
+         "Scene file 't.json', line 3, column ", "spheres[1]"},
+        {text(R"({"spheres": [|{"radius": 1, "position": [0, 0, 0]}]})"),
+         "Scene file 't.json', line 1: ", "spheres"},
     };
     for (const Case& c : cases) {
         const std::string message = error_of(c.text);
