@@ -1,10 +1,12 @@
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <numbers>
 #include <vector>
 
 #include <gtest/gtest.h>
 #include <pt/light_sampling.hpp>
+#include <pt/render.hpp>
 #include <pt/sampler.hpp>
 #include <pt/scene.hpp>
 #include <pt/trig.hpp>
@@ -203,6 +205,28 @@ TEST(LightSamplingTest, the_wall_cap_is_used_only_inside_its_wall) {
     EXPECT_GT(cap.height, 100.0 * wall_height);
     const pt::Sphere& light = scene.spheres[kCornellLight];
     EXPECT_NEAR(pt::dot(cap.axis, pt::normalize(above - light.center)), 1.0, 1e-12);
+}
+
+TEST(LightSamplingTest, camera_rays_starting_outside_the_wall_give_the_same_bits_with_both_kernels) {
+    // The eye 20 higher: the top rows' camera rays start above the ceiling (y up to about 101), where
+    // the wall cap does not hold, while the central ray, which chooses the wall, starts inside.
+    pt::Scene scene = pt::cornell_box();
+    scene.camera.origin.y += 20.0;
+    const std::vector<pt::Emitter> emitters = pt::find_emitters(scene);
+    ASSERT_EQ(emitters.size(), 1u);
+    ASSERT_TRUE(emitters[0].wall_cap);
+    pt::RenderSettings settings{24, 18, 8};
+    settings.integrator = pt::Integrator::nee;
+    settings.kernel = pt::Kernel::scalar;
+    const pt::Framebuffer scalar = pt::render(scene, settings, 2);
+    settings.kernel = pt::Kernel::packet;
+    const pt::Framebuffer packet = pt::render(scene, settings, 2);
+    ASSERT_EQ(scalar.size(), packet.size());
+    EXPECT_EQ(std::memcmp(scalar.data(), packet.data(), scalar.size() * sizeof(pt::Vec3)), 0);
+    for (std::size_t i = 0; i < packet.size(); ++i) {
+        const pt::Vec3& v = packet.data()[i];
+        ASSERT_TRUE(std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z)) << i;
+    }
 }
 
 TEST(LightSamplingTest, lowest_wall_cap_wins_and_glass_or_walls_away_from_the_camera_do_not_count) {
