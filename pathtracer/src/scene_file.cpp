@@ -5,6 +5,7 @@
 // error, key given twice or number too large for a double, with its position), then into a DOM that
 // SceneReader walks, asking LineIndex for the line of whatever it rejects.
 
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <cmath>
@@ -16,6 +17,7 @@
 #include <set>
 #include <string>
 #include <system_error>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -83,6 +85,10 @@ private:
     const char** _furthest = nullptr;
 };
 
+/// Deepest nesting of objects and lists a scene file may have: the format needs 4 (the file, spheres,
+/// a sphere, its position); the limit stops a file of brackets from growing the parser's stacks.
+constexpr std::size_t kMaxDepth = 16;
+
 /// A nlohmann SAX handler that builds nothing but the line of each key ("spheres[2].radius") and
 /// each array element ("spheres[2]"), as paths; throws SceneFileError at the first syntax error, key
 /// given twice in one object, or number beyond a double.
@@ -113,17 +119,9 @@ public:
     bool number_float(json::number_float_t /*value*/, const json::string_t& /*text*/) { return value(); }
     bool string(json::string_t& /*value*/) { return value(); }
     bool binary(json::binary_t& /*value*/) { return value(); }
-    bool start_object(std::size_t /*elements*/) {
-        const std::string path = element_path();
-        _frames.push_back({path, false, 0, "", {}});
-        return true;
-    }
+    bool start_object(std::size_t /*elements*/) { return start_container(false); }
     bool end_object() { return end_container(); }
-    bool start_array(std::size_t /*elements*/) {
-        const std::string path = element_path();
-        _frames.push_back({path, true, 0, "", {}});
-        return true;
-    }
+    bool start_array(std::size_t /*elements*/) { return start_container(true); }
     bool end_array() { return end_container(); }
     bool key(json::string_t& key) {
         Frame& frame = _frames.back();
@@ -193,6 +191,17 @@ private:
         if (!_frames.empty() && _frames.back().array) {
             ++_frames.back().index;
         }
+        return true;
+    }
+
+    bool start_container(bool array) {
+        std::string path = element_path();
+        if (_frames.size() == kMaxDepth) {
+            throw SceneFileError(prefix(_name, current_line()) + (path.empty() ? "the file" : path) +
+                                 " is nested more than " + std::to_string(kMaxDepth) +
+                                 " levels deep (a scene needs 4).");
+        }
+        _frames.push_back({std::move(path), array, 0, "", {}});
         return true;
     }
 

@@ -213,6 +213,8 @@ TEST(SceneFileTest, errors_name_the_file_the_line_and_the_key) {
          "Scene file 't.json', line 3, column ", "spheres[1]"},
         {text(R"({"spheres": [|{"radius": 1, "position": [0, 0, 0]}]})"),
          "Scene file 't.json', line 1: ", "spheres"},
+        {text(R"({"spheres": [|)" + light + R"({"radius": [[[[[[[[[[[[[[[[[[[[1]]]]]]]]]]]]]]]]]]]}]})"),
+         "Scene file 't.json', line 3: ", "is nested more than 16 levels deep"},
     };
     for (const Case& c : cases) {
         const std::string message = error_of(c.text);
