@@ -184,7 +184,7 @@ TEST(LightSamplingTest, cornell_box_has_one_light_cut_down_to_what_the_ceiling_l
 TEST(LightSamplingTest, the_wall_cap_is_used_only_inside_its_wall) {
     // Inside the box (and on the ceiling's inner surface, where rounding may put a point just outside
     // the ceiling's sphere) only the part of the light below the ceiling can be seen: the wall cap.
-    // Above the ceiling (where a very wide image starts some camera rays) the rest of the light can
+    // Above the ceiling (where a higher camera starts some camera rays) the rest of the light can
     // be seen too, so the cap must be the one facing the point, which is much higher.
     const pt::Scene scene = pt::cornell_box();
     const std::vector<pt::Emitter> emitters = pt::find_emitters(scene);

@@ -63,7 +63,7 @@ inline bool within_wall(const Sphere& wall, const Vec3& x) {
 /// visible there, and that is a cap facing W's centre. Of several such walls the one giving the
 /// lowest cap is kept. For smallpt's Cornell box that is the ceiling's: the 0.27 the light pokes
 /// below it. The camera ray only chooses the wall: cap_to_sample() uses the wall cap only at points
-/// inside W, so a path that starts outside W (a wide image can start some there) is still right.
+/// inside W, so a path that starts outside W (another camera can start some there) is still right.
 std::vector<Emitter> find_emitters(const Scene& scene);
 
 /// The cap of `emitter` to sample from shading point `x`; it contains every point of the emitter that
