@@ -2,7 +2,7 @@
 # The image's bits do not depend on the instruction-set level (PT_ARCH): builds the path tracer again
 # for baseline x86-64 (SSE2, 2 doubles per vector) and, where the default build is x86-64-v4 (8), for
 # x86-64-v3 (AVX2, 4), and compares their checksums with the default build's on a few images, with
-# both integrators and both kernels.
+# both integrators and both kernels, on the Cornell box and on some of the scene files.
 #
 #   same_bits_at_baseline.sh SOURCE_DIR BUILD_DIR PATHTRACER DEFAULT_LEVEL CXX_COMPILER
 #
@@ -39,11 +39,15 @@ status=0
 printf '%-44s %-18s' "image" "$default_level"
 printf ' %-18s' "${levels[@]}"
 printf ' %s\n' "same"
-while read -r width height spp threads integrator kernel; do
+while read -r width height spp threads integrator kernel scene; do
     args=(--width "$width" --height "$height" --spp "$spp" --threads "$threads" --integrator "$integrator"
           --kernel "$kernel")
+    # An optional seventh column names a scene file of pathtracer/scenes/ (else the built-in box).
+    if [[ -n "${scene:-}" ]]; then
+        args+=(--scene "$source_dir/pathtracer/scenes/$scene.json")
+    fi
     ours=$(checksum "$default_exe" "${args[@]}")
-    printf '%-44s %-18s' "${width}x${height} ${spp} spp, ${threads} thr, $integrator, $kernel" "$ours"
+    printf '%-44s %-18s' "${scene:-cornell} ${width}x${height} ${spp} spp, ${threads} thr, $integrator, $kernel" "$ours"
     same=yes
     for exe in "${exes[@]}"; do
         theirs=$(checksum "$exe" "${args[@]}")
@@ -60,5 +64,9 @@ done <<'IMAGES'
 64 48 16 1 nee packet
 33 17 12 2 nee scalar
 19 11 20 1 path scalar
+32 24 8 2 nee packet sky
+32 24 8 1 path packet forest
+24 18 8 2 path scalar wada2
+32 24 8 1 nee packet nightsky
 IMAGES
 exit "$status"
