@@ -182,6 +182,15 @@ TEST(SceneCli, the_shipped_cornell_box_file_renders_the_built_in_boxs_bits) {
     }
 }
 
+TEST(SceneCli, the_readmes_checksum_holds_for_the_built_in_box_and_for_cornell_json) {
+    const std::vector<std::string> args = {"--width", "256", "--height",   "192",
+                                           "--spp",   "64",  "--checksum", "--quiet"};
+    std::vector<std::string> with_file = args;
+    with_file.insert(with_file.end(), {"--scene", kScenes + "/cornell.json"});
+    EXPECT_EQ(checksum_line(args), "checksum: dd0aa47e8fcf51f9\n");
+    EXPECT_EQ(checksum_line(with_file), "checksum: dd0aa47e8fcf51f9\n");
+}
+
 TEST(SceneCli, another_scene_gives_another_image) {
     const std::vector<std::string> args = {"--width", "16", "--height",   "12",
                                            "--spp",   "4",  "--checksum", "--quiet"};
