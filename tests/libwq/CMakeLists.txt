@@ -69,3 +69,11 @@ gtest_discover_tests(journal_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 add_executable(retry_test retry_test.cpp)
 target_link_libraries(retry_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
 gtest_discover_tests(retry_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# The soak (soak.cpp): seeded in-process runs of random strategies, policies, placements, sizes and
+# delays, each item exactly once in its slot, no hang. CI runs 400 of them; `wq_soak --runs 10000`
+# is the full soak.
+add_executable(wq_soak soak.cpp)
+target_link_libraries(wq_soak PRIVATE wq::wq wq_warnings)
+add_test(NAME wq.soak_400 COMMAND wq_soak --runs 400 --seed 20261217 --watchdog 120)
+set_tests_properties(wq.soak_400 PROPERTIES TIMEOUT 600 PROCESSORS 2)
