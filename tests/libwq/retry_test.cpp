@@ -1,5 +1,5 @@
-// Retries of failing items (Options::retries) on the in-process transport: a body that fails the
-// first time on one rank only is computed again on another rank and the run succeeds with every
+// Retries of failing items (Options::retries) on the in-process transport: a body whose first call
+// fails (on one rank only) is computed again on another rank and the run succeeds with every
 // result, for every strategy at 1-4 ranks; the report names the retried item; the items of the
 // failed chunk after the failure go with it and nothing computed before it is computed again; a
 // body that always fails ends the run after its retries, naming the item; for_each and range bodies.
@@ -98,24 +98,29 @@ TEST_P(RetryStrategy,
        a_body_that_fails_the_first_time_on_one_rank_is_retried_elsewhere_and_the_run_succeeds) {
     for (int ranks = 1; ranks <= 4; ++ranks) {
         const std::string where = GetParam() + " P=" + std::to_string(ranks);
-        const int flaky = ranks - 1;  // its first call fails
+        // The run's very first call of the body fails, on whichever rank makes it (a rank chosen in
+        // advance might get no item at all); every other call succeeds.
+        std::atomic<int> flaky{-1};
         Ledger ledger;
         wq::Options options;
         options.strategy = GetParam();
         options.retries = 1;
-        const Outcome o = run_with(ranks, options, ledger,
-                                   [&](std::size_t, int rank, bool first) { return rank == flaky && first; });
+        const Outcome o = run_with(ranks, options, ledger, [&](std::size_t, int rank, bool) {
+            int none = -1;
+            return flaky.compare_exchange_strong(none, rank);
+        });
         ASSERT_TRUE(o.remote_errors.empty()) << where << ": " << o.remote_errors.front();
         EXPECT_EQ(o.values, expected_values()) << where;
         ASSERT_EQ(o.report.retries.size(), 1U) << where;
         const wq::RetriedItem& retried = o.report.retries.front();
-        EXPECT_EQ(retried.rank, flaky) << where;
+        EXPECT_EQ(retried.rank, flaky.load()) << where;
         EXPECT_NE(retried.error.find("planted failure of item " + std::to_string(retried.item)),
                   std::string::npos)
             << retried.error;
         EXPECT_EQ(ledger.calls[retried.item], 2) << where << ": the failed item ran twice";
         if (ranks > 1) {
-            EXPECT_NE(ledger.succeeded_on[retried.item], flaky) << where << ": retried on another rank";
+            EXPECT_NE(ledger.succeeded_on[retried.item], flaky.load())
+                << where << ": retried on another rank";
         }
         for (std::size_t i = 0; i < kItems; ++i)
             ASSERT_EQ(ledger.successes[i], 1) << where << ": item " << i << " must be computed once";
@@ -169,15 +174,15 @@ TEST(RetryTest, the_rest_of_a_failed_chunk_goes_with_the_retry_and_nothing_befor
 TEST(RetryTest, for_each_and_range_bodies_are_retried_without_repeating_what_succeeded) {
     for (const char* strategy : {"static_block", "work_stealing", "master_worker"}) {
         std::vector<std::atomic<int>> done(kItems);
-        std::atomic<int> failures{0};
+        std::vector<std::atomic<bool>> failed_once(kItems);  // items 7, 57, 107, 157 fail once each
         wq::Options options;
         options.strategy = strategy;
-        options.retries = 3;
+        options.retries = 1;
         wq::run_in_process(3, [&](wq::Transport& transport) {
             (void)wq::for_each(
                 transport, kItems,
                 [&](std::size_t item) {
-                    if (item % 50 == 7 && failures.load() < 4 && failures.fetch_add(1) < 4)
+                    if (item % 50 == 7 && !failed_once[item].exchange(true))
                         throw std::runtime_error("flaky");
                     ++done[item];
                 },
