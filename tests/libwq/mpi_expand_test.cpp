@@ -18,6 +18,7 @@
 #include <wq/wq.hpp>
 
 #include "quadrature.hpp"
+#include "strategy_cases.hpp"
 
 namespace {
 
@@ -28,17 +29,8 @@ std::uint64_t bits(double x) { return std::bit_cast<std::uint64_t>(x); }
 
 std::vector<Interval> quadrature_roots() { return wq::test::roots(0.02, 1.0, 4, 1e-9); }
 
-std::vector<std::pair<std::string, std::string>> strategy_and_policies() {
-    std::vector<std::pair<std::string, std::string>> cases;
-    for (const auto& strategy : wq::strategy_names()) {
-        if (strategy != "master_worker") {
-            cases.emplace_back(strategy, "fac2");
-            continue;
-        }
-        for (const char* chunk : {"ss", "gss", "fac2", "af"})
-            cases.emplace_back(strategy, chunk);
-    }
-    return cases;
+std::vector<wq::test::Case> strategy_and_policies() {
+    return wq::test::strategy_cases({"ss", "gss", "fac2", "af"});
 }
 
 TEST(MpiExpandTest, adaptive_quadrature_has_the_serial_bits_and_tree_for_every_strategy) {

@@ -19,6 +19,7 @@
 #include <wq/wq.hpp>
 
 #include "reduce_reference.hpp"
+#include "strategy_cases.hpp"
 
 namespace {
 
@@ -38,17 +39,8 @@ std::string describe(const std::string& strategy, const std::string& chunk) {
     return text;
 }
 
-std::vector<std::pair<std::string, std::string>> strategy_and_policies() {
-    std::vector<std::pair<std::string, std::string>> cases;
-    for (const auto& strategy : wq::strategy_names()) {
-        if (strategy != "master_worker") {
-            cases.emplace_back(strategy, "fac2");
-            continue;
-        }
-        for (const char* chunk : {"ss", "gss", "fac2", "af"})
-            cases.emplace_back(strategy, chunk);
-    }
-    return cases;
+std::vector<wq::test::Case> strategy_and_policies() {
+    return wq::test::strategy_cases({"ss", "gss", "fac2", "af"});
 }
 
 TEST(MpiReduceTest, float_sum_of_a_million_items_has_the_serial_blocked_bits_for_every_strategy) {

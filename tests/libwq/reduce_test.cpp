@@ -29,6 +29,7 @@
 #include <wq/wq.hpp>
 
 #include "reduce_reference.hpp"
+#include "strategy_cases.hpp"
 
 namespace {
 
@@ -38,36 +39,11 @@ using wq::test::kMillion;
 using wq::test::naive_sum;
 using wq::test::term;
 
-struct Case {
-    std::string strategy;
-    std::string chunk;
-};
-
-// Failing tests name the case, not its bytes. GoogleTest looks for this name.
-void PrintTo(const Case& c, std::ostream* out) {  // NOLINT(readability-identifier-naming)
-    *out << c.strategy << "/" << c.chunk;
-}
+using wq::test::Case;
+using wq::test::case_name;
 
 std::vector<Case> all_cases() {
-    std::vector<Case> cases;
-    for (const auto& strategy : wq::strategy_names()) {
-        if (strategy != "master_worker") {
-            cases.push_back({strategy, "fac2"});
-            continue;
-        }
-        for (const char* chunk : {"ss", "fixed:7", "gss", "tss", "fac2", "awf-b", "af"})
-            cases.push_back({strategy, chunk});
-    }
-    return cases;
-}
-
-std::string case_name(const ::testing::TestParamInfo<Case>& info) {
-    std::string name = info.param.strategy + "_" + info.param.chunk;
-    for (char& ch : name) {
-        if (std::isalnum(static_cast<unsigned char>(ch)) == 0)
-            ch = '_';
-    }
-    return name;
+    return wq::test::strategy_cases({"ss", "fixed:7", "gss", "tss", "fac2", "awf-b", "af"});
 }
 
 // Where the coordinator runs, and whether the transport allows a second thread.
