@@ -276,6 +276,21 @@ TEST(ExpandTest, a_body_that_throws_in_a_later_generation_ends_the_run_on_every_
     }
 }
 
+TEST(ExpandTest, a_journal_is_refused_on_every_rank) {
+    std::atomic<int> config_errors{0};
+    wq::run_in_process(2, [&](wq::Transport& transport) {
+        wq::Options options;
+        options.journal = "/tmp/never-written-by-expand";
+        try {
+            (void)wq::expand(transport, quadrature_roots(), wq::test::refine_task, options);
+        } catch (const wq::ConfigError& e) {
+            if (std::string(e.what()).find("journal") != std::string::npos)
+                ++config_errors;
+        }
+    });
+    EXPECT_EQ(config_errors.load(), 2);
+}
+
 TEST(ExpandTest, ranks_with_different_options_fail_with_a_config_error_on_every_rank) {
     std::atomic<int> config_errors{0};
     wq::run_in_process(3, [&](wq::Transport& transport) {

@@ -247,7 +247,8 @@ void order_depth_first(std::vector<Generation<Task, R>>& generations, TaskTree<T
 /// generation travels to every rank, so tasks should be descriptions (an interval, a parameter
 /// point), not data.
 ///
-/// Collective, with the same options on every rank. Returns, on rank 0, the whole tree in
+/// Collective, with the same options on every rank; Options::journal is refused (wq::ConfigError).
+/// Returns, on rank 0, the whole tree in
 /// depth-first order, and on every rank one report per generation. A body's exception ends the run
 /// on every rank as with map_to() (wq::RemoteError on rank 0, wq::AbortedError elsewhere).
 template <class Task, class Body>
@@ -257,6 +258,11 @@ requires TaskBody<Body, Task> TaskTree < Task, std::remove_cvref_t < std::invoke
     using R = std::remove_cvref_t<std::invoke_result_t<Body&, const Task&, Spawner<Task>&>>;
     static_assert(!std::is_void_v<R>, "wq::expand needs a body that returns a result");
     static_assert(std::is_default_constructible_v<R>, "wq::expand: results must be default-constructible");
+    // Each generation is a run of its own, which would start the journal again: refused on every rank
+    // alike (every rank must pass the same options) before any message.
+    if (!options.journal.empty())
+        throw ConfigError("wq::expand cannot resume from a journal (Options::journal): its generations are "
+                          "separate runs");
     const bool root_rank = transport.rank() == 0;
     TaskTree<Task, R> tree;
     std::vector<detail::Generation<Task, R>> generations;  // rank 0's
