@@ -6,10 +6,12 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <map>
 #include <mutex>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -221,6 +223,47 @@ TEST(RetryTest, for_each_and_range_bodies_are_retried_without_repeating_what_suc
             EXPECT_EQ(computed[i].load(), 1) << strategy << " item " << i;
         ASSERT_EQ(report.retries.size(), 1U) << strategy;
         EXPECT_EQ(report.retries[0].error, "range failure");
+    }
+}
+
+TEST(RetryTest, an_abort_while_retries_are_out_leaves_no_message_behind_for_the_next_run) {
+    // Item 5 always fails; items 60 and 130 fail once, so their retries are out (or being computed)
+    // when item 5's last retry fails and the run is aborted. A second run on the same transports must
+    // then work: every retry was answered before the first run ended.
+    for (const char* strategy : {"static_block", "static_cyclic", "adaptive"}) {
+        for (int attempt = 0; attempt < 5; ++attempt) {
+            std::vector<std::atomic<bool>> failed_once(kItems);
+            std::atomic<int> remote{0};
+            std::atomic<int> aborted{0};
+            std::atomic<int> second_right{0};
+            wq::run_in_process(3, [&](wq::Transport& transport) {
+                wq::Options options;
+                options.strategy = strategy;
+                options.retries = 1;
+                try {
+                    (void)wq::map(
+                        transport, kItems,
+                        [&](std::size_t item) {
+                            if (item == 5 ||
+                                ((item == 60 || item == 130) && !failed_once[item].exchange(true)))
+                                throw std::runtime_error("planted");
+                            std::this_thread::sleep_for(std::chrono::microseconds(200));
+                            return value_of(item);
+                        },
+                        options);
+                } catch (const wq::RemoteError&) {
+                    ++remote;
+                } catch (const wq::AbortedError&) {
+                    ++aborted;
+                }
+                const auto values = wq::map(transport, kItems, value_of, options);
+                if (transport.rank() != 0 || values == expected_values())
+                    ++second_right;
+            });
+            EXPECT_EQ(remote.load(), 1) << strategy;
+            EXPECT_EQ(aborted.load(), 2) << strategy;
+            EXPECT_EQ(second_right.load(), 3) << strategy << ": the next run on the same transports";
+        }
     }
 }
 

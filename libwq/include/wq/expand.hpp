@@ -261,8 +261,9 @@ requires TaskBody<Body, Task> TaskTree < Task, std::remove_cvref_t < std::invoke
     // Each generation is a run of its own, which would start the journal again: refused on every rank
     // alike (every rank must pass the same options) before any message.
     if (!options.journal.empty())
-        throw ConfigError("wq::expand cannot resume from a journal (Options::journal): its generations are "
-                          "separate runs");
+        throw ConfigError(
+            "wq::expand cannot resume from a journal (Options::journal): its generations are "
+            "separate runs");
     const bool root_rank = transport.rank() == 0;
     TaskTree<Task, R> tree;
     std::vector<detail::Generation<Task, R>> generations;  // rank 0's
@@ -324,12 +325,12 @@ requires TaskBody<Body, Task> TaskTree < Task, std::remove_cvref_t < std::invoke
                 for (Task& child : spawned[i])
                     next.push_back(std::move(child));
             }
+            generation.tasks = std::move(frontier);
+            generations.push_back(std::move(generation));
         } catch (const std::exception& e) {
             detail::share_failure_from_rank0(transport, std::string("wq::expand: ") + e.what());
             throw;
         }
-        generation.tasks = std::move(frontier);
-        generations.push_back(std::move(generation));
         (void)share(&next);
         frontier = std::move(next);
     }

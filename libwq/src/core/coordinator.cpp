@@ -70,6 +70,17 @@ void Coordinator::handle_one(Message& message) {
             case Tag::failed:
                 on_failed(message);
                 break;
+            case Tag::retry_done: {
+                if (_retries_out == 0)
+                    throw ProtocolError("rank " + std::to_string(message.source) +
+                                        " answered a retry it never got");
+                --_retries_out;
+                const RetryDone done = RetryDone::decode(message.payload);
+                RankStats& stats = _outcome.report.ranks[static_cast<std::size_t>(message.source)];
+                stats.items += done.items_after_done;
+                stats.busy_s += done.busy_s_after_done;
+                break;
+            }
             case Tag::done:
                 on_done(message);
                 break;
@@ -84,8 +95,8 @@ void Coordinator::handle_one(Message& message) {
     } catch (const std::exception& e) {
         begin_abort(0, e.what());
     }
-    // Every rank done, and every item in (retries are computed after a rank's done, too).
-    if (_done_count == _transport.size() && (_delivered == _items || _aborting))
+    // Every rank done and every retry answered (retries are computed after a rank's done, too).
+    if (_done_count == _transport.size() && _retries_out == 0)
         finish();
 }
 
@@ -144,6 +155,9 @@ Bytes Coordinator::open_journal() {
         return {};
     }
     JournalContents contents = read_journal(_options.journal, identity);
+    // The journal is cut back and opened for appending before the sink sees a replayed result: a
+    // journal that cannot be continued is refused before any work.
+    _journal.emplace(_options.journal, contents.valid_end, flush_every);
     if (!contents.warning.empty()) {
         _outcome.report.journal_warning = contents.warning;
         std::fprintf(stderr, "wq: warning: %s\n", contents.warning.c_str());
@@ -168,7 +182,6 @@ Bytes Coordinator::open_journal() {
             ++item;
         missing.push_back(Range{first, item - first});
     }
-    _journal.emplace(_options.journal, contents.valid_end, flush_every);
     _map = ItemMap(missing);
     _items = _map.size();
     _seen.assign(_items, false);
@@ -239,6 +252,7 @@ void Coordinator::on_failed(const Message& message) {
     }
     _transport.send(_layout.rank_of(to), Mailbox::worker, tag_value(Tag::retry),
                     RetryAsk{failed.unit, failed.item}.encode());
+    ++_retries_out;
 }
 
 void Coordinator::on_result(const Message& message, bool retry) {

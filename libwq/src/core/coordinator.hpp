@@ -87,6 +87,7 @@ private:
     std::size_t _replayed = 0;              // items delivered from the journal
     std::map<std::size_t, int> _attempts;   // failed attempts by run item (Options::retries)
     int _next_retry_offset = 0;             // spreads retries over the other ranks
+    int _retries_out = 0;                   // retries handed out and not yet answered (retry_done)
 };
 
 }  // namespace wq::detail

@@ -204,15 +204,21 @@ std::string finish(Transport& transport, WorkerContext& context, Clock::time_poi
     stats.peak_rss_bytes = peak_rss_bytes();
     transport.send(0, Mailbox::coordinator, tag_value(Tag::done),
                    Done{stats, context.events(), context.costs()}.encode());
+    context.done_sent();
     std::string abort_text = context.abort_text();
     for (;;) {
         const Message message = context.next_message(/*soon=*/true);
         if (message.tag == tag_value(Tag::bye))
             break;
-        if (message.tag == tag_value(Tag::retry) && abort_text.empty() && context.abort_text().empty()) {
-            try {  // the coordinator sends retries until every item is in, done or not
-                context.compute_retry(RetryAsk::decode(message.payload));
-            } catch (const Unwind&) {  // a retry's body failed with retries off: cannot happen
+        if (message.tag == tag_value(Tag::retry)) {
+            // The coordinator hands out retries until every item is in, done or not; after an abort
+            // they are only answered.
+            const bool drop = !abort_text.empty() || !context.abort_text().empty();
+            try {
+                context.compute_retry(RetryAsk::decode(message.payload), drop);
+            } catch (const Unwind&) {  // the retry's failure is reported; the abort will follow
+            } catch (const std::exception& e) {
+                context.report_error(e.what());
             }
             continue;
         }

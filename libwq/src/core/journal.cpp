@@ -162,8 +162,12 @@ JournalWriter::JournalWriter(const std::string& path, const JournalIdentity& ide
     if (_file == nullptr)
         throw ConfigError("cannot write journal " + path + ": " + system_error_text());
     const Bytes header = header_bytes(identity.items, identity_text(identity));
-    write(header.data(), header.size());
-    flush();  // a journal that cannot be written says so before any work is done
+    try {
+        write(header.data(), header.size());
+        flush();  // a journal that cannot be written says so before any work is done
+    } catch (const Error& e) {
+        throw ConfigError(e.what());
+    }
 }
 
 JournalWriter::JournalWriter(const std::string& path, std::size_t valid_end,

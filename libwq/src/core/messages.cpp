@@ -75,6 +75,8 @@ std::string tag_name(int tag) {
             return "retry";
         case Tag::retry_result:
             return "retry_result";
+        case Tag::retry_done:
+            return "retry_done";
         case Tag::shared:
             return "shared";
         case Tag::shared_failure:
@@ -239,6 +241,21 @@ ItemFailed ItemFailed::decode(std::span<const std::byte> payload) {
     if (failed.unit.empty() || failed.item < failed.unit.first || failed.item >= failed.unit.end())
         throw ProtocolError("a failed message whose item is not among its items");
     return failed;
+}
+
+Bytes RetryDone::encode() const {
+    Writer writer;
+    writer.put<std::uint64_t>(items_after_done).put(busy_s_after_done);
+    return std::move(writer).take();
+}
+
+RetryDone RetryDone::decode(std::span<const std::byte> payload) {
+    Reader reader(payload);
+    RetryDone done;
+    done.items_after_done = reader.get<std::uint64_t>();
+    done.busy_s_after_done = reader.get<double>();
+    reader.expect_end();
+    return done;
 }
 
 Bytes RetryAsk::encode() const {

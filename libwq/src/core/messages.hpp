@@ -48,6 +48,7 @@ enum class Tag : int {
     failed = 9,         ///< worker -> coordinator: ItemFailed; a body threw and Options::retries > 0.
     retry = 10,         ///< coordinator -> worker: RetryAsk; compute these items again.
     retry_result = 11,  ///< worker -> coordinator: ResultPiece of a retry (not the strategy's).
+    retry_done = 12,    ///< worker -> coordinator: RetryDone; a retry is answered (after its results).
 
     // Between runs (broadcast.cpp): rank 0's bytes for every rank, such as wq::expand()'s next
     // generation of tasks; no run is in progress, so nothing else is in the worker mailbox.
@@ -155,6 +156,16 @@ struct ItemFailed {
 
     [[nodiscard]] Bytes encode() const;
     [[nodiscard]] static ItemFailed decode(std::span<const std::byte> payload);
+};
+
+/// retry_done: the end of one retry's answer, computed or dropped (after an abort); with what the
+/// rank computed for it after its `done` (whose statistics could not hold it), else zeros.
+struct RetryDone {
+    std::size_t items_after_done = 0;
+    double busy_s_after_done = 0.0;
+
+    [[nodiscard]] Bytes encode() const;
+    [[nodiscard]] static RetryDone decode(std::span<const std::byte> payload);
 };
 
 /// retry: compute `unit` again (its item `item` failed before).

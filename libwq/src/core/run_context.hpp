@@ -79,8 +79,11 @@ public:
     ChunkTiming compute(Range range, const NoteFn& note = {});
 
     /// Computes the items of a retry (Options::retries) and sends their results as retry_result, or
-    /// reports them failed again. Called for a retry message, during the strategy or after done.
-    void compute_retry(const RetryAsk& ask);
+    /// reports them failed again, then retry_done; with `drop` (the run is being aborted) only
+    /// retry_done. Called for a retry message, during the strategy or after done.
+    void compute_retry(const RetryAsk& ask, bool drop = false);
+    /// Engine side: this rank's `done` has gone out.
+    void done_sent() { _done_sent = true; }
 
     /// The next strategy message in this worker's mailbox, if any; its source is a worker number
     /// (-1: the coordinator's rank, when it computes nothing). Throws Unwind on `abort`.
@@ -142,6 +145,7 @@ private:
     std::vector<double> _item_s;  // scratch: the per-item times of one range
     bool _abort_seen = false;
     bool _error_reported = false;
+    bool _done_sent = false;
     std::string _abort_text;
 };
 

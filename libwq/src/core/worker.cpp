@@ -155,7 +155,8 @@ ChunkTiming WorkerContext::compute(Range range, const NoteFn& note) {
             ItemFailed{Range{sender.sent_end(), lost}, failure->first, false, failure->second}.encode());
         sender.failed();
     }
-    ChunkTiming chunk{range.count, std::chrono::duration<double>(Clock::now() - start).count(), 0.0};
+    // Only the items computed: the adaptive policies learn the cost per item from it.
+    ChunkTiming chunk{range.count - lost, std::chrono::duration<double>(Clock::now() - start).count(), 0.0};
     // Range bodies timed as a whole: assume equal items, the least variance the total allows.
     chunk.sum_sq_item_s =
         timing.sum_sq_item_s >= 0.0
@@ -205,11 +206,30 @@ std::optional<std::pair<std::size_t, std::string>> WorkerContext::run_body(Range
     return std::nullopt;
 }
 
-void WorkerContext::compute_retry(const RetryAsk& ask) {
+void WorkerContext::compute_retry(const RetryAsk& ask, bool drop) {
+    // Whatever happens, the coordinator hears that this retry is answered: it ends the run only
+    // when every retry it handed out is, so that no retry's message is left behind.
+    RetryDone answer;
+    struct Answer {
+        WorkerContext& context;
+        RetryDone& done;
+        ~Answer() {
+            try {
+                context.send_to_coordinator(Tag::retry_done, done.encode());
+            } catch (...) {  // a transport failure while unwinding: the run fails on its own
+            }
+        }
+    } answer_when_done{*this, answer};
+    if (drop)
+        return;
     if (ask.unit.end() > _items)
         throw ProtocolError("a retry of items outside the run");
     const auto start = Clock::now();
     RangeTiming timing;
+    if (_options.record_costs) {
+        _item_s.clear();
+        timing.item_s = &_item_s;
+    }
     const NoteFn no_note;
     ResultSender sender(*this, no_note, ask.unit, /*retry=*/true);
     std::size_t lost = 0;
@@ -221,9 +241,19 @@ void WorkerContext::compute_retry(const RetryAsk& ask) {
     }
     sender.finish(ChunkTiming{});
     const auto end = Clock::now();
+    const double busy_s = std::chrono::duration<double>(end - start).count();
+    if (_done_sent) {  // too late for this rank's statistics and costs: the coordinator adds the counts
+        answer.items_after_done = ask.unit.count - lost;
+        answer.busy_s_after_done = busy_s;
+        _item_s.clear();
+        return;
+    }
     _trace.record(TraceKind::chunk, start, end, ask.unit, -1, -1);
+    for (std::size_t k = 0; k < _item_s.size(); ++k)
+        _costs.push_back(MeasuredCost{ask.unit.first + k, _item_s[k]});
+    _item_s.clear();
     _stats.items += ask.unit.count - lost;
-    _stats.busy_s += std::chrono::duration<double>(end - start).count();
+    _stats.busy_s += busy_s;
 }
 
 std::optional<Message> WorkerContext::filter(Message message) {
