@@ -69,3 +69,9 @@ gtest_discover_tests(journal_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 add_executable(retry_test retry_test.cpp)
 target_link_libraries(retry_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
 gtest_discover_tests(retry_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# Hostile messages: every wire decoder refuses truncated, oversized and malformed payloads.
+add_executable(messages_test messages_test.cpp)
+target_include_directories(messages_test PRIVATE ${PROJECT_SOURCE_DIR}/libwq/src)
+target_link_libraries(messages_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
+gtest_discover_tests(messages_test DISCOVERY_TIMEOUT 60)

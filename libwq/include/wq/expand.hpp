@@ -147,7 +147,8 @@ void decode_outcome(std::span<const std::byte> bytes, R& result, std::vector<Tas
     decode_results<R>(bytes.first(r_size), 1, [&](std::size_t, R&& value) { result = std::move(value); });
     bytes = bytes.subspan(r_size);
     const std::uint64_t count = take_u64(bytes, "task outcome");
-    if (count <= bytes.size())  // a corrupt count is caught by decode_results(), not reserved first
+    // A corrupt count is caught by decode_results(), not reserved first.
+    if (count <= bytes.size() / min_encoded_bytes<Task>)
         children.reserve(count);
     decode_results<Task>(bytes, count,
                          [&](std::size_t, Task&& child) { children.push_back(std::move(child)); });
@@ -172,7 +173,7 @@ template <class Task>
 std::vector<Task> decode_tasks(std::span<const std::byte> bytes) {
     const std::uint64_t count = take_u64(bytes, "generation of tasks");
     std::vector<Task> tasks;
-    tasks.reserve(count <= bytes.size() ? count : 0);
+    tasks.reserve(count <= bytes.size() / min_encoded_bytes<Task> ? count : 0);
     decode_results<Task>(bytes, count, [&](std::size_t, Task&& task) { tasks.push_back(std::move(task)); });
     return tasks;
 }

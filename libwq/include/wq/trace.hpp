@@ -31,6 +31,8 @@ enum class TraceKind : std::uint8_t {
     assign,    ///< master_worker: the master handed [first, first+count) to worker `to`.
     steal,     ///< work_stealing: thief `to` took [first, first+count) from victim `from`.
     reassign,  ///< adaptive: the coordinator moved [first, first+count) from rank `from` to rank `to`.
+    // A new kind goes last and replaces reassign in Done::decode() (messages.cpp), which refuses any
+    // kind beyond it.
 };
 
 /// The event's name in a trace file: "chunk", "request", "assign", "steal" or "reassign".

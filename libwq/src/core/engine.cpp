@@ -142,17 +142,6 @@ private:
     double _cpu_s = 0.0;
 };
 
-// The map of a resumed run's go: ascending, disjoint, non-empty runs of the caller's items.
-ItemMap item_map_of(RangeList list, std::size_t items) {
-    std::size_t end = 0;
-    for (const Range& run : list.ranges) {
-        if (run.count == 0 || run.first < end || run.first > items || run.count > items - run.first)
-            throw ProtocolError("the coordinator's go holds an invalid list of items to compute");
-        end = run.end();
-    }
-    return ItemMap(std::move(list.ranges));
-}
-
 // Hello, and the coordinator's answer: returns on go, throws ConfigError on config_error.
 void handshake(Transport& transport, std::size_t items, const Options& options, WorkerContext& context) {
     transport.send(0, Mailbox::coordinator, tag_value(Tag::hello),
@@ -163,7 +152,7 @@ void handshake(Transport& transport, std::size_t items, const Options& options, 
             throw ConfigError(ConfigProblem::decode(answer.payload).text);
         if (answer.tag == tag_value(Tag::go)) {
             if (!answer.payload.empty())
-                context.set_item_map(item_map_of(RangeList::decode(answer.payload), items));
+                context.set_item_map(item_map_of(RangeList::decode(answer.payload).ranges, items));
             return;
         }
         // Before go, a worker's mailbox can only hold leftovers of an earlier run on this transport

@@ -105,4 +105,18 @@ private:
     bool _remapped = false;
 };
 
+/// The map of a resumed run's go message (`list`, decoded from the coordinator's bytes) for a run
+/// over `items` caller items. Throws ProtocolError unless its runs are non-empty, ascending,
+/// disjoint and within 0..items-1: a map built from anything else would send the body items the
+/// caller never asked for.
+[[nodiscard]] inline ItemMap item_map_of(std::vector<Range> runs, std::size_t items) {
+    std::size_t end = 0;
+    for (const Range& run : runs) {
+        if (run.count == 0 || run.first < end || run.first > items || run.count > items - run.first)
+            throw ProtocolError("the coordinator's go holds an invalid list of items to compute");
+        end = run.end();
+    }
+    return ItemMap(std::move(runs));
+}
+
 }  // namespace wq::detail

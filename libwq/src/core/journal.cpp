@@ -63,7 +63,6 @@ std::string quoted(const std::string& text) {
 }  // namespace
 
 JournalContents read_journal(const std::string& path, const JournalIdentity& expected) {
-    const std::size_t items = expected.items;
     std::ifstream in(path, std::ios::binary);
     if (!in)
         throw ConfigError("cannot resume from journal " + path + ": " + system_error_text());
@@ -75,7 +74,12 @@ JournalContents read_journal(const std::string& path, const JournalIdentity& exp
         in.read(reinterpret_cast<char*>(file.data()), static_cast<std::streamsize>(file.size()));
     if (!in)
         throw ConfigError("cannot read journal " + path + ": " + system_error_text());
+    return parse_journal(file, path, expected);
+}
 
+JournalContents parse_journal(std::span<const std::byte> file, const std::string& path,
+                              const JournalIdentity& expected) {
+    const std::size_t items = expected.items;
     // The header: a file that does not start with a valid one is not a journal of ours at all.
     const std::size_t fixed = sizeof kHeaderMagic + 2 * kU64;
     if (file.size() < fixed || std::memcmp(file.data(), kHeaderMagic, sizeof kHeaderMagic) != 0)
@@ -147,8 +151,8 @@ JournalContents read_journal(const std::string& path, const JournalIdentity& exp
         }
         taken.emplace(first, first + count);
         contents.records.push_back({Range{first, count}, contents.bytes.size(), size});
-        contents.bytes.insert(contents.bytes.end(), file.begin() + static_cast<std::ptrdiff_t>(at + fields),
-                              file.begin() + static_cast<std::ptrdiff_t>(at + fields + size));
+        const auto record = file.subspan(at + fields, size);
+        contents.bytes.insert(contents.bytes.end(), record.begin(), record.end());
         at += fields + size + kU64;
     }
     contents.valid_end = at;

@@ -50,6 +50,11 @@ struct JournalIdentity {
 /// ConfigError saying what differs otherwise (or that the file is missing or is not a journal).
 [[nodiscard]] JournalContents read_journal(const std::string& path, const JournalIdentity& identity);
 
+/// read_journal() of a journal's bytes `file`, already read from `path` (named in the errors): the
+/// whole of the checking, apart from the file system (and what fuzz/journal_fuzz.cpp feeds).
+[[nodiscard]] JournalContents parse_journal(std::span<const std::byte> file, const std::string& path,
+                                            const JournalIdentity& identity);
+
 /// Appends records to a journal: a new one (header written at once) or, after read_journal(), the
 /// good part of an old one. Buffered, flushed when flush_if_due() finds flush_every passed since the
 /// last flush, and by close(). Every failure to write throws wq::Error naming the file.

@@ -3,6 +3,7 @@
 #include "messages.hpp"
 
 #include <limits>
+#include <string>
 
 #include <wq/error.hpp>
 
@@ -201,6 +202,15 @@ Done Done::decode(std::span<const std::byte> payload) {
     done.events = get_array<TraceEvent>(reader);
     done.costs = get_array<MeasuredCost>(reader);
     reader.expect_end();
+    // The events came as raw bytes: a kind beyond the enumeration would be written to the trace
+    // as whatever trace_kind_name() makes of it, and a range that wraps as no range at all.
+    for (const TraceEvent& event : done.events) {
+        if (event.kind > TraceKind::reassign)
+            throw ProtocolError("a done message holds a trace event of unknown kind " +
+                                std::to_string(static_cast<int>(event.kind)));
+        if (event.count > std::numeric_limits<std::uint64_t>::max() - event.first)
+            throw ProtocolError("a done message holds a trace event whose range wraps around");
+    }
     return done;
 }
 

@@ -15,6 +15,7 @@
 #include <cstring>
 #include <span>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <type_traits>
 #include <typeinfo>
@@ -70,6 +71,12 @@ std::string encoding_name() {
                                                                  : "boost archive";
     return std::string(kind) + " of " + type_name(typeid(R)) + " (" + std::to_string(sizeof(R)) + " bytes)";
 }
+
+/// The fewest bytes one result of type R encodes to: a bound on how many results a message of n
+/// bytes can hold, checked before anything is reserved for them.
+template <class R>
+inline constexpr std::size_t min_encoded_bytes = encoding_of<R> == Encoding::raw ? sizeof(R)
+                                                                                 : sizeof(std::uint64_t);
 
 /// Appends the encodings of results, one at a time.
 template <class R>
@@ -133,6 +140,9 @@ void decode_results(std::span<const std::byte> bytes, std::size_t count, Take&& 
         bytes = bytes.subspan(sizeof length);
         return length;
     };
+    // Division, not count * sizeof(R): a hostile count would wrap the product around to the size.
+    if (count > bytes.size() / min_encoded_bytes<R>)
+        throw corrupt();
     if constexpr (encoding_of<R> == Encoding::raw) {
         if (bytes.size() != count * sizeof(R))
             throw corrupt();
@@ -160,6 +170,9 @@ void decode_results(std::span<const std::byte> bytes, std::size_t count, Take&& 
                 boost::archive::binary_iarchive archive(stream, boost::archive::no_header);
                 archive >> result;
             } catch (const boost::archive::archive_exception&) {
+                throw corrupt();
+            } catch (const std::length_error&) {
+                // A length inside the archive (a string's, a container's) beyond what can exist.
                 throw corrupt();
             }
             bytes = bytes.subspan(length);
