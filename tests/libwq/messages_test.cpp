@@ -228,6 +228,19 @@ TEST(CodecTest, archived_results_refuse_truncation_garbage_and_huge_lengths) {
         << "an archive past the end";
 }
 
+TEST(CodecTest, archived_lengths_beyond_the_archive_are_refused_before_allocating) {
+    // Found by fuzz/wire_fuzz.cpp (fuzz/corpus/wire/found_archive_string_3tb): an archive whose
+    // string claims 3 TiB, which Boost's binary_iarchive allocated before reading a character (here
+    // it threw std::bad_alloc; under AddressSanitizer it aborted).
+    EXPECT_THROW((void)decoded_count<std::string>(u64s({8, std::uint64_t{3} << 40}), 1), ProtocolError);
+    // A vector of 2^61 strings in 16 bytes.
+    EXPECT_THROW((void)decoded_count<std::vector<std::string>>(u64s({16, kHuge, 0}), 1), ProtocolError);
+    const Bytes strings = encoded<std::vector<std::string>>({{"a", "bc"}, {}});
+    EXPECT_EQ(decoded_count<std::vector<std::string>>(strings, 2), 2U);
+    expect_only_whole_accepted(strings,
+                               [](Payload p) { (void)decoded_count<std::vector<std::string>>(p, 2); });
+}
+
 // ---- wq/expand.hpp ---------------------------------------------------------------------------------
 
 TEST(ExpandWireTest, tasks_refuse_truncation_and_counts_beyond_the_message) {

@@ -26,10 +26,10 @@
 #include <cxxabi.h>
 #endif
 
-#include <boost/archive/binary_iarchive.hpp>
 #include <boost/archive/binary_oarchive.hpp>
 #include <boost/serialization/vector.hpp>
 
+#include <wq/detail/bounded_iarchive.hpp>
 #include <wq/error.hpp>
 #include <wq/transport.hpp>
 
@@ -167,7 +167,8 @@ void decode_results(std::span<const std::byte> bytes, std::size_t count, Take&& 
             std::istringstream stream(std::string(reinterpret_cast<const char*>(bytes.data()), length),
                                       std::ios::binary);
             try {
-                boost::archive::binary_iarchive archive(stream, boost::archive::no_header);
+                // Not binary_iarchive: it would allocate whatever length the bytes announce.
+                BoundedIarchive archive(*stream.rdbuf(), length);
                 archive >> result;
             } catch (const boost::archive::archive_exception&) {
                 throw corrupt();
