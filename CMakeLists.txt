@@ -14,16 +14,31 @@ option(WQ_BUILD_EXAMPLES "Build the examples" ${PROJECT_IS_TOP_LEVEL})
 option(WQ_BUILD_BENCHMARKS "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(WQ_BUILD_PATHTRACER "Build the path tracer" ${PROJECT_IS_TOP_LEVEL})
 option(WQ_WERROR "Treat warnings as errors" OFF)
+# libFuzzer targets (fuzz/, scripts/fuzz): clang only; everything built is instrumented for them.
+option(WQ_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang; instruments every target)" OFF)
 include(${CMAKE_CURRENT_SOURCE_DIR}/python/WqPythonProbe.cmake)  # WQ_PYTHON_FOUND: pybind11 and mpi4py
 option(WQ_BUILD_PYTHON "Build the Python module wq (default: ON if pybind11 and mpi4py are found)" ${WQ_PYTHON_FOUND})
 
 # Warnings for our own targets only; never -ffast-math: the determinism contract forbids it.
 # -Wno-restrict: GCC 12 reports false overlaps in std::string concatenation (GCC bug 105651).
 add_library(wq_warnings INTERFACE)
-target_compile_options(wq_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion -Wno-restrict
+target_compile_options(wq_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion
+                                             $<$<CXX_COMPILER_ID:GNU>:-Wno-restrict>
                                              $<$<BOOL:${WQ_WERROR}>:-Werror>)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+
+# Before any target: the libraries the fuzz targets link must carry the fuzzer's coverage
+# instrumentation and the sanitizers too, or bugs inside them go unseen.
+if(WQ_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "WQ_BUILD_FUZZERS needs clang (libFuzzer), not ${CMAKE_CXX_COMPILER_ID}: "
+                        "configure with -DCMAKE_CXX_COMPILER=clang++ (scripts/fuzz does)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 if(WQ_BUILD_TESTS)
   enable_testing()
@@ -44,4 +59,7 @@ if(WQ_BUILD_TESTS)
 endif()
 if(WQ_BUILD_BENCHMARKS)
   add_subdirectory(bench)
+endif()
+if(WQ_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()

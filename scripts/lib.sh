@@ -1,5 +1,5 @@
 # shellcheck shell=bash
-# Shared logic of scripts/demo, scripts/test and scripts/lint. Source it, do not run it.
+# Shared logic of scripts/demo, scripts/test, scripts/lint and scripts/fuzz. Source it, do not run it.
 #
 # Provides: the Debian package list (the only place it is written down), the install step, the
 # CMake configure/build steps and the Open MPI environment for running as root, oversubscribed and
@@ -47,6 +47,10 @@ WQ_PACKAGES=(
 # Only scripts/lint needs these.
 # shellcheck disable=SC2034
 WQ_LINT_PACKAGES=(clang-tidy clang-format)
+# Only scripts/fuzz needs these: clang 14 with libFuzzer, and the LLVM OpenMP runtime that clang
+# builds the path tracer against.
+# shellcheck disable=SC2034
+WQ_FUZZ_PACKAGES=(clang-14 libfuzzer-14-dev libomp-14-dev)
 # Only scripts/test-under-load needs this: the CPU hogs beside the suite.
 # shellcheck disable=SC2034
 WQ_LOAD_PACKAGES=(stress-ng)
