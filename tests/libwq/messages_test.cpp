@@ -19,8 +19,12 @@
 #include <wq/detail/codec.hpp>
 #include <wq/error.hpp>
 #include <wq/expand.hpp>
+#include <wq/inprocess_transport.hpp>
+#include <wq/wq.hpp>
 
 #include "core/item_map.hpp"
+#include "core/run_context.hpp"
+#include "strategy/adaptive.hpp"
 
 namespace {
 
@@ -159,6 +163,28 @@ TEST(MessagesTest, range_list_refuses_truncation_huge_counts_and_wrapping_ranges
     EXPECT_THROW((void)RangeList::decode(u64s({kHuge})), ProtocolError);
     EXPECT_THROW((void)RangeList::decode(u64s({kMax, 0, 0})), ProtocolError);
     EXPECT_THROW((void)RangeList::decode(u64s({1, 7, kMax})), ProtocolError);
+}
+
+// ---- Receivers: a well-formed message of items outside the run ------------------------------------
+
+TEST(ReceiverTest, adaptive_worker_refuses_items_outside_the_run) {
+    // Rank 1 of two over 4 items; before it starts, the "coordinator" hands it items 3 and 4.
+    wq::InProcessWorld world(2);
+    wq::InProcessTransport coordinator(world, 0);
+    wq::InProcessTransport worker(world, 1);
+    coordinator.send(1, wq::Mailbox::worker, tag_value(Tag::ad_items), RangeList{{Range{3, 2}}}.encode());
+    wq::Options options;
+    options.strategy = "adaptive";
+    std::vector<std::size_t> computed;
+    const ComputeFn compute = [&](Range range, RangeTiming&, PieceSink& sink) {
+        for (std::size_t item = range.first; item < range.end(); ++item)
+            computed.push_back(item);
+        sink.piece(range, {}, true);
+    };
+    WorkerContext context(worker, 4, options, compute, WorkerLayout{0, 2}, nullptr);
+    EXPECT_THROW(Adaptive().work(context), ProtocolError);
+    for (const std::size_t item : computed)
+        EXPECT_LT(item, 4U) << "the body was given an item outside the run";
 }
 
 // ---- item_map.hpp: the go of a resumed run ---------------------------------------------------------

@@ -374,6 +374,10 @@ void Adaptive::work(WorkerContext& context) {
         switch (static_cast<Tag>(message.tag)) {
             case Tag::ad_items:
                 for (const Range& range : RangeList::decode(message.payload).ranges) {
+                    // Checked as master_worker checks its grants: the body must never see an item
+                    // outside the run.
+                    if (range.end() > context.items())
+                        throw ProtocolError("adaptive: the coordinator sent items outside the run");
                     if (!range.empty())
                         vector.push_back(range);
                 }
