@@ -4,7 +4,9 @@
 #include <cerrno>
 #include <cstring>
 #include <iterator>
+#include <optional>
 #include <sstream>
+#include <string_view>
 #include <utility>
 
 #include <boost/program_options.hpp>
@@ -113,6 +115,18 @@ po::options_description hidden() {
 }
 
 /// Boost's messages start in lower case and lack a full stop; make them a sentence.
+// The placeholder of Boost.Program_options' error texts that argument `word` holds, if any. Boost
+// 1.74 replaces a placeholder such as %value% by the argument until none is left, so an error about
+// an argument that holds its own placeholder never ends (found by fuzz/options_fuzz.cpp).
+std::optional<std::string_view> boost_placeholder_in(std::string_view word) {
+    for (const std::string_view placeholder :
+         {"%canonical_option%", "%option%", "%original_token%", "%value%", "%prefix%"}) {
+        if (word.find(placeholder) != std::string_view::npos)
+            return placeholder;
+    }
+    return std::nullopt;
+}
+
 std::string as_sentence(std::string message) {
     if (!message.empty() && message[0] >= 'a' && message[0] <= 'z') {
         message[0] = static_cast<char>(message[0] - 'a' + 'A');
@@ -175,6 +189,14 @@ Options parse_options(int argc, const char* const* argv) {
             vm);
         po::notify(vm);
     } catch (const po::error& e) {
+        // Only the error's text is at risk: such an argument is fine in a command line without errors.
+        for (int i = 1; i < argc; ++i) {
+            if (const auto placeholder = boost_placeholder_in(argv[i])) {
+                throw UsageError("The command line is invalid, and its argument '" + std::string(argv[i]) +
+                                 "' holds '" + std::string(*placeholder) +
+                                 "', which the error message cannot quote; check the options and values.");
+            }
+        }
         throw UsageError(as_sentence(e.what()));
     }
 

@@ -138,7 +138,10 @@ INSTANTIATE_TEST_SUITE_P(
                  {"--strategy", "serial", "--checkpoint", "{dir}/c.ckpt", "--checksum"}},
         BadInput{"checkpoint_directory_missing", {"--checkpoint", "{dir}/no/c.ckpt", "--checksum"}},
         BadInput{"checkpoint_is_the_output", {"--checkpoint", "{dir}/a.png", "--output", "{dir}/a.png"}},
-        BadInput{"checkpoint_interval_zero", {"--checkpoint", "{dir}/c.ckpt", "--checkpoint-interval", "0"}}),
+        BadInput{"checkpoint_interval_zero", {"--checkpoint", "{dir}/c.ckpt", "--checkpoint-interval", "0"}},
+        // Found by fuzz/options_fuzz.cpp: Boost's error text looped for ever on its own placeholders.
+        BadInput{"value_holding_a_boost_placeholder", {"--width", "%value%"}},
+        BadInput{"unknown_option_holding_a_boost_placeholder", {"--x%canonical_option%"}}),
     [](const ::testing::TestParamInfo<BadInput>& param_info) { return std::string(param_info.param.name); });
 
 TEST(CliTest, an_existing_checkpoint_is_not_overwritten_without_resume_nor_resumed_by_another_render) {
