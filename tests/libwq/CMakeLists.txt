@@ -77,3 +77,9 @@ add_executable(wq_soak soak.cpp)
 target_link_libraries(wq_soak PRIVATE wq::wq wq_warnings)
 add_test(NAME wq.soak_400 COMMAND wq_soak --runs 400 --seed 20261217 --watchdog 120)
 set_tests_properties(wq.soak_400 PROPERTIES TIMEOUT 600 PROCESSORS 2)
+
+# Hostile messages: every wire decoder refuses truncated, oversized and malformed payloads.
+add_executable(messages_test messages_test.cpp)
+target_include_directories(messages_test PRIVATE ${PROJECT_SOURCE_DIR}/libwq/src)
+target_link_libraries(messages_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
+gtest_discover_tests(messages_test DISCOVERY_TIMEOUT 60)
