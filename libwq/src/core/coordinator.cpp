@@ -334,6 +334,10 @@ void Coordinator::begin_abort(int origin, std::string text) {
     _aborting = true;
     _outcome.error_origin = origin;
     _outcome.error_text = std::move(text);
+    send_abort(origin);
+}
+
+void Coordinator::send_abort(int origin) {
     const Bytes abort = Failure{origin, _outcome.error_text}.encode();
     for (int rank = 0; rank < _transport.size(); ++rank)
         _transport.send(rank, Mailbox::worker, tag_value(Tag::abort), abort);
@@ -347,9 +351,7 @@ void Coordinator::finish() {
     }
     if (close_journal() && !_aborting) {  // also after an abort: what was delivered is kept for the next run
         // The results are all in, but not all on disk: every rank fails, as for an error mid-run.
-        const Bytes abort = Failure{0, _outcome.error_text}.encode();
-        for (int rank = 0; rank < _transport.size(); ++rank)
-            _transport.send(rank, Mailbox::worker, tag_value(Tag::abort), abort);
+        send_abort(0);
     }
     if (_map.remapped() && !_outcome.report.costs.empty()) {  // the caller's items, not the run's
         std::vector<ItemCost> costs(_caller_items);

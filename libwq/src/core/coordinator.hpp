@@ -60,6 +60,7 @@ private:
     void on_strategy_message(const Message& message);
     void report_progress();
     void begin_abort(int origin, std::string text);
+    void send_abort(int origin);  // abort, with the outcome's error text, to every rank
     void finish();
 
     Transport& _transport;

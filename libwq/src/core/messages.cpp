@@ -231,6 +231,12 @@ Failure Failure::decode(std::span<const std::byte> payload) {
     return failure;
 }
 
+// A failed or retry message names one item of its non-empty unit.
+static void check_item_in_unit(Range unit, std::size_t item, const char* message) {
+    if (unit.empty() || item < unit.first || item >= unit.end())
+        throw ProtocolError(std::string("a ") + message + " message whose item is not among its items");
+}
+
 Bytes ItemFailed::encode() const {
     Writer writer;
     put_range(writer, unit).put<std::uint64_t>(item).put<std::uint8_t>(from_retry ? 1 : 0).put_string(text);
@@ -248,8 +254,7 @@ ItemFailed ItemFailed::decode(std::span<const std::byte> payload) {
     failed.from_retry = flag == 1;
     failed.text = reader.get_string();
     reader.expect_end();
-    if (failed.unit.empty() || failed.item < failed.unit.first || failed.item >= failed.unit.end())
-        throw ProtocolError("a failed message whose item is not among its items");
+    check_item_in_unit(failed.unit, failed.item, "failed");
     return failed;
 }
 
@@ -280,8 +285,7 @@ RetryAsk RetryAsk::decode(std::span<const std::byte> payload) {
     ask.unit = get_range(reader);
     ask.item = reader.get<std::uint64_t>();
     reader.expect_end();
-    if (ask.unit.empty() || ask.item < ask.unit.first || ask.item >= ask.unit.end())
-        throw ProtocolError("a retry message whose item is not among its items");
+    check_item_in_unit(ask.unit, ask.item, "retry");
     return ask;
 }
 

@@ -127,10 +127,12 @@ public:
 
 private:
     class ResultSender;
-    /// Runs the compute function over `range`; returns the failing item (a run item) and its error
-    /// if the body threw and retries are on, else reports the error and throws Unwind.
-    std::optional<std::pair<std::size_t, std::string>> run_body(Range range, RangeTiming& timing,
-                                                                PieceSink& sender);
+    /// Runs the compute function over `range`. If the body throws: with retries on, reports the
+    /// items from the failing one on to the coordinator (ItemFailed) and returns how many they are;
+    /// otherwise reports the error and throws Unwind. 0 if all went well.
+    std::size_t run_body(Range range, RangeTiming& timing, ResultSender& sender, bool from_retry);
+    /// Moves the per-item times of `range` just measured into the costs.
+    void take_costs(Range range);
 
     Transport& _transport;
     std::size_t _items;

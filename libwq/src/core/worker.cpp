@@ -147,14 +147,7 @@ ChunkTiming WorkerContext::compute(Range range, const NoteFn& note) {
         timing.item_s = &_item_s;
     }
     ResultSender sender(*this, note, range);
-    std::size_t lost = 0;  // items not computed because the body failed and will be retried
-    if (const auto failure = run_body(range, timing, sender)) {
-        lost = range.end() - sender.sent_end();
-        send_to_coordinator(
-            Tag::failed,
-            ItemFailed{Range{sender.sent_end(), lost}, failure->first, false, failure->second}.encode());
-        sender.failed();
-    }
+    const std::size_t lost = run_body(range, timing, sender, /*from_retry=*/false);
     // Only the items computed: the adaptive policies learn the cost per item from it.
     ChunkTiming chunk{range.count - lost, std::chrono::duration<double>(Clock::now() - start).count(), 0.0};
     // Range bodies timed as a whole: assume equal items, the least variance the total allows.
@@ -167,9 +160,7 @@ ChunkTiming WorkerContext::compute(Range range, const NoteFn& note) {
 
     const auto end = Clock::now();
     _trace.record(TraceKind::chunk, start, end, range, -1, -1);
-    for (std::size_t k = 0; k < _item_s.size(); ++k)
-        _costs.push_back(MeasuredCost{range.first + k, _item_s[k]});
-    _item_s.clear();
+    take_costs(range);
     _stats.items += range.count - lost;
     _stats.chunks += 1;
     _stats.busy_s += chunk.busy_s;
@@ -177,8 +168,7 @@ ChunkTiming WorkerContext::compute(Range range, const NoteFn& note) {
     return chunk;
 }
 
-std::optional<std::pair<std::size_t, std::string>> WorkerContext::run_body(Range range, RangeTiming& timing,
-                                                                           PieceSink& sender) {
+std::size_t WorkerContext::run_body(Range range, RangeTiming& timing, ResultSender& sender, bool from_retry) {
     try {
         if (!_map.remapped()) {
             _compute(range, timing, sender);
@@ -194,8 +184,14 @@ std::optional<std::pair<std::size_t, std::string>> WorkerContext::run_body(Range
             report_error(failure.what());
             throw Unwind{};
         }
+        // The items from the failing one on go back to the coordinator, which has them retried.
         const std::size_t item = _map.remapped() ? _map.to_run(Range{failure.item, 1}).first : failure.item;
-        return std::pair{item, std::string(failure.what())};
+        const std::size_t lost = range.end() - sender.sent_end();
+        send_to_coordinator(
+            Tag::failed,
+            ItemFailed{Range{sender.sent_end(), lost}, item, from_retry, failure.what()}.encode());
+        sender.failed();
+        return lost;
     } catch (const std::exception& e) {
         report_error(e.what());
         throw Unwind{};
@@ -203,7 +199,13 @@ std::optional<std::pair<std::size_t, std::string>> WorkerContext::run_body(Range
         report_error("the body threw an exception that is not a std::exception");
         throw Unwind{};
     }
-    return std::nullopt;
+    return 0;
+}
+
+void WorkerContext::take_costs(Range range) {
+    for (std::size_t k = 0; k < _item_s.size(); ++k)
+        _costs.push_back(MeasuredCost{range.first + k, _item_s[k]});
+    _item_s.clear();
 }
 
 void WorkerContext::compute_retry(const RetryAsk& ask, bool drop) {
@@ -232,13 +234,7 @@ void WorkerContext::compute_retry(const RetryAsk& ask, bool drop) {
     }
     const NoteFn no_note;
     ResultSender sender(*this, no_note, ask.unit, /*retry=*/true);
-    std::size_t lost = 0;
-    if (const auto failure = run_body(ask.unit, timing, sender)) {
-        lost = ask.unit.end() - sender.sent_end();
-        send_to_coordinator(
-            Tag::failed,
-            ItemFailed{Range{sender.sent_end(), lost}, failure->first, true, failure->second}.encode());
-    }
+    const std::size_t lost = run_body(ask.unit, timing, sender, /*from_retry=*/true);
     sender.finish(ChunkTiming{});
     const auto end = Clock::now();
     const double busy_s = std::chrono::duration<double>(end - start).count();
@@ -249,9 +245,7 @@ void WorkerContext::compute_retry(const RetryAsk& ask, bool drop) {
         return;
     }
     _trace.record(TraceKind::chunk, start, end, ask.unit, -1, -1);
-    for (std::size_t k = 0; k < _item_s.size(); ++k)
-        _costs.push_back(MeasuredCost{ask.unit.first + k, _item_s[k]});
-    _item_s.clear();
+    take_costs(ask.unit);
     _stats.items += ask.unit.count - lost;
     _stats.busy_s += busy_s;
 }
