@@ -40,6 +40,8 @@ if(WQ_BUILD_FUZZERS)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+include(WqSanitizers)  # WQ_SANITIZE, before any target
+
 if(WQ_BUILD_TESTS)
   enable_testing()
 endif()

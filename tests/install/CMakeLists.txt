@@ -44,3 +44,7 @@ if(WQ_BUILD_PYTHON)
   set_tests_properties(python_module_installed PROPERTIES TIMEOUT 300 PROCESSORS 2 LABELS "mpi;np2;python"
                        ENVIRONMENT "OMP_NUM_THREADS=1;PYTHONDONTWRITEBYTECODE=1;${WQ_MPI_TEST_ENVIRONMENT}")
 endif()
+
+# Not under the sanitizers (cmake/WqSanitizers.cmake): the consumers are separate projects, built
+# without the sanitizer runtime that an instrumented libwq needs at link time.
+set_property(TEST install_package find_package_consumer pkg_config_consumer APPEND PROPERTY LABELS unsanitized_only)

@@ -76,8 +76,10 @@ target_link_libraries(worker_memory_test PRIVATE nlohmann_json::nlohmann_json GT
 target_compile_definitions(worker_memory_test PRIVATE PATHTRACER_EXE="$<TARGET_FILE:pathtracer>"
                                                       MPIEXEC_EXE="${MPIEXEC_EXECUTABLE}")
 add_dependencies(worker_memory_test pathtracer)
+# Not under the sanitizers: it measures resident memory, which AddressSanitizer's shadow memory and
+# quarantine inflate by design.
 gtest_discover_tests(worker_memory_test TEST_PREFIX "pt."
-                     PROPERTIES LABELS "pathtracer;mpi" PROCESSORS 2 TIMEOUT 900)
+                     PROPERTIES LABELS "pathtracer;mpi;unsanitized_only" PROCESSORS 2 TIMEOUT 900)
 
 # A short, seeded run of the randomised MPI stress (bench/scripts/mpi_stress.py runs hundreds): random
 # ranks, strategy, policy, prefetch, grain, threads, coordinator, threading level, size and delays.
@@ -94,7 +96,11 @@ set_tests_properties(pt.mpi_stress_short PROPERTIES TIMEOUT 600 PROCESSORS 2 LAB
 add_test(NAME pt.same_bits_at_baseline_x86_64
          COMMAND ${PROJECT_SOURCE_DIR}/tests/arch/same_bits_at_baseline.sh ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}
                  $<TARGET_FILE:pathtracer> ${PT_ARCH_RESOLVED} ${CMAKE_CXX_COMPILER})
-set_tests_properties(pt.same_bits_at_baseline_x86_64 PROPERTIES TIMEOUT 900 PROCESSORS 2 LABELS pathtracer
+# Not under the sanitizers: it compares the build's own binary with two more it compiles itself,
+# without the project's flags; an instrumented binary among them would test nothing the plain pass
+# does not, at twice its minute.
+set_tests_properties(pt.same_bits_at_baseline_x86_64 PROPERTIES TIMEOUT 900 PROCESSORS 2
+                                                                LABELS "pathtracer;unsanitized_only"
                                                                 SKIP_RETURN_CODE 77)
 
 # Resume after a killed render: every strategy killed twice with SIGKILL (mpirun, then one rank),
