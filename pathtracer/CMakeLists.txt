@@ -8,8 +8,11 @@ find_package(nlohmann_json 3 REQUIRED)
 # Header-only dependencies: Random123 (Philox) and xxHash (used with XXH_INLINE_ALL).
 find_path(PT_RANDOM123_INCLUDE_DIR Random123/philox.h REQUIRED)
 find_path(PT_XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
+# Triangle meshes from Wavefront OBJ files (src/obj_mesh.cpp); the double-precision build of the library.
+find_package(tinyobjloader CONFIG REQUIRED)
 
 add_library(pt STATIC
+  src/bvh.cpp
   src/checksum.cpp
   src/framebuffer.cpp
   src/image_io.cpp
@@ -17,6 +20,7 @@ add_library(pt STATIC
   src/packet_integrator.cpp
   src/light_sampling.cpp
   src/nee_integrator.cpp
+  src/obj_mesh.cpp
   src/pfm_io.cpp
   src/png_writer.cpp
   src/ppm_writer.cpp
@@ -40,7 +44,8 @@ target_compile_options(pt PUBLIC -ffp-contract=off -fno-math-errno)
 include(PtArch)
 target_compile_options(pt PUBLIC ${PT_ARCH_FLAGS})
 set(PT_ARCH_RESOLVED "${PT_ARCH_RESOLVED}" PARENT_SCOPE)  # for tests/pathtracer
-target_link_libraries(pt PRIVATE $<BUILD_INTERFACE:wq_warnings> OpenMP::OpenMP_CXX PNG::PNG nlohmann_json::nlohmann_json)
+target_link_libraries(pt PRIVATE $<BUILD_INTERFACE:wq_warnings> OpenMP::OpenMP_CXX PNG::PNG nlohmann_json::nlohmann_json
+                                 tinyobjloader::tinyobjloader_double)
 
 # pt_wq: rendering over MPI ranks with libwq (the only part of the path tracer that knows libwq).
 add_library(pt_wq STATIC app/distributed.cpp)

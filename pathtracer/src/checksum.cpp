@@ -29,6 +29,22 @@ std::uint64_t checksum(const Scene& scene) {
     add(scene.camera.origin);
     add(scene.camera.direction);
     numbers.push_back(scene.camera.film_scale);
+    // After the camera, so that a scene of spheres keeps the digest it had before other shapes.
+    for (const Cylinder& c : scene.cylinders) {
+        add(c.base);
+        add(c.axis);
+        numbers.insert(numbers.end(), {c.height, c.radius});
+        add(c.colour);
+        numbers.push_back(static_cast<double>(c.material));
+    }
+    for (const Triangle& t : scene.triangles) {
+        add(t.v0);
+        add(t.edge1);
+        add(t.edge2);
+        add(t.normal);
+        add(t.colour);
+        numbers.push_back(static_cast<double>(t.material));
+    }
     return XXH64(numbers.data(), numbers.size() * sizeof(double), 0);
 }
 

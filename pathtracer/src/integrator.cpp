@@ -35,10 +35,10 @@ Vec3 radiance(const Scene& scene, const Ray& camera_ray, PathSampler& sampler, s
         bool alive = true;
         Hit hit;
         while (alive && (++rays, scene.intersect(path.ray, hit))) {
-            const Sphere& object = scene.spheres[static_cast<std::size_t>(hit.index)];
             const Vec3 d = path.ray.direction;
             const Vec3 x = path.ray.at(hit.t);
-            const Vec3 n = normalize(x - object.center);
+            const SurfacePoint object = scene.surface_at(hit, x);
+            const Vec3 n = object.normal;
             const Vec3 nl = dot(n, d) < 0.0 ? n : -n;
             Vec3 f = object.colour;
             total += path.throughput * object.emission;

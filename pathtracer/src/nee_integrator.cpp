@@ -26,7 +26,8 @@ struct PathState {
     Vec3 throughput;
     int depth;
     bool count_emission;  // false after a diffuse bounce: NEE at that vertex counted the light already
-    int from_diffuse;     // the sphere of the diffuse vertex the ray leaves (NEE skipped it), or -1
+    int from_diffuse;     // the sphere of the diffuse vertex the ray leaves (NEE skipped it), or -1 (none,
+                          // or the vertex is not on a sphere)
 };
 
 /// Whether a ray that left the diffuse vertex on sphere `from_diffuse` must ignore the emission of
@@ -74,7 +75,7 @@ Vec3 direct_light(const Scene& scene, std::span<const Emitter> emitters, int sha
         // the far side of the emitter itself (caps include points x cannot see).
         Hit hit;
         ++rays;
-        if (!scene.intersect({x, w}, hit) || hit.index != emitter.sphere ||
+        if (!scene.intersect({x, w}, hit) || hit.kind != Shape::sphere || hit.index != emitter.sphere ||
             !(std::fabs(hit.t - dist) <= 1e-6 * dist + 1e-4)) {
             continue;
         }
@@ -101,10 +102,10 @@ Vec3 radiance_nee(const Scene& scene, std::span<const Emitter> emitters, const R
         bool alive = true;
         Hit hit;
         while (alive && trace(path.ray, hit)) {
-            const Sphere& object = scene.spheres[static_cast<std::size_t>(hit.index)];
             const Vec3 d = path.ray.direction;
             const Vec3 x = path.ray.at(hit.t);
-            const Vec3 n = normalize(x - object.center);
+            const SurfacePoint object = scene.surface_at(hit, x);
+            const Vec3 n = object.normal;
             const Vec3 nl = dot(n, d) < 0.0 ? n : -n;
             Vec3 f = object.colour;
             if (!is_black(object.emission) &&
@@ -129,14 +130,16 @@ Vec3 radiance_nee(const Scene& scene, std::span<const Emitter> emitters, const R
 
             switch (object.material) {
                 case Material::diffuse: {
+                    // Only spheres emit, so only a vertex on a sphere can be on the emitter it samples.
+                    const int on_sphere = hit.kind == Shape::sphere ? hit.index : -1;
                     total +=
-                        direct_light(scene, emitters, hit.index, x, nl, path.throughput * f, sampler, rays);
+                        direct_light(scene, emitters, on_sphere, x, nl, path.throughput * f, sampler, rays);
                     const double u1 = sampler.next();
                     const double u2 = sampler.next();
                     path.ray = {x, detail::sample_cosine_hemisphere(nl, u1, u2)};
                     path.throughput = path.throughput * f;
                     path.count_emission = false;
-                    path.from_diffuse = hit.index;
+                    path.from_diffuse = on_sphere;
                     break;
                 }
                 case Material::specular: {

@@ -256,6 +256,7 @@ public:
                  int samples_per_subpixel, std::span<Vec3> out, std::size_t window)
         : _scene(scene),
           _nee(integrator == Integrator::nee),
+          _has_shapes(!scene.cylinders.empty() || !scene.triangles.empty()),
           _emitters(_nee ? find_emitters(scene) : std::vector<Emitter>{}),
           _spheres(scene, _emitters),
           _camera(camera),
@@ -288,16 +289,48 @@ private:
     [[gnu::flatten]] LaneMask bounce(std::uint64_t& rays) {
         Lanes t;
         Lanes id;
-        const LaneMask hit = intersect(_spheres, _origin, _direction, t, id) && _active;
+        LaneMask hit = intersect(_spheres, _origin, _direction, t, id) && _active;
+        // Lanes whose nearest hit is a cylinder or a triangle (id -1 there): found lane by lane by the
+        // scalar code after the spheres, exactly as Scene::intersect() goes on after its sphere loop.
+        LaneMask shape(false);
+        std::array<Hit, kLaneCount> shape_hit{};
+        if (_has_shapes) {
+            for (std::size_t l = 0; l < kLaneCount; ++l) {
+                if (!_active[l]) {
+                    continue;
+                }
+                Hit h{t[l], hit[l] ? static_cast<int>(id[l]) : -1, Shape::sphere, CylinderPart::side};
+                _scene.intersect_shapes({lane(_origin, l), lane(_direction, l)}, h);
+                if (h.kind != Shape::sphere) {
+                    shape[l] = true;
+                    shape_hit[l] = h;
+                    t[l] = h.t;
+                    id[l] = -1.0;
+                }
+            }
+            hit = hit || shape;
+        }
         const LaneIndex safe_id =
-            to_indices(select(hit, id, 0.0));  // missed lanes read sphere 0, and ignore it
+            to_indices(select(hit && !shape, id, 0.0));  // other lanes read sphere 0, and ignore it
         const LaneVec3 d = _direction;
         const LaneVec3 x = _origin + d * t;
-        const LaneVec3 n = normalize(x - gather(_spheres.center, safe_id));
-        const LaneVec3 nl = select(dot(n, d) < 0.0, n, -n);
+        LaneVec3 n = normalize(x - gather(_spheres.center, safe_id));
         LaneVec3 f = gather(_spheres.colour, safe_id);
+        Lanes material = gather(_spheres.material, safe_id);
+        if (stdx::any_of(shape)) {
+            for (std::size_t l = 0; l < kLaneCount; ++l) {
+                if (shape[l]) {
+                    const SurfacePoint surface = _scene.surface_at(shape_hit[l], lane(x, l));
+                    set_lane(n, l, surface.normal);
+                    set_lane(f, l, surface.colour);
+                    material[l] = static_cast<double>(surface.material);
+                }
+            }
+        }
+        const LaneVec3 nl = select(dot(n, d) < 0.0, n, -n);
         const LaneVec3 emitted = _total + _throughput * gather(_spheres.emission, safe_id);
-        LaneMask count_emission = hit;
+        // Only spheres emit; radiance() adds a shape's zero emission, which changes no bit.
+        LaneMask count_emission = hit && !shape;
         if (_nee) {
             // radiance_nee(): light already sampled at the diffuse vertex the ray left is not counted again.
             const Lanes hit_id = select(hit, id, -2.0);
@@ -320,7 +353,6 @@ private:
         // A black surface (the light, the front wall) ends the path before any more numbers are drawn.
         go_on = go_on && !is_black(_throughput * f);
 
-        const Lanes material = gather(_spheres.material, safe_id);
         const LaneMask diffuse = go_on && material == static_cast<double>(Material::diffuse);
         const LaneMask specular = go_on && material == static_cast<double>(Material::specular);
         const LaneMask glass = go_on && material == static_cast<double>(Material::glass);
@@ -387,9 +419,19 @@ private:
             rays += static_cast<std::uint64_t>(stdx::popcount(cast));
             Lanes t;
             Lanes hit_id;
-            const LaneMask reached = cast && intersect(_spheres, x, w, t, hit_id) &&
-                                     hit_id == static_cast<double>(emitter.sphere) &&
-                                     stdx::abs(t - dist) <= 1e-6 * dist + 1e-4;
+            LaneMask reached = cast && intersect(_spheres, x, w, t, hit_id) &&
+                               hit_id == static_cast<double>(emitter.sphere) &&
+                               stdx::abs(t - dist) <= 1e-6 * dist + 1e-4;
+            if (_has_shapes && stdx::any_of(reached)) {
+                // A cylinder or triangle strictly nearer than the emitter hides it (Scene::intersect()).
+                for (std::size_t l = 0; l < kLaneCount; ++l) {
+                    if (reached[l]) {
+                        Hit h{t[l], emitter.sphere, Shape::sphere, CylinderPart::side};
+                        _scene.intersect_shapes({lane(x, l), lane(w, l)}, h);
+                        reached[l] = h.kind == Shape::sphere;
+                    }
+                }
+            }
             const Lanes cos_y = stdx::abs(dot(normalize(y - broadcast(light.center)), w));
             const Lanes area = 2.0 * std::numbers::pi * light.radius * cap.height;
             const LaneVec3 brought =
@@ -549,6 +591,7 @@ private:
 
     const Scene& _scene;
     bool _nee;                       // explicit light sampling (radiance_nee()) instead of radiance()
+    bool _has_shapes;                // cylinders or triangles besides the spheres
     std::vector<Emitter> _emitters;  // what explicit light sampling samples
     SphereTable _spheres;
     const Camera& _camera;

@@ -1,6 +1,48 @@
+#include <cstdlib>
+
 #include <pt/scene.hpp>
 
 namespace pt {
+
+void Scene::build_bvh() { bvh = triangles.size() > kBvhMinTriangles ? Bvh(triangles) : Bvh(); }
+
+void Scene::intersect_shapes(const Ray& ray, Hit& hit) const {
+    for (int i = static_cast<int>(cylinders.size()); i-- > 0;) {
+        const CylinderHit c = cylinders[static_cast<std::size_t>(i)].intersect(ray);
+        if (c.t != 0.0 && c.t < hit.t) {
+            hit = {c.t, i, Shape::cylinder, c.part};
+        }
+    }
+    double nearest = hit.t;
+    int index = -1;
+    if (!bvh.empty()) {
+        if (bvh.size() != triangles.size()) {
+            std::abort();  // triangles changed after build_bvh(): a bug
+        }
+        bvh.intersect(triangles, ray, nearest, index);
+    } else {
+        for (int i = static_cast<int>(triangles.size()); i-- > 0;) {
+            const double t = triangles[static_cast<std::size_t>(i)].intersect(ray);
+            if (t != 0.0 && t < nearest) {
+                nearest = t;
+                index = i;
+            }
+        }
+    }
+    if (index >= 0) {
+        hit = {nearest, index, Shape::triangle, CylinderPart::side};
+    }
+}
+
+SurfacePoint Scene::shape_surface_at(const Hit& hit, const Vec3& x) const {
+    const auto i = static_cast<std::size_t>(hit.index);
+    if (hit.kind == Shape::cylinder) {
+        const Cylinder& c = cylinders[i];
+        return {c.normal_at(x, hit.part), {}, c.colour, c.material};
+    }
+    const Triangle& t = triangles[i];
+    return {t.normal, {}, t.colour, t.material};
+}
 
 Scene cornell_box() {
     // The walls are huge spheres whose surfaces are nearly flat inside the box; smallpt's values.

@@ -17,10 +17,12 @@
 #include <set>
 #include <string>
 #include <system_error>
+#include <tuple>
 #include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
+#include <pt/obj_mesh.hpp>
 #include <pt/scene_file.hpp>
 
 namespace pt {
@@ -85,8 +87,9 @@ private:
     const char** _furthest = nullptr;
 };
 
-/// Deepest nesting of objects and lists a scene file may have: the format needs 4 (the file, spheres,
-/// a sphere, its position); the limit stops a file of brackets from growing the parser's stacks.
+/// Deepest nesting of objects and lists a scene file may have: the format needs 5 (the file, triangles,
+/// a triangle, its vertices, one vertex); the limit stops a file of brackets from growing the parser's
+/// stacks.
 constexpr std::size_t kMaxDepth = 16;
 
 /// A nlohmann SAX handler that builds nothing but the line of each key ("spheres[2].radius") and
@@ -199,7 +202,7 @@ private:
         if (_frames.size() == kMaxDepth) {
             throw SceneFileError(prefix(_name, current_line()) + (path.empty() ? "the file" : path) +
                                  " is nested more than " + std::to_string(kMaxDepth) +
-                                 " levels deep (a scene needs 4).");
+                                 " levels deep (a scene needs 5).");
         }
         _frames.push_back({std::move(path), array, 0, "", {}});
         return true;
@@ -237,13 +240,14 @@ private:
 /// Walks the parsed file, checking every key and value; throws SceneFileError for the first problem.
 class SceneReader {
 public:
-    SceneReader(const std::string& name, const LineIndex& lines) : _name(name), _lines(lines) {}
+    SceneReader(const std::string& name, const LineIndex& lines)
+        : _name(name), _lines(lines), _folder(std::filesystem::path(name).parent_path()) {}
 
     Scene read(const json& root) {
         if (!root.is_object()) {
             fail("", "the file must hold one JSON object {...}, not " + value_text(root));
         }
-        check_keys(root, "", {"description", "camera", "spheres"});
+        check_keys(root, "", {"description", "camera", "spheres", "cylinders", "triangles", "meshes"});
         if (root.contains("description") && !root["description"].is_string()) {
             fail("description", "description must be a string, not " + value_text(root["description"]));
         }
@@ -269,6 +273,7 @@ public:
         for (std::size_t i = 0; i < spheres.size(); ++i) {
             scene.spheres.push_back(sphere(spheres[i], "spheres[" + std::to_string(i) + "]"));
         }
+        shapes(root, scene);
         bool lit = false;
         for (const Sphere& s : scene.spheres) {
             lit = lit || !is_black(s.emission);
@@ -443,8 +448,188 @@ private:
         return s;
     }
 
+    // Cylinders, triangles and meshes (docs/SCENES.md): kept apart from the spheres above.
+
+    /// The cylinders, triangles and meshes of `root` into `scene`, and the hierarchy over its triangles.
+    void shapes(const json& root, Scene& scene) const {
+        for (const json& value : list(root, "cylinders", kMaxSceneCylinders)) {
+            scene.cylinders.push_back(cylinder(value, "cylinders[" + std::to_string(scene.cylinders.size()) + "]"));
+        }
+        for (const json& value : list(root, "triangles", kMaxSceneTriangles)) {
+            scene.triangles.push_back(
+                triangle(value, "triangles[" + std::to_string(scene.triangles.size()) + "]"));
+        }
+        std::size_t m = 0;
+        for (const json& value : list(root, "meshes", kMaxSceneMeshes)) {
+            mesh(value, "meshes[" + std::to_string(m++) + "]", scene.triangles);
+        }
+        scene.build_bvh();
+    }
+
+    /// The list root[key], or an empty one if it is not there; fails if it is not a list or is too long.
+    const json& list(const json& root, const std::string& key, std::size_t most) const {
+        static const json kNone = json::array();
+        if (!root.contains(key)) {
+            return kNone;
+        }
+        const json& value = root[key];
+        if (!value.is_array()) {
+            fail(key, key + " must be a list [...], not " + value_text(value));
+        }
+        if (value.size() > most) {
+            fail(key, key + " holds " + std::to_string(value.size()) + " entries, more than the limit of " +
+                          std::to_string(most));
+        }
+        return value;
+    }
+
+    /// Checks what every shape shares: an object, with only `known` keys, `required` among them, no
+    /// emission and a string name if any.
+    void shape_object(const json& value, const std::string& path, const std::vector<std::string>& known,
+                      const std::vector<std::string>& required) const {
+        if (!value.is_object()) {
+            fail(path, path + " must be an object {...}, not " + value_text(value));
+        }
+        if (value.contains("emission")) {
+            fail(path + ".emission", path +
+                                         ".emission is not allowed: only spheres emit light (cylinders, "
+                                         "triangles and meshes do not)");
+        }
+        check_keys(value, path, known);
+        for (const std::string& key : required) {
+            if (!value.contains(key)) {
+                fail(path, path + " has no \"" + key + "\"");
+            }
+        }
+        if (value.contains("name") && !value["name"].is_string()) {
+            fail(path + ".name", path + ".name must be a string, not " + value_text(value["name"]));
+        }
+    }
+
+    /// A point with every coordinate within kMaxSceneExtent.
+    Vec3 point(const json& value, const std::string& path) const {
+        return bounded_vec3(value, path, -kMaxSceneExtent, kMaxSceneExtent,
+                            "between -" + number_text(kMaxSceneExtent) + " and " + number_text(kMaxSceneExtent));
+    }
+
+    /// A shape's colour (default black) and material (default diffuse).
+    std::pair<Vec3, Material> look(const json& value, const std::string& path) const {
+        Vec3 colour;
+        if (value.contains("colour")) {
+            colour = bounded_vec3(value["colour"], path + ".colour", 0.0, 1.0, "between 0 and 1");
+        }
+        Material material = Material::diffuse;
+        if (value.contains("material")) {
+            const json& m = value["material"];
+            const std::string where = path + ".material";
+            const std::string text = m.is_string() ? m.get<std::string>() : "";
+            if (text == "diffuse") {
+                material = Material::diffuse;
+            } else if (text == "specular") {
+                material = Material::specular;
+            } else if (text == "glass") {
+                material = Material::glass;
+            } else if (!m.is_string()) {
+                fail(where, where + R"( must be "diffuse", "specular" or "glass", not )" + value_text(m));
+            } else {
+                fail(where, "unknown " + where + " \"" + text + "\" (expected diffuse, specular or glass)");
+            }
+        }
+        return {colour, material};
+    }
+
+    Cylinder cylinder(const json& value, const std::string& path) const {
+        shape_object(value, path, {"name", "base", "top", "radius", "colour", "material"}, {"base", "top", "radius"});
+        Cylinder c;
+        c.base = point(value["base"], path + ".base");
+        const Vec3 top = point(value["top"], path + ".top");
+        c.radius = number(value["radius"], path + ".radius");
+        if (!(c.radius > 0.0 && c.radius <= kMaxSceneExtent)) {
+            fail(path + ".radius", path + ".radius must be positive and at most " + number_text(kMaxSceneExtent) +
+                                       ", not " + number_text(c.radius));
+        }
+        c.height = length(top - c.base);
+        // The same floor as a triangle's area: an axis this short has no meaningful direction.
+        if (!(c.height > 1e-9 * std::fmax(1.0, std::fmax(length(c.base), length(top))))) {
+            fail(path + ".top", path + ".top must differ from " + path + ".base (the cylinder has no height)");
+        }
+        c.axis = (top - c.base) * (1.0 / c.height);
+        std::tie(c.colour, c.material) = look(value, path);
+        return c;
+    }
+
+    Triangle triangle(const json& value, const std::string& path) const {
+        shape_object(value, path, {"name", "vertices", "colour", "material"}, {"vertices"});
+        const json& vertices = value["vertices"];
+        const std::string where = path + ".vertices";
+        if (!vertices.is_array() || vertices.size() != 3) {
+            fail(where, where + " must be a list of 3 points [[x, y, z], [x, y, z], [x, y, z]], not " +
+                            value_text(vertices));
+        }
+        std::array<Vec3, 3> v{};
+        for (std::size_t k = 0; k < 3; ++k) {
+            v[k] = point(vertices[k], where + "[" + std::to_string(k) + "]");
+        }
+        if (triangle_is_degenerate(v[0], v[1], v[2])) {
+            fail(where, where + " make a degenerate triangle (two equal points, or three on a line)");
+        }
+        const auto [colour, material] = look(value, path);
+        return make_triangle(v[0], v[1], v[2], colour, material);
+    }
+
+    /// A mesh's triangles, appended to `triangles` (which it may fill up to kMaxSceneTriangles).
+    void mesh(const json& value, const std::string& path, std::vector<Triangle>& triangles) const {
+        shape_object(value, path, {"name", "file", "scale", "translate", "colour", "material"}, {"file"});
+        const std::string where = path + ".file";
+        if (!value["file"].is_string() || value["file"].get<std::string>().empty()) {
+            fail(where, where + " must be the name of an OBJ file, not " + value_text(value["file"]));
+        }
+        const std::string file = value["file"].get<std::string>();
+        double scale = 1.0;
+        if (value.contains("scale")) {
+            scale = number(value["scale"], path + ".scale");
+            if (!(scale > 0.0 && scale <= kMaxSceneExtent)) {
+                fail(path + ".scale", path + ".scale must be positive and at most " + number_text(kMaxSceneExtent) +
+                                          ", not " + number_text(scale));
+            }
+        }
+        Vec3 translate;
+        if (value.contains("translate")) {
+            translate = point(value["translate"], path + ".translate");
+        }
+        const auto [colour, material] = look(value, path);
+        ObjMesh obj;
+        try {
+            // Relative to the scene file's folder, so that a scene and its meshes move together.
+            obj = load_obj_mesh(_folder / file, file, kMaxSceneTriangles - triangles.size());
+        } catch (const ObjMeshError& e) {
+            fail(where, where + " " + e.what());
+        }
+        std::size_t number = 0;
+        for (const std::array<Vec3, 3>& t : obj.triangles) {
+            ++number;
+            std::array<Vec3, 3> v{};
+            for (std::size_t k = 0; k < 3; ++k) {
+                v[k] = t[k] * scale + translate;  // scaled about the OBJ's origin, then moved
+                for (const double x : {v[k].x, v[k].y, v[k].z}) {
+                    if (!(std::fabs(x) <= kMaxSceneExtent)) {
+                        fail(where, where + " '" + file + "': triangle " + std::to_string(number) +
+                                        " lies beyond -" + number_text(kMaxSceneExtent) + " to " +
+                                        number_text(kMaxSceneExtent) + " once scaled and moved");
+                    }
+                }
+            }
+            if (triangle_is_degenerate(v[0], v[1], v[2])) {
+                fail(where, where + " '" + file + "': triangle " + std::to_string(number) +
+                                " is degenerate (two equal points, or three on a line)");
+            }
+            triangles.push_back(make_triangle(v[0], v[1], v[2], colour, material));
+        }
+    }
+
     const std::string& _name;
     const LineIndex& _lines;
+    std::filesystem::path _folder;  // of the scene file: mesh files are relative to it
 };
 
 }  // namespace

@@ -1,0 +1,154 @@
+// Triangle meshes from Wavefront OBJ files, read by tinyobjloader; this file only checks what the
+// loader lets through (unreadable numbers become 0, faces with bad indices only warn) and turns its
+// messages into ours.
+
+#include <algorithm>
+#include <array>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <system_error>
+
+#include <pt/obj_mesh.hpp>
+#include <tiny_obj_loader.h>
+
+namespace pt {
+namespace {
+
+std::string lowercase(std::string s) {
+    std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
+    return s;
+}
+
+/// `text` without its trailing newlines, dots and spaces.
+std::string trimmed(std::string text) {
+    while (!text.empty() && (text.back() == '\n' || text.back() == '.' || text.back() == ' ')) {
+        text.pop_back();
+    }
+    return text;
+}
+
+/// Whether `token` is a finite number, all of it (an optional leading '+' allowed, as OBJ writers emit).
+bool finite_number(std::string_view token) {
+    if (!token.empty() && token.front() == '+') {
+        token.remove_prefix(1);
+    }
+    double value = 0.0;
+    const auto [end, error] = std::from_chars(token.data(), token.data() + token.size(), value);
+    return error == std::errc() && end == token.data() + token.size() && std::isfinite(value);
+}
+
+/// Fails on the first `v` statement whose x, y and z are not finite numbers: tinyobjloader reads
+/// what it cannot parse as 0, which would be a silently wrong mesh.
+void check_vertices(const std::string& text, const std::string& name) {
+    std::istringstream in(text);
+    std::string line;
+    for (int number = 1; std::getline(in, line); ++number) {
+        std::istringstream words(line);
+        std::string word;
+        if (!(words >> word) || word != "v") {
+            continue;
+        }
+        for (const char* axis : {"x", "y", "z"}) {
+            const std::string where = "'" + name + "', line " + std::to_string(number) + ": the vertex's ";
+            if (!(words >> word)) {
+                throw ObjMeshError(where + axis + " is missing");
+            }
+            if (!finite_number(word)) {
+                throw ObjMeshError(where + axis + " is not a finite number ('" + word + "')");
+            }
+        }
+    }
+}
+
+}  // namespace
+
+ObjMesh parse_obj_mesh(const std::string& text, const std::string& name, std::size_t max_triangles) {
+    check_vertices(text, name);
+    tinyobj::attrib_t attrib;
+    std::vector<tinyobj::shape_t> shapes;
+    std::vector<tinyobj::material_t> materials;
+    std::string warning;
+    std::string error;
+    std::istringstream in(text);
+    // No material reader: materials come from the scene file, and an OBJ file must not make the
+    // renderer open other files.
+    const bool ok = tinyobj::LoadObj(&attrib, &shapes, &materials, &warning, &error, &in, nullptr, true);
+    if (!ok || !error.empty()) {
+        // tinyobjloader's messages end "(... line N.)"; its first line is the one that matters.
+        std::string first = error.substr(0, error.find('\n'));
+        throw ObjMeshError("'" + name + "' is not a valid OBJ file: " +
+                           trimmed(first.empty() ? "tinyobjloader failed to read it" : first));
+    }
+    // Of its warnings, those about faces mean faces were dropped or point nowhere; the others (about
+    // materials, normals, texture coordinates, groups) concern what is ignored anyway.
+    const std::string lower = lowercase(warning);
+    if (lower.find("face") != std::string::npos || lower.find("vertex ind") != std::string::npos) {
+        throw ObjMeshError("'" + name + "' is not a valid OBJ file: " + trimmed(warning.substr(0, warning.find('\n'))));
+    }
+    const std::size_t vertices = attrib.vertices.size() / 3;
+    ObjMesh mesh;
+    std::size_t face = 0;
+    for (const tinyobj::shape_t& shape : shapes) {
+        std::size_t at = 0;
+        for (const unsigned char count : shape.mesh.num_face_vertices) {
+            ++face;
+            if (count != 3) {  // triangulation leaves only triangles; kept in case it changes
+                throw ObjMeshError("'" + name + "' has a face of " + std::to_string(count) +
+                                   " vertices after triangulation (face " + std::to_string(face) + ")");
+            }
+            std::array<Vec3, 3> triangle{};
+            for (std::size_t k = 0; k < 3; ++k) {
+                const int v = shape.mesh.indices[at + k].vertex_index;
+                if (v < 0 || static_cast<std::size_t>(v) >= vertices) {
+                    throw ObjMeshError("'" + name + "': triangle " + std::to_string(face) +
+                                       " refers to a vertex that does not exist (the file has " +
+                                       std::to_string(vertices) + ")");
+                }
+                const auto i = 3 * static_cast<std::size_t>(v);
+                triangle[k] = {attrib.vertices[i], attrib.vertices[i + 1], attrib.vertices[i + 2]};
+            }
+            at += 3;
+            if (mesh.triangles.size() == max_triangles) {
+                throw ObjMeshError("'" + name + "' holds more than the limit of " + std::to_string(max_triangles) +
+                                   " triangles");
+            }
+            mesh.triangles.push_back(triangle);
+        }
+    }
+    if (mesh.triangles.empty()) {
+        throw ObjMeshError("'" + name + "' holds no face (f statement), so no triangle");
+    }
+    return mesh;
+}
+
+ObjMesh load_obj_mesh(const std::filesystem::path& path, const std::string& name, std::size_t max_triangles) {
+    std::error_code error;
+    if (std::filesystem::is_directory(path, error)) {
+        throw ObjMeshError("'" + name + "' is a directory, not an OBJ file");
+    }
+    std::ifstream in(path, std::ios::binary);
+    if (!in) {
+        throw ObjMeshError("'" + name + "' cannot be read (" +
+                           (std::filesystem::exists(path, error) ? "permission denied or not a regular file"
+                                                                 : "no such file") +
+                           ")");
+    }
+    std::string text;
+    std::array<char, 65536> buffer{};
+    while (in.read(buffer.data(), buffer.size()) || in.gcount() > 0) {
+        text.append(buffer.data(), static_cast<std::size_t>(in.gcount()));
+        if (text.size() > kMaxObjFileBytes) {
+            throw ObjMeshError("'" + name + "' is larger than the limit of " + std::to_string(kMaxObjFileBytes) +
+                               " bytes");
+        }
+    }
+    if (in.bad()) {
+        throw ObjMeshError("'" + name + "' could not be read to its end");
+    }
+    return parse_obj_mesh(text, name, max_triangles);
+}
+
+}  // namespace pt
