@@ -8,6 +8,7 @@
 #include <charconv>
 #include <cmath>
 #include <fstream>
+#include <regex>
 #include <sstream>
 #include <system_error>
 
@@ -77,16 +78,12 @@ ObjMesh parse_obj_mesh(const std::string& text, const std::string& name, std::si
     // renderer open other files.
     const bool ok = tinyobj::LoadObj(&attrib, &shapes, &materials, &warning, &error, &in, nullptr, true);
     if (!ok || !error.empty()) {
-        // tinyobjloader's messages end "(... line N.)"; its first line is the one that matters.
-        std::string first = error.substr(0, error.find('\n'));
-        throw ObjMeshError("'" + name + "' is not a valid OBJ file: " +
-                           trimmed(first.empty() ? "tinyobjloader failed to read it" : first));
-    }
-    // Of its warnings, those about faces mean faces were dropped or point nowhere; the others (about
-    // materials, normals, texture coordinates, groups) concern what is ignored anyway.
-    const std::string lower = lowercase(warning);
-    if (lower.find("face") != std::string::npos || lower.find("vertex ind") != std::string::npos) {
-        throw ObjMeshError("'" + name + "' is not a valid OBJ file: " + trimmed(warning.substr(0, warning.find('\n'))));
+        // The first line is the one that matters; it ends "line N.)" where tinyobjloader knows the line.
+        const std::string first = trimmed(error.substr(0, error.find('\n')));
+        std::smatch line;
+        const bool has_line = std::regex_search(first, line, std::regex("line:? ([0-9]+)"));
+        throw ObjMeshError("'" + name + "'" + (has_line ? ", line " + line[1].str() : "") +
+                           ": tinyobjloader cannot read it (\"" + first + "\")");
     }
     const std::size_t vertices = attrib.vertices.size() / 3;
     ObjMesh mesh;
@@ -117,6 +114,14 @@ ObjMesh parse_obj_mesh(const std::string& text, const std::string& name, std::si
             }
             mesh.triangles.push_back(triangle);
         }
+    }
+    // Of the loader's warnings, those about faces mean that faces were dropped or point nowhere (its
+    // "line" is then the file's last); the others (materials, normals, texture coordinates, groups)
+    // concern what is ignored anyway.
+    const std::string lower = lowercase(warning);
+    if (lower.find("face") != std::string::npos || lower.find("vertex ind") != std::string::npos) {
+        throw ObjMeshError("'" + name + "': tinyobjloader cannot read it (\"" +
+                           trimmed(warning.substr(0, warning.find('\n'))) + "\")");
     }
     if (mesh.triangles.empty()) {
         throw ObjMeshError("'" + name + "' holds no face (f statement), so no triangle");
