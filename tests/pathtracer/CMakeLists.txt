@@ -8,6 +8,8 @@ function(pt_add_test name)
 endfunction()
 
 pt_add_test(geometry_test)
+# Triangles, cylinders, the BVH and OBJ meshes.
+pt_add_test(shapes_test)
 pt_add_test(optics_test)
 pt_add_test(trig_test)
 pt_add_test(sampler_test)
@@ -34,6 +36,7 @@ add_dependencies(cli_test pathtracer)
 set(PT_SCENE_DIRS PT_SCENES_DIR="${PROJECT_SOURCE_DIR}/pathtracer/scenes"
                   PT_BAD_SCENES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/bad_scenes")
 pt_add_test(scene_file_test)
+target_compile_definitions(packet_integrator_test PRIVATE ${PT_SCENE_DIRS})  # shapes.json
 target_compile_definitions(scene_file_test PRIVATE ${PT_SCENE_DIRS})
 pt_add_test(scene_cli_test)
 target_compile_definitions(scene_cli_test PRIVATE ${PT_SCENE_DIRS} PATHTRACER_EXE="$<TARGET_FILE:pathtracer>"

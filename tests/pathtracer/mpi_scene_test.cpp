@@ -26,7 +26,7 @@
 namespace {
 
 const std::vector<std::string> kSceneNames = {"cornell", "sky",  "nightsky", "island", "vista",
-                                              "overlap", "wada", "wada2",    "forest"};
+                                              "overlap", "wada", "wada2",    "forest", "shapes"};
 
 TEST(MpiScene, every_shipped_scene_gives_the_serial_image_with_work_stealing_and_adaptive) {
     const boost::mpi::communicator world;

@@ -1,5 +1,6 @@
 #include <cmath>
 #include <cstdint>
+#include <filesystem>
 #include <random>
 #include <vector>
 
@@ -10,6 +11,11 @@
 #include <pt/packet_integrator.hpp>
 #include <pt/render.hpp>
 #include <pt/sampler.hpp>
+#include <pt/scene_file.hpp>
+
+#ifndef PT_SCENES_DIR
+#error "PT_SCENES_DIR must name pathtracer/scenes"
+#endif
 
 namespace {
 
@@ -133,6 +139,45 @@ TEST(PacketIntegratorTest, gives_the_scalar_bits_when_lanes_must_wait_for_the_ol
     EXPECT_THROW(pt::render_pixels_packet(scene, pt::Camera(scene.camera, 3, 1), pt::Integrator::path, 0, 0,
                                           1, pixels, counts, 0),
                  pt::SettingsError);
+}
+
+TEST(PacketIntegratorTest, gives_the_scalar_bits_on_the_shapes_scene_with_both_integrators) {
+    // Cylinders and triangles (768 of them under the BVH) are intersected lane by lane with the
+    // scalar code, after the lanes' sphere test: the bits must be the scalar kernel's.
+    const pt::Scene scene = pt::load_scene(std::filesystem::path(PT_SCENES_DIR) / "shapes.json");
+    ASSERT_FALSE(scene.bvh.empty());
+    ASSERT_EQ(scene.cylinders.size(), 2u);
+    expect_same_as_scalar(scene, {24, 18, 8});
+    expect_same_as_scalar(scene, {24, 18, 8}, pt::Integrator::nee);
+}
+
+TEST(PacketIntegratorTest, gives_the_scalar_bits_where_shapes_tie_with_spheres_and_each_other) {
+    // Inside a glowing sphere: a glass cylinder whose front cap shares its plane with a mirror
+    // triangle (exact ties, resolved cylinder first), a diffuse cylinder that reaches into a glass
+    // sphere, a small light, and a ring of 40 triangles (the BVH), one of them twice.
+    pt::Scene scene;
+    scene.spheres = {{500.0, {0.0, 0.0, 0.0}, {0.3, 0.3, 0.3}, {0.6, 0.6, 0.6}, pt::Material::diffuse},
+                     {15.0, {0.0, 60.0, -200.0}, {8.0, 8.0, 8.0}, {}, pt::Material::diffuse},
+                     {30.0, {-60.0, -20.0, -220.0}, {}, {0.999, 0.999, 0.999}, pt::Material::glass}};
+    scene.cylinders = {{{20.0, -10.0, -200.0}, {0.0, 0.0, -1.0}, 60.0, 25.0, {0.999, 0.999, 0.999},
+                        pt::Material::glass},
+                       {{-60.0, -80.0, -220.0}, {0.0, 1.0, 0.0}, 70.0, 12.0, {0.7, 0.3, 0.2},
+                        pt::Material::diffuse}};
+    scene.triangles = {pt::make_triangle({0.0, -40.0, -200.0}, {60.0, -40.0, -200.0}, {30.0, 30.0, -200.0},
+                                         {0.9, 0.9, 0.9}, pt::Material::specular)};
+    for (int k = 0; k < 40; ++k) {
+        const double a = 0.157 * k;
+        const pt::Vec3 c{120.0 * std::cos(a), 120.0 * std::sin(a), -300.0};
+        scene.triangles.push_back(pt::make_triangle(c, c + pt::Vec3{12.0, 0.0, 0.0}, c + pt::Vec3{0.0, 12.0, 5.0},
+                                                    {0.2, 0.8, 0.3}, pt::Material::diffuse));
+    }
+    scene.triangles.push_back(scene.triangles[7]);
+    scene.build_bvh();
+    ASSERT_FALSE(scene.bvh.empty());
+    scene.camera = {{0.0, 0.0, 0.0}, {0.0, 0.0, -1.0}};
+    scene.camera.origin = {0.0, 0.0, 120.0};  // camera rays start 140 ahead: at z = -20
+    expect_same_as_scalar(scene, {16, 12, 16});
+    expect_same_as_scalar(scene, {16, 12, 16}, pt::Integrator::nee);
 }
 
 TEST(PacketIntegratorTest, counts_every_sample_once) {

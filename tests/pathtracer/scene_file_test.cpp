@@ -74,7 +74,7 @@ struct Shipped {
     const char* nee_checksum;   ///< the same with --integrator nee
 };
 
-// The nine shipped scenes, with their checksums at the test size (both kernels give them). A change
+// The shipped scenes, with their checksums at the test size (both kernels give them). A change
 // here means a scene file, the loader or the renderer changed: update only when that was the intent.
 const std::vector<Shipped> kShipped = {
     {"cornell", 9, 1, "d0af62cc814a1286", "5681b6d5305df985"},
@@ -86,6 +86,7 @@ const std::vector<Shipped> kShipped = {
     {"wada", 7, 1, "f8fc8ffea65559c0", "2bfdfe6fe3dba6bf"},
     {"wada2", 5, 3, "659bd098c2af0c9c", "659bd098c2af0c9c"},
     {"forest", 13, 1, "d7b985310f615600", "39eed75802ea7fa7"},
+    {"shapes", 7, 1, "e034cb9ce800d946", "cc660ac1572abbf0"},  // also 2 cylinders and 772 triangles
 };
 
 TEST(SceneFileTest, every_shipped_scene_loads_with_its_spheres_and_lights) {
