@@ -95,8 +95,8 @@ Bvh::Bvh(std::span<const Triangle> triangles) {
     build(triangles, centroids, 0, n);
 }
 
-std::uint32_t Bvh::build(std::span<const Triangle> triangles, std::vector<Vec3>& centroids, std::uint32_t begin,
-                         std::uint32_t end) {
+std::uint32_t Bvh::build(std::span<const Triangle> triangles, std::vector<Vec3>& centroids,
+                         std::uint32_t begin, std::uint32_t end) {
     // Build the node for _order[begin, end): its box, then a leaf or two halves.
     const auto self = static_cast<std::uint32_t>(_nodes.size());
     _nodes.emplace_back();
@@ -113,7 +113,9 @@ std::uint32_t Bvh::build(std::span<const Triangle> triangles, std::vector<Vec3>&
         return self;
     }
     const Vec3 extent = centre_box.hi - centre_box.lo;
-    const std::uint32_t axis = extent.x >= extent.y && extent.x >= extent.z ? 0 : extent.y >= extent.z ? 1 : 2;
+    const std::uint32_t axis = extent.x >= extent.y && extent.x >= extent.z ? 0
+                               : extent.y >= extent.z                       ? 1
+                                                                            : 2;
     // A total order, so the split is the same whatever the sorting algorithm does with equal keys.
     std::sort(_order.begin() + begin, _order.begin() + end, [&](std::uint32_t a, std::uint32_t b) {
         const double ca = component(centroids[a], axis);

@@ -53,12 +53,12 @@ void check_vertices(const std::string& text, const std::string& name) {
             continue;
         }
         for (const char* axis : {"x", "y", "z"}) {
-            const std::string where = "'" + name + "', line " + std::to_string(number) + ": the vertex's ";
-            if (!(words >> word)) {
-                throw ObjMeshError(where + axis + " is missing");
-            }
-            if (!finite_number(word)) {
-                throw ObjMeshError(where + axis + " is not a finite number ('" + word + "')");
+            const bool missing = !(words >> word);
+            if (missing || !finite_number(word)) {
+                std::string what = "'" + name + "', line " + std::to_string(number) + ": the vertex's ";
+                what += axis;
+                what += missing ? " is missing" : " is not a finite number ('" + word + "')";
+                throw ObjMeshError(what);
             }
         }
     }
@@ -109,8 +109,8 @@ ObjMesh parse_obj_mesh(const std::string& text, const std::string& name, std::si
             }
             at += 3;
             if (mesh.triangles.size() == max_triangles) {
-                throw ObjMeshError("'" + name + "' holds more than the limit of " + std::to_string(max_triangles) +
-                                   " triangles");
+                throw ObjMeshError("'" + name + "' holds more than the limit of " +
+                                   std::to_string(max_triangles) + " triangles");
             }
             mesh.triangles.push_back(triangle);
         }
@@ -146,8 +146,8 @@ ObjMesh load_obj_mesh(const std::filesystem::path& path, const std::string& name
     while (in.read(buffer.data(), buffer.size()) || in.gcount() > 0) {
         text.append(buffer.data(), static_cast<std::size_t>(in.gcount()));
         if (text.size() > kMaxObjFileBytes) {
-            throw ObjMeshError("'" + name + "' is larger than the limit of " + std::to_string(kMaxObjFileBytes) +
-                               " bytes");
+            throw ObjMeshError("'" + name + "' is larger than the limit of " +
+                               std::to_string(kMaxObjFileBytes) + " bytes");
         }
     }
     if (in.bad()) {

@@ -453,7 +453,8 @@ private:
     /// The cylinders, triangles and meshes of `root` into `scene`, and the hierarchy over its triangles.
     void shapes(const json& root, Scene& scene) const {
         for (const json& value : list(root, "cylinders", kMaxSceneCylinders)) {
-            scene.cylinders.push_back(cylinder(value, "cylinders[" + std::to_string(scene.cylinders.size()) + "]"));
+            scene.cylinders.push_back(
+                cylinder(value, "cylinders[" + std::to_string(scene.cylinders.size()) + "]"));
         }
         for (const json& value : list(root, "triangles", kMaxSceneTriangles)) {
             scene.triangles.push_back(
@@ -498,7 +499,9 @@ private:
         check_keys(value, path, known);
         for (const std::string& key : required) {
             if (!value.contains(key)) {
-                fail(path, path + " has no \"" + key + "\"");
+                std::string what = path + " has no \"";
+                what += key;
+                fail(path, what + "\"");
             }
         }
         if (value.contains("name") && !value["name"].is_string()) {
@@ -508,8 +511,9 @@ private:
 
     /// A point with every coordinate within kMaxSceneExtent.
     Vec3 point(const json& value, const std::string& path) const {
-        return bounded_vec3(value, path, -kMaxSceneExtent, kMaxSceneExtent,
-                            "between -" + number_text(kMaxSceneExtent) + " and " + number_text(kMaxSceneExtent));
+        return bounded_vec3(
+            value, path, -kMaxSceneExtent, kMaxSceneExtent,
+            "between -" + number_text(kMaxSceneExtent) + " and " + number_text(kMaxSceneExtent));
     }
 
     /// A shape's colour (default black) and material (default diffuse).
@@ -539,19 +543,21 @@ private:
     }
 
     Cylinder cylinder(const json& value, const std::string& path) const {
-        shape_object(value, path, {"name", "base", "top", "radius", "colour", "material"}, {"base", "top", "radius"});
+        shape_object(value, path, {"name", "base", "top", "radius", "colour", "material"},
+                     {"base", "top", "radius"});
         Cylinder c;
         c.base = point(value["base"], path + ".base");
         const Vec3 top = point(value["top"], path + ".top");
         c.radius = number(value["radius"], path + ".radius");
         if (!(c.radius > 0.0 && c.radius <= kMaxSceneExtent)) {
-            fail(path + ".radius", path + ".radius must be positive and at most " + number_text(kMaxSceneExtent) +
-                                       ", not " + number_text(c.radius));
+            fail(path + ".radius", path + ".radius must be positive and at most " +
+                                       number_text(kMaxSceneExtent) + ", not " + number_text(c.radius));
         }
         c.height = length(top - c.base);
-        // The same floor as a triangle's area: an axis this short has no meaningful direction.
+        // Ends that (nearly) coincide give no axis to speak of.
         if (!(c.height > 1e-9 * std::fmax(1.0, std::fmax(length(c.base), length(top))))) {
-            fail(path + ".top", path + ".top must differ from " + path + ".base (the cylinder has no height)");
+            fail(path + ".top",
+                 path + ".top must differ from " + path + ".base (the cylinder has no height)");
         }
         c.axis = (top - c.base) * (1.0 / c.height);
         std::tie(c.colour, c.material) = look(value, path);
@@ -577,6 +583,11 @@ private:
         return make_triangle(v[0], v[1], v[2], colour, material);
     }
 
+    /// "meshes[0].file 'x.obj': triangle 7", for messages.
+    static std::string triangle_named(const std::string& where, const std::string& file, std::size_t number) {
+        return where + " '" + file + "': triangle " + std::to_string(number);
+    }
+
     /// A mesh's triangles, appended to `triangles` (which it may fill up to kMaxSceneTriangles).
     void mesh(const json& value, const std::string& path, std::vector<Triangle>& triangles) const {
         shape_object(value, path, {"name", "file", "scale", "translate", "colour", "material"}, {"file"});
@@ -589,8 +600,8 @@ private:
         if (value.contains("scale")) {
             scale = number(value["scale"], path + ".scale");
             if (!(scale > 0.0 && scale <= kMaxSceneExtent)) {
-                fail(path + ".scale", path + ".scale must be positive and at most " + number_text(kMaxSceneExtent) +
-                                          ", not " + number_text(scale));
+                fail(path + ".scale", path + ".scale must be positive and at most " +
+                                          number_text(kMaxSceneExtent) + ", not " + number_text(scale));
             }
         }
         Vec3 translate;
@@ -613,14 +624,14 @@ private:
                 v[k] = t[k] * scale + translate;  // scaled about the OBJ's origin, then moved
                 for (const double x : {v[k].x, v[k].y, v[k].z}) {
                     if (!(std::fabs(x) <= kMaxSceneExtent)) {
-                        fail(where, where + " '" + file + "': triangle " + std::to_string(number) +
-                                        " lies beyond -" + number_text(kMaxSceneExtent) + " to " +
-                                        number_text(kMaxSceneExtent) + " once scaled and moved");
+                        fail(where, triangle_named(where, file, number) + " lies beyond -" +
+                                        number_text(kMaxSceneExtent) + " to " + number_text(kMaxSceneExtent) +
+                                        " once scaled and moved");
                     }
                 }
             }
             if (triangle_is_degenerate(v[0], v[1], v[2])) {
-                fail(where, where + " '" + file + "': triangle " + std::to_string(number) +
+                fail(where, triangle_named(where, file, number) +
                                 " is degenerate (two equal points, or three on a line)");
             }
             triangles.push_back(make_triangle(v[0], v[1], v[2], colour, material));

@@ -159,17 +159,17 @@ TEST(PacketIntegratorTest, gives_the_scalar_bits_where_shapes_tie_with_spheres_a
     scene.spheres = {{500.0, {0.0, 0.0, 0.0}, {0.3, 0.3, 0.3}, {0.6, 0.6, 0.6}, pt::Material::diffuse},
                      {15.0, {0.0, 60.0, -200.0}, {8.0, 8.0, 8.0}, {}, pt::Material::diffuse},
                      {30.0, {-60.0, -20.0, -220.0}, {}, {0.999, 0.999, 0.999}, pt::Material::glass}};
-    scene.cylinders = {{{20.0, -10.0, -200.0}, {0.0, 0.0, -1.0}, 60.0, 25.0, {0.999, 0.999, 0.999},
-                        pt::Material::glass},
-                       {{-60.0, -80.0, -220.0}, {0.0, 1.0, 0.0}, 70.0, 12.0, {0.7, 0.3, 0.2},
-                        pt::Material::diffuse}};
+    scene.cylinders = {
+        {{20.0, -10.0, -200.0}, {0.0, 0.0, -1.0}, 60.0, 25.0, {0.999, 0.999, 0.999}, pt::Material::glass},
+        {{-60.0, -80.0, -220.0}, {0.0, 1.0, 0.0}, 70.0, 12.0, {0.7, 0.3, 0.2}, pt::Material::diffuse}};
     scene.triangles = {pt::make_triangle({0.0, -40.0, -200.0}, {60.0, -40.0, -200.0}, {30.0, 30.0, -200.0},
                                          {0.9, 0.9, 0.9}, pt::Material::specular)};
     for (int k = 0; k < 40; ++k) {
         const double a = 0.157 * k;
         const pt::Vec3 c{120.0 * std::cos(a), 120.0 * std::sin(a), -300.0};
-        scene.triangles.push_back(pt::make_triangle(c, c + pt::Vec3{12.0, 0.0, 0.0}, c + pt::Vec3{0.0, 12.0, 5.0},
-                                                    {0.2, 0.8, 0.3}, pt::Material::diffuse));
+        scene.triangles.push_back(pt::make_triangle(c, c + pt::Vec3{12.0, 0.0, 0.0},
+                                                    c + pt::Vec3{0.0, 12.0, 5.0}, {0.2, 0.8, 0.3},
+                                                    pt::Material::diffuse));
     }
     scene.triangles.push_back(scene.triangles[7]);
     scene.build_bvh();

@@ -24,8 +24,8 @@ namespace {
 using pt::Vec3;
 
 // The unit right triangle in the plane z = 0, counter-clockwise seen from +z.
-const pt::Triangle kTriangle =
-    pt::make_triangle({0.0, 0.0, 0.0}, {1.0, 0.0, 0.0}, {0.0, 1.0, 0.0}, {0.5, 0.5, 0.5}, pt::Material::diffuse);
+const pt::Triangle kTriangle = pt::make_triangle({0.0, 0.0, 0.0}, {1.0, 0.0, 0.0}, {0.0, 1.0, 0.0},
+                                                 {0.5, 0.5, 0.5}, pt::Material::diffuse);
 
 pt::Ray along_z(double x, double y, double z, double dz = 1.0) { return {{x, y, z}, {0.0, 0.0, dz}}; }
 
@@ -41,8 +41,8 @@ TEST(TriangleTest, misses_beside_and_beyond_the_hypotenuse) {
 }
 
 TEST(TriangleTest, edges_and_vertices_graze_as_hits_and_just_outside_misses) {
-    for (const auto& [x, y] : {std::pair{0.5, 0.0}, std::pair{0.0, 0.5}, std::pair{0.5, 0.5}, std::pair{0.0, 0.0},
-                               std::pair{1.0, 0.0}, std::pair{0.0, 1.0}}) {
+    for (const auto& [x, y] : {std::pair{0.5, 0.0}, std::pair{0.0, 0.5}, std::pair{0.5, 0.5},
+                               std::pair{0.0, 0.0}, std::pair{1.0, 0.0}, std::pair{0.0, 1.0}}) {
         EXPECT_EQ(kTriangle.intersect(along_z(x, y, -1.0)), 1.0) << x << "," << y;
     }
     EXPECT_EQ(kTriangle.intersect(along_z(0.5, -1e-12, -1.0)), 0.0);
@@ -83,7 +83,8 @@ TEST(TriangleTest, degenerate_triangles_are_recognised) {
 }
 
 // A cylinder of radius 1 from y = 0 to y = 2 around the y axis.
-const pt::Cylinder kCylinder{{0.0, 0.0, 0.0}, {0.0, 1.0, 0.0}, 2.0, 1.0, {0.5, 0.5, 0.5}, pt::Material::glass};
+const pt::Cylinder kCylinder{{0.0, 0.0, 0.0}, {0.0, 1.0, 0.0},    2.0, 1.0,
+                             {0.5, 0.5, 0.5}, pt::Material::glass};
 
 void expect_hit(const pt::Ray& ray, double t, pt::CylinderPart part, const Vec3& normal) {
     const pt::CylinderHit hit = kCylinder.intersect(ray);
@@ -155,7 +156,8 @@ TEST(CylinderTest, an_oblique_axis_gives_the_same_distances) {
 }
 
 /// Brute force: triangles from the last to the first, strictly nearer replacing (the rule Bvh keeps).
-void brute_force(const std::vector<pt::Triangle>& triangles, const pt::Ray& ray, double& nearest, int& index) {
+void brute_force(const std::vector<pt::Triangle>& triangles, const pt::Ray& ray, double& nearest,
+                 int& index) {
     for (int i = static_cast<int>(triangles.size()); i-- > 0;) {
         const double t = triangles[static_cast<std::size_t>(i)].intersect(ray);
         if (t != 0.0 && t < nearest) {
@@ -170,7 +172,9 @@ void brute_force(const std::vector<pt::Triangle>& triangles, const pt::Ray& ray,
 std::vector<pt::Triangle> test_soup(std::mt19937_64& random) {
     std::uniform_real_distribution<double> coordinate(-10.0, 10.0);
     std::vector<pt::Triangle> triangles;
-    const auto height = [](int i, int j) { return std::sin(0.7 * i) * std::cos(0.4 * j); };
+    const auto height = [](int i, int j) {
+        return std::sin(0.7 * i) * std::cos(0.4 * j);
+    };
     for (int i = 0; i < 20; ++i) {
         for (int j = 0; j < 20; ++j) {
             const Vec3 a{i - 10.0, height(i, j), j - 10.0};
@@ -247,7 +251,8 @@ TEST(BvhTest, finds_what_brute_force_finds_over_many_random_rays_ties_included) 
         double t = pt::Scene::kFarAway;
         int index = -1;
         bvh.intersect(triangles, ray, t, index);
-        ASSERT_EQ(index, expected) << "ray from " << ray.origin.x << "," << ray.origin.y << "," << ray.origin.z;
+        ASSERT_EQ(index, expected) << "ray from " << ray.origin.x << "," << ray.origin.y << ","
+                                   << ray.origin.z;
         ASSERT_EQ(t, expected_t);
         if (expected >= 0) {
             ++hits;
@@ -268,10 +273,10 @@ TEST(BvhTest, finds_what_brute_force_finds_over_many_random_rays_ties_included) 
             EXPECT_EQ(other_t, expected_t);
         }
         // ...and one nearer than every triangle is never replaced.
-        double near_t = expected_t * 0.5;
-        int near = -1;
-        bvh.intersect(triangles, ray, near_t, near);
-        EXPECT_EQ(near, -1);
+        double bound = expected_t * 0.5;
+        int found = -1;
+        bvh.intersect(triangles, ray, bound, found);
+        EXPECT_EQ(found, -1);
     }
     // The rays did exercise hits, edge and vertex ties, and the copies.
     EXPECT_GT(hits, 3000);
@@ -342,8 +347,8 @@ TEST(SceneShapesTest, of_equal_triangles_the_later_wins_with_and_without_the_hie
         scene.cylinders.clear();
         for (std::size_t k = 0; k < far_away; ++k) {
             const double x = 100.0 + 3.0 * static_cast<double>(k);
-            scene.triangles.push_back(
-                pt::make_triangle({x, 0.0, 0.0}, {x + 1.0, 0.0, 0.0}, {x, 1.0, 0.0}, {}, pt::Material::diffuse));
+            scene.triangles.push_back(pt::make_triangle({x, 0.0, 0.0}, {x + 1.0, 0.0, 0.0}, {x, 1.0, 0.0}, {},
+                                                        pt::Material::diffuse));
         }
         scene.triangles.push_back(scene.triangles.front());  // an exact copy, last
         scene.build_bvh();
@@ -357,13 +362,16 @@ TEST(SceneShapesTest, of_equal_triangles_the_later_wins_with_and_without_the_hie
 
 TEST(SceneShapesTest, the_surface_gives_each_shapes_normal_colour_and_material) {
     const pt::Scene scene = tied_scene();
-    const pt::SurfacePoint cap = scene.surface_at({5.0, 0, pt::Shape::cylinder, pt::CylinderPart::base}, {0, 0, 5});
+    const pt::SurfacePoint cap =
+        scene.surface_at({5.0, 0, pt::Shape::cylinder, pt::CylinderPart::base}, {0, 0, 5});
     EXPECT_EQ(cap.normal, (Vec3{0.0, 0.0, -1.0}));
     EXPECT_EQ(cap.material, pt::Material::specular);
     EXPECT_EQ(cap.emission, (Vec3{}));
-    const pt::SurfacePoint side = scene.surface_at({5.0, 0, pt::Shape::cylinder, pt::CylinderPart::side}, {0, 1, 6});
+    const pt::SurfacePoint side =
+        scene.surface_at({5.0, 0, pt::Shape::cylinder, pt::CylinderPart::side}, {0, 1, 6});
     EXPECT_EQ(side.normal, (Vec3{0.0, 1.0, 0.0}));
-    const pt::SurfacePoint flat = scene.surface_at({5.0, 0, pt::Shape::triangle, pt::CylinderPart::side}, {0, 0, 5});
+    const pt::SurfacePoint flat =
+        scene.surface_at({5.0, 0, pt::Shape::triangle, pt::CylinderPart::side}, {0, 0, 5});
     EXPECT_EQ(flat.normal, (Vec3{0.0, 0.0, 1.0}));
     EXPECT_EQ(flat.material, pt::Material::glass);
 }
@@ -405,11 +413,15 @@ TEST(ObjMeshTest, reads_vertices_and_faces_and_fans_polygons_into_triangles) {
 
 TEST(ObjMeshTest, bad_files_are_named_with_the_line_where_there_is_one) {
     EXPECT_EQ(obj_error("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 0\n").rfind("'m.obj', line 4: ", 0), 0u);
-    EXPECT_EQ(obj_error("v 0 0 0\nv 1 x 0\nv 0 1 0\nf 1 2 3\n").rfind("'m.obj', line 2: the vertex's y", 0), 0u);
-    EXPECT_EQ(obj_error("v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n").rfind("'m.obj', line 3: the vertex's x", 0), 0u);
-    EXPECT_EQ(obj_error("v 0 0 0\nv 1 0 1e999\nv 0 1 0\nf 1 2 3\n").rfind("'m.obj', line 2: the vertex's z", 0),
+    EXPECT_EQ(obj_error("v 0 0 0\nv 1 x 0\nv 0 1 0\nf 1 2 3\n").rfind("'m.obj', line 2: the vertex's y", 0),
               0u);
-    EXPECT_EQ(obj_error("v 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").rfind("'m.obj', line 1: the vertex's z is missing", 0),
+    EXPECT_EQ(obj_error("v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n").rfind("'m.obj', line 3: the vertex's x", 0),
+              0u);
+    EXPECT_EQ(
+        obj_error("v 0 0 0\nv 1 0 1e999\nv 0 1 0\nf 1 2 3\n").rfind("'m.obj', line 2: the vertex's z", 0),
+        0u);
+    EXPECT_EQ(obj_error("v 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+                  .rfind("'m.obj', line 1: the vertex's z is missing", 0),
               0u);
     EXPECT_NE(obj_error("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n").find("triangle 1 refers to a vertex"),
               std::string::npos);

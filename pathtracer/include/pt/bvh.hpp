@@ -73,8 +73,8 @@ private:
         std::uint32_t axis = 0;    // an inner node: the axis it splits
     };
 
-    std::uint32_t build(std::span<const Triangle> triangles, std::vector<Vec3>& centroids, std::uint32_t begin,
-                        std::uint32_t end);
+    std::uint32_t build(std::span<const Triangle> triangles, std::vector<Vec3>& centroids,
+                        std::uint32_t begin, std::uint32_t end);
 
     std::vector<Node> _nodes;
     std::vector<std::uint32_t> _order;  // triangle indices, each leaf's contiguous

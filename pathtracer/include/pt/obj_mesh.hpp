@@ -25,7 +25,8 @@ inline constexpr std::size_t kMaxObjFileBytes = std::size_t{32} << 20;
 /// The triangles of an OBJ file, each as its three vertex positions, in the file's order (a polygon
 /// becomes a fan of triangles in place).
 struct ObjMesh {
-    std::vector<std::array<Vec3, 3>> triangles;  ///< Vertices of each triangle, counter-clockwise as in the file.
+    std::vector<std::array<Vec3, 3>>
+        triangles;  ///< Vertices of each triangle, counter-clockwise as in the file.
 };
 
 /// The triangles of the OBJ text `text`, read from the file named `name` (used in messages only), by
