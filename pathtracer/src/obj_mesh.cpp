@@ -134,6 +134,10 @@ ObjMesh load_obj_mesh(const std::filesystem::path& path, const std::string& name
     if (std::filesystem::is_directory(path, error)) {
         throw ObjMeshError("'" + name + "' is a directory, not an OBJ file");
     }
+    // A pipe or a device (/dev/stdin) could block or never end: only regular files are meshes.
+    if (std::filesystem::exists(path, error) && !std::filesystem::is_regular_file(path, error)) {
+        throw ObjMeshError("'" + name + "' is not a regular file");
+    }
     std::ifstream in(path, std::ios::binary);
     if (!in) {
         throw ObjMeshError("'" + name + "' cannot be read (" +

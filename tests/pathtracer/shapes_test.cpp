@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <filesystem>
 #include <fstream>
 #include <random>
 #include <string>
@@ -431,6 +432,21 @@ TEST(ObjMeshTest, bad_files_are_named_with_the_line_where_there_is_one) {
     EXPECT_NE(obj_error("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 3 2\n", 1).find("more than the limit of 1"),
               std::string::npos);
     EXPECT_EQ(obj_error("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 3 2\n", 2), "");
+}
+
+TEST(ObjMeshTest, only_regular_files_that_exist_are_read) {
+    const auto error = [](const std::filesystem::path& path) {
+        try {
+            (void)pt::load_obj_mesh(path, "m.obj", 10);
+        } catch (const pt::ObjMeshError& e) {
+            return std::string(e.what());
+        }
+        return std::string();
+    };
+    const pt_test::TempDir dir;
+    EXPECT_EQ(error(dir.path() / "none.obj"), "'m.obj' cannot be read (no such file)");
+    EXPECT_EQ(error(dir.path()), "'m.obj' is a directory, not an OBJ file");
+    EXPECT_EQ(error("/dev/null"), "'m.obj' is not a regular file");
 }
 
 TEST(ObjMeshTest, a_mesh_in_a_scene_file_is_scaled_then_moved_and_read_beside_the_scene) {

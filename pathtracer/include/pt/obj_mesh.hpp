@@ -41,7 +41,8 @@ struct ObjMesh {
 ObjMesh parse_obj_mesh(const std::string& text, const std::string& name, std::size_t max_triangles);
 
 /// parse_obj_mesh() of the contents of the file at `path`, named as `name` in messages. Throws
-/// ObjMeshError when it cannot be read or is larger than kMaxObjFileBytes.
+/// ObjMeshError when it is not a regular file (a directory, a pipe, a device), cannot be read or is
+/// larger than kMaxObjFileBytes.
 ObjMesh load_obj_mesh(const std::filesystem::path& path, const std::string& name, std::size_t max_triangles);
 
 }  // namespace pt
