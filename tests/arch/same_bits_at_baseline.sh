@@ -2,7 +2,8 @@
 # The image's bits do not depend on the instruction-set level (PT_ARCH): builds the path tracer again
 # for baseline x86-64 (SSE2, 2 doubles per vector) and, where the default build is x86-64-v4 (8), for
 # x86-64-v3 (AVX2, 4), and compares their checksums with the default build's on a few images, with
-# both integrators and both kernels, on the Cornell box and on some of the scene files.
+# both integrators and both kernels, on the Cornell box and on some of the scene files (shapes.json:
+# cylinders and triangles, intersected per lane by the scalar code whatever the vector width).
 #
 #   same_bits_at_baseline.sh SOURCE_DIR BUILD_DIR PATHTRACER DEFAULT_LEVEL CXX_COMPILER
 #
@@ -68,5 +69,7 @@ done <<'IMAGES'
 32 24 8 1 path packet forest
 24 18 8 2 path scalar wada2
 32 24 8 1 nee packet nightsky
+32 24 8 2 nee packet shapes
+27 19 8 1 path packet shapes
 IMAGES
 exit "$status"
