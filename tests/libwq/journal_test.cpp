@@ -17,6 +17,7 @@
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -130,6 +131,19 @@ std::vector<std::size_t> record_offsets(const std::string& path) {
     return offsets;
 }
 
+/// Where each record's result bytes start in the journal at `path`, and how many there are.
+std::vector<std::pair<std::size_t, std::size_t>> record_payloads(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::vector<std::pair<std::size_t, std::size_t>> payloads;
+    for (const std::size_t at : record_offsets(path)) {
+        std::uint64_t size = 0;
+        std::memcpy(&size, bytes.data() + at + 24, sizeof size);
+        payloads.emplace_back(at + 32, size);
+    }
+    return payloads;
+}
+
 void write_truncated(const std::string& path, std::size_t size) { fs::resize_file(path, size); }
 
 void flip_byte(const std::string& path, std::size_t offset) {
@@ -216,9 +230,14 @@ TEST_F(JournalTest, a_flipped_byte_cuts_off_the_records_from_it) {
     wq::Options write = journal_options(path, false);
     write.max_message_bytes = 1024;
     ASSERT_TRUE(run_map(3, write).errors.empty());
-    const auto offsets = record_offsets(path);
-    ASSERT_GT(offsets.size(), 4U);
-    flip_byte(path, offsets[offsets.size() / 2] + 100);  // a result byte of a middle record
+    // A result byte of a middle record. How the results were cut into records depends on timing
+    // (a sanitizer's slowdown makes other pieces), so the byte is found from the record's own size
+    // rather than at a fixed distance from its start, which can land in the next record's header.
+    const auto payloads = record_payloads(path);
+    ASSERT_GT(payloads.size(), 4U);
+    const auto [start, size] = payloads[payloads.size() / 2];
+    ASSERT_GT(size, 0U);
+    flip_byte(path, start + size / 2);
 
     const Outcome resumed = run_map(3, journal_options(path, true, "static_cyclic"));
     ASSERT_TRUE(resumed.errors.empty()) << resumed.errors.front();
