@@ -18,7 +18,7 @@ function(wq_add_fuzzer name)
 endfunction()
 
 # The path tracer's command line (pt::app::parse_options), one argv word per line of input.
-wq_add_fuzzer(options ${PROJECT_SOURCE_DIR}/pathtracer/app/options.cpp)
+wq_add_fuzzer(options ${PROJECT_SOURCE_DIR}/pathtracer/app/options.cpp ${PROJECT_SOURCE_DIR}/pathtracer/app/output_pattern.cpp)
 target_include_directories(options_fuzz PRIVATE ${PROJECT_SOURCE_DIR}/pathtracer/app)
 target_link_libraries(options_fuzz PRIVATE pt::pt wq::wq Boost::program_options OpenMP::OpenMP_CXX)
 

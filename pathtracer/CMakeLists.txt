@@ -16,6 +16,7 @@ add_library(pt STATIC
   src/integrator.cpp
   src/packet_integrator.cpp
   src/light_sampling.cpp
+  src/motion.cpp
   src/nee_integrator.cpp
   src/pfm_io.cpp
   src/png_writer.cpp
@@ -47,6 +48,7 @@ add_library(pt_wq STATIC app/distributed.cpp)
 target_include_directories(pt_wq PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/app)
 target_link_libraries(pt_wq PUBLIC pt::pt wq::wq PRIVATE OpenMP::OpenMP_CXX $<BUILD_INTERFACE:wq_warnings>)
 
-add_executable(pathtracer app/main.cpp app/options.cpp app/stats_json.cpp app/observability.cpp app/progress.cpp)
+add_executable(pathtracer app/main.cpp app/options.cpp app/stats_json.cpp app/observability.cpp app/progress.cpp
+                          app/output_pattern.cpp app/frame_writer.cpp app/video.cpp)
 target_link_libraries(pathtracer PRIVATE pt_wq pt::pt wq::wq nlohmann_json::nlohmann_json Boost::program_options OpenMP::OpenMP_CXX
                                          $<BUILD_INTERFACE:wq_warnings>)

@@ -6,10 +6,70 @@
 #include <vector>
 
 #include <omp.h>
+#include <pt/motion.hpp>
 
 #include <wq/run.hpp>
 
 namespace pt::app {
+namespace {
+
+/// Renders items first_frame * height.. of `frames` frames (item = (frame - first_frame) * height +
+/// row) with `settings` on every rank and hands each row to `sink` on rank 0.
+void render_items(wq::Transport& transport, const Scene& scene, const RenderSettings& settings,
+                  int first_frame, int frames, const wq::Options& options,
+                  const wq::testing::Heterogeneity& heterogeneity, int threads, wq::RunReport& report,
+                  RenderCounts& counts, const RowSink& sink) {
+    const auto width = static_cast<std::size_t>(settings.width);
+    const auto height = static_cast<std::size_t>(settings.height);
+
+    // A chunk's rows are shared by the rank's threads in pieces of a row, dynamically, so that even a
+    // one-row chunk keeps every thread busy. Every piece is its own slot, so the order in which the
+    // threads finish does not touch a bit of the result.
+    validate(settings);  // nothing may throw inside the parallel region
+    constexpr int piece_px = 32;
+    const int pieces_per_row = threads > 1 ? (settings.width + piece_px - 1) / piece_px : 1;
+    const int piece_width = threads > 1 ? piece_px : settings.width;
+    const auto render_chunk = [&](wq::Range items) {
+        std::vector<std::vector<Vec3>> out(items.count, std::vector<Vec3>(width));
+        // Integer counts: their sum does not depend on which thread rendered what.
+        std::uint64_t samples = 0;
+        std::uint64_t rays = 0;
+        // A chunk may span frames: each frame's rows with that frame's scene and random numbers.
+        for (std::size_t done = 0; done < items.count;) {
+            const std::size_t first = items.first + done;
+            const std::size_t rows = std::min(items.count - done, height - first % height);
+            RenderSettings frame_settings = settings;
+            frame_settings.frame = first_frame + static_cast<int>(first / height);
+            const std::optional<Scene> posed =
+                scene.motions.empty() ? std::nullopt
+                                      : std::optional<Scene>(scene_at_frame(scene, frame_settings.frame));
+            const Scene& frame_scene = posed ? *posed : scene;
+            const long pieces = static_cast<long>(rows) * pieces_per_row;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (threads > 1) reduction(+ : samples, rays)
+            for (long k = 0; k < pieces; ++k) {
+                const auto slot = done + static_cast<std::size_t>(k / pieces_per_row);
+                const int row = static_cast<int>((items.first + slot) % height);
+                const int first_x = static_cast<int>(k % pieces_per_row) * piece_width;
+                const int count = std::min(piece_width, settings.width - first_x);
+                RenderCounts piece;
+                render_pixels(frame_scene, frame_settings, row, first_x,
+                              std::span<Vec3>(out[slot]).subspan(static_cast<std::size_t>(first_x),
+                                                                 static_cast<std::size_t>(count)),
+                              piece);
+                samples += piece.samples;
+                rays += piece.rays;
+            }
+            done += rows;
+        }
+        counts += RenderCounts{samples, rays};  // chunks run one at a time on a rank's worker
+        return out;
+    };
+    report = wq::map_to(transport, static_cast<std::size_t>(frames) * height,
+                        wq::testing::with_heterogeneity(render_chunk, heterogeneity, transport.rank()), sink,
+                        options);
+}
+
+}  // namespace
 
 std::optional<Framebuffer> render_distributed(wq::Transport& transport, const Scene& scene,
                                               const RenderSettings& settings, const wq::Options& options,
@@ -23,47 +83,24 @@ std::optional<Framebuffer> render_distributed(wq::Transport& transport, const Sc
                                               const RenderSettings& settings, const wq::Options& options,
                                               const wq::testing::Heterogeneity& heterogeneity, int threads,
                                               wq::RunReport& report, RenderCounts& counts) {
-    const auto width = static_cast<std::size_t>(settings.width);
     std::optional<Framebuffer> image;
     if (transport.rank() == 0)
         image.emplace(settings.width, settings.height);
-
-    // A chunk's rows are shared by the rank's threads in pieces of a row, dynamically, so that even a
-    // one-row chunk keeps every thread busy. Every piece is its own slot, so the order in which the
-    // threads finish does not touch a bit of the result.
-    validate(settings);  // nothing may throw inside the parallel region
-    constexpr int piece_px = 32;
-    const int pieces_per_row = threads > 1 ? (settings.width + piece_px - 1) / piece_px : 1;
-    const int piece_width = threads > 1 ? piece_px : settings.width;
-    const auto render_chunk = [&](wq::Range rows) {
-        std::vector<std::vector<Vec3>> out(rows.count, std::vector<Vec3>(width));
-        const long pieces = static_cast<long>(rows.count) * pieces_per_row;
-        // Integer counts: their sum does not depend on which thread rendered what.
-        std::uint64_t samples = 0;
-        std::uint64_t rays = 0;
-#pragma omp parallel for schedule(dynamic, 1) num_threads(threads) if (threads > 1) reduction(+ : samples, rays)
-        for (long k = 0; k < pieces; ++k) {
-            const auto row = static_cast<std::size_t>(k / pieces_per_row);
-            const int first_x = static_cast<int>(k % pieces_per_row) * piece_width;
-            const int count = std::min(piece_width, settings.width - first_x);
-            RenderCounts piece;
-            render_pixels(scene, settings, static_cast<int>(rows.first + row), first_x,
-                          std::span<Vec3>(out[row]).subspan(static_cast<std::size_t>(first_x),
-                                                            static_cast<std::size_t>(count)),
-                          piece);
-            samples += piece.samples;
-            rays += piece.rays;
-        }
-        counts += RenderCounts{samples, rays};  // chunks run one at a time on a rank's worker
-        return out;
-    };
     const auto store_row = [&](std::size_t row, std::vector<Vec3>&& pixels) {
         std::copy(pixels.begin(), pixels.end(), image->row(static_cast<int>(row)).begin());
     };
-    report = wq::map_to(transport, static_cast<std::size_t>(settings.height),
-                        wq::testing::with_heterogeneity(render_chunk, heterogeneity, transport.rank()),
-                        store_row, options);
+    // One frame: settings.frame's.
+    render_items(transport, scene, settings, settings.frame, 1, options, heterogeneity, threads, report,
+                 counts, store_row);
     return image;
+}
+
+void render_frames_distributed(wq::Transport& transport, const Scene& scene, const RenderSettings& settings,
+                               int frames, const wq::Options& options,
+                               const wq::testing::Heterogeneity& heterogeneity, int threads,
+                               wq::RunReport& report, RenderCounts& counts, const RowSink& sink) {
+    render_items(transport, scene, settings, 0, frames, options, heterogeneity, threads, report, counts,
+                 sink);
 }
 
 }  // namespace pt::app

@@ -1,8 +1,12 @@
 #pragma once
-// Rendering over MPI ranks with libwq: the image's rows are libwq's items, a chunk of rows is rendered
-// by the rank's OpenMP threads, and the rows stream to rank 0, which alone holds the framebuffer.
+// Rendering over MPI ranks with libwq: the image's rows (of every frame, for an animation) are libwq's
+// items, a chunk of rows is rendered by the rank's OpenMP threads, and the rows stream to rank 0,
+// which alone holds the framebuffer (or the frames in flight).
 
+#include <cstddef>
+#include <functional>
 #include <optional>
+#include <vector>
 
 #include <pt/framebuffer.hpp>
 #include <pt/render.hpp>
@@ -29,5 +33,19 @@ std::optional<Framebuffer> render_distributed(wq::Transport& transport, const Sc
                                               const RenderSettings& settings, const wq::Options& options,
                                               const wq::testing::Heterogeneity& heterogeneity, int threads,
                                               wq::RunReport& report, RenderCounts& counts);
+
+/// Where rank 0 puts each row of an animation as it arrives: `item` is frame * height + row.
+using RowSink = std::function<void(std::size_t item, std::vector<Vec3>&& pixels)>;
+
+/// Renders frames 0..frames-1 of `scene` (posed for each frame by scene_at_frame(), with
+/// RenderSettings::frame set to it; settings.frame itself is ignored) as one run of frames x height
+/// items, item = frame * height + row, so that the strategy balances across frames. Collective. Rank
+/// 0's `sink` receives every row once, in no particular order; `report` the run's statistics; this
+/// rank's samples and rays are added to `counts`. Every pixel has the bits render_row() gives it for
+/// that frame alone. Throws what wq::map_to() throws.
+void render_frames_distributed(wq::Transport& transport, const Scene& scene, const RenderSettings& settings,
+                               int frames, const wq::Options& options,
+                               const wq::testing::Heterogeneity& heterogeneity, int threads,
+                               wq::RunReport& report, RenderCounts& counts, const RowSink& sink);
 
 }  // namespace pt::app

@@ -27,6 +27,7 @@
 #include <pt/error.hpp>
 #include <pt/framebuffer.hpp>
 #include <pt/image_io.hpp>
+#include <pt/motion.hpp>
 #include <pt/render.hpp>
 #include <pt/scene.hpp>
 #include <pt/scene_file.hpp>
@@ -41,10 +42,13 @@
 #include <wq/testing.hpp>
 
 #include "distributed.hpp"
+#include "frame_writer.hpp"
 #include "observability.hpp"
 #include "options.hpp"
+#include "output_pattern.hpp"
 #include "progress.hpp"
 #include "stats_json.hpp"
+#include "video.hpp"
 
 namespace {
 
@@ -137,6 +141,10 @@ wq::Options wq_options(const pt::app::Options& options, int ranks) {
     // The kernel is left out: it changes no bit of the image, so ranks may differ in it.
     wq.fingerprint = std::to_string(s.width) + "x" + std::to_string(s.height) + " spp " +
                      std::to_string(s.spp) + (s.integrator == pt::Integrator::nee ? " nee" : " path");
+    if (options.animated())
+        wq.fingerprint += " frames " + std::to_string(*options.frames);
+    else if (s.frame != 0)
+        wq.fingerprint += " frame " + std::to_string(s.frame);
     return wq;
 }
 
@@ -152,6 +160,71 @@ wq::testing::Heterogeneity heterogeneity_of(const pt::app::Options& options, int
         throw pt::app::UsageError(as_sentence(e.what()));
     }
     return h;
+}
+
+/// An animation's frames as rank 0 writes them: to --output's pattern, or for --video alone to a
+/// scratch directory that goes when the run is over.
+struct Animation {
+    std::optional<pt::app::ScratchDirectory> scratch;
+    std::optional<pt::app::FrameWriter> frames;
+    std::optional<std::filesystem::path> ffmpeg;  // for --video, found before rendering
+};
+
+/// `path` as literal text of an output pattern.
+std::string pattern_literal(const std::string& path) {
+    std::string literal;
+    for (const char c : path)
+        literal += c == '%' ? std::string("%%") : std::string(1, c);
+    return literal;
+}
+
+/// Rank 0's frame writer for options.frames frames, with a scratch directory if only --video wants them.
+void start_animation(const pt::app::Options& options, Animation& animation) {
+    std::optional<pt::app::OutputPattern> output = options.frame_output;
+    if (!output && options.video) {
+        animation.scratch.emplace();
+        output.emplace(pattern_literal(animation.scratch->path().string()) + "/frame%06d.png");
+    }
+    animation.frames.emplace(options.render.width, options.render.height, *options.frames, std::move(output));
+}
+
+/// Writes what rank 0 was asked to write of an animation: the video, then as for a still.
+void emit_animation_outputs(const pt::app::Options& options, const Animation& animation,
+                            const wq::RunReport& report, const std::vector<pt::RenderCounts>& counts,
+                            int ranks, int threads) {
+    const pt::app::FrameWriter& frames = *animation.frames;
+    if (options.video) {
+        std::vector<std::filesystem::path> paths;
+        for (int k = 0; k < *options.frames; ++k)
+            paths.push_back(frames.output()->path(k));
+        pt::app::make_video(*animation.ffmpeg, paths, options.fps, *options.video);
+    }
+    const pt::app::FrameStats frame_stats{frames.frames(), frames.frames_in_flight_max()};
+    if (options.stats)
+        pt::write_text_file(*options.stats, pt::app::stats_json(report, counts, frame_stats));
+    if (options.trace)
+        pt::write_text_file(*options.trace, pt::app::chrome_trace(report));
+    if (options.costs)
+        pt::write_text_file(*options.costs, pt::app::costs_csv(report));
+    if (options.checksum) {
+        for (const std::uint64_t sum : frames.checksums())
+            std::cout << "checksum: " << pt::to_hex(sum) << '\n';
+        std::cout << std::flush;
+    }
+    if (!options.quiet) {
+        std::string wrote = "rendered";
+        if (options.frame_output)
+            wrote = "wrote '" + options.frame_output->text() + "'";
+        if (options.video)
+            wrote = (options.frame_output ? wrote + " and '" : std::string("made '")) +
+                    options.video->string() + "'";
+        const pt::RenderSettings& s = options.render;
+        std::fprintf(
+            stderr,
+            "pathtracer: %s, %d frames of %dx%d at %d spp, %s on %d rank%s x %d thread%s, in %.3f s\n",
+            wrote.c_str(), *options.frames, s.width, s.height, pt::effective_spp(s), options.strategy.c_str(),
+            ranks, ranks == 1 ? "" : "s", threads, threads == 1 ? "" : "s", report.wall_s);
+    }
 }
 
 /// Writes what rank 0 was asked to write.
@@ -182,6 +255,7 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
     wq::Options wq;
     wq::testing::Heterogeneity heterogeneity;
     pt::Scene scene;
+    Animation animation;  // rank 0's, for --frames
     std::string problem;
     try {
         parsed = pt::app::parse_options(argc, argv);
@@ -200,6 +274,12 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
             if (world.rank() == 0) {  // only rank 0 writes files
                 if (parsed->output)
                     pt::app::check_output_path(*parsed->output);
+                if (parsed->frame_output)
+                    pt::app::check_output_path(parsed->frame_output->path(0));
+                if (parsed->video) {
+                    pt::app::check_writable(*parsed->video);
+                    animation.ffmpeg = pt::app::require_ffmpeg();  // before anything is rendered
+                }
                 if (parsed->stats)
                     pt::app::check_writable(*parsed->stats);
                 if (parsed->trace)
@@ -225,6 +305,12 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
         std::cerr << "pathtracer: note: --spp " << options.render.spp << " is rounded down to "
                   << pt::effective_spp(options.render) << " (2x2 sub-pixels, spp/4 samples each).\n";
     }
+    // A still shows the scene at its frame (--frame K, else 0); an animation poses it frame by frame.
+    if (!options.animated())
+        scene = pt::scene_at_frame(scene, options.render.frame);
+    if (options.animated() && world.rank() == 0)
+        start_animation(options, animation);
+    pt::app::FrameWriter* const frames = animation.frames ? &*animation.frames : nullptr;
     // Ranks on one node share its cores unless told otherwise.
     const int threads = options.threads_given ? options.threads
                                               : std::max(1, omp_get_num_procs() / ranks_on_this_node(world));
@@ -237,10 +323,23 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
         if (world.rank() == 0) {
             const auto start = std::chrono::steady_clock::now();
             const double cpu_at_start_s = process_cpu_s();
-            image = pt::render(scene, options.render, threads, counts);
+            if (frames != nullptr) {
+                // Frame by frame: one frame in memory at a time.
+                for (int k = 0; k < *options.frames; ++k) {
+                    pt::RenderSettings settings = options.render;
+                    settings.frame = k;
+                    const pt::Framebuffer frame =
+                        pt::render(pt::scene_at_frame(scene, k), settings, threads, counts);
+                    for (int row = 0; row < frame.height(); ++row)
+                        frames->add_row(static_cast<std::size_t>(k * frame.height() + row), frame.row(row));
+                }
+            } else {
+                image = pt::render(scene, options.render, threads, counts);
+            }
             wq::RankStats stats;
             stats.cpu_s = process_cpu_s() - cpu_at_start_s;
-            stats.items = stats.chunks = static_cast<std::size_t>(options.render.height);
+            stats.items = stats.chunks = static_cast<std::size_t>(options.render.height) *
+                                         static_cast<std::size_t>(options.frames.value_or(1));
             stats.wall_s = stats.busy_s =
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
             report.ranks.push_back(stats);
@@ -253,15 +352,27 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
         if (world.rank() == 0 && !options.quiet) {
             const bool terminal = !options.progress_interval_s && ::isatty(STDERR_FILENO) == 1;
             progress.emplace(stderr, terminal, options.progress_interval_s.value_or(kProgressLineSeconds));
-            wq.on_progress = [&progress](std::size_t done, std::size_t total) {
-                progress->update(done, total);
+            // Runs on the coordinator, like the sink that completes frames: no race on frames_done().
+            wq.on_progress = [&progress, frames](std::size_t done, std::size_t total) {
+                progress->update(done, total,
+                                 frames == nullptr ? std::nullopt
+                                                   : std::optional(pt::app::FrameProgress{
+                                                         frames->frames_done(), frames->frames()}));
             };
             wq.progress_interval_s = progress->update_interval_s();
         }
         try {
             wq::MpiTransport transport(world);
-            image = pt::app::render_distributed(transport, scene, options.render, wq, heterogeneity, threads,
-                                                report, counts);
+            if (options.animated()) {
+                pt::app::render_frames_distributed(
+                    transport, scene, options.render, *options.frames, wq, heterogeneity, threads, report,
+                    counts, [frames](std::size_t item, std::vector<pt::Vec3>&& pixels) {
+                        frames->add_row(item, pixels);
+                    });
+            } else {
+                image = pt::app::render_distributed(transport, scene, options.render, wq, heterogeneity,
+                                                    threads, report, counts);
+            }
             if (progress)
                 progress->finish();
         } catch (const wq::ConfigError& e) {
@@ -291,7 +402,10 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
     }
     if (world.rank() == 0) {
         try {
-            emit_outputs(options, *image, report, all_counts, world.size(), threads);
+            if (options.animated())
+                emit_animation_outputs(options, animation, report, all_counts, world.size(), threads);
+            else
+                emit_outputs(options, *image, report, all_counts, world.size(), threads);
         } catch (const pt::Error& e) {
             print_error(e.what());
             return kExitFailure;

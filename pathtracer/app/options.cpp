@@ -1,6 +1,8 @@
 #include "options.hpp"
 
+#include <algorithm>
 #include <array>
+#include <cctype>
 #include <cerrno>
 #include <cstring>
 #include <iterator>
@@ -98,6 +100,21 @@ po::options_description describe() {
     add("resume",
         "continue the render in --checkpoint FILE: its rows are taken as they are and only the missing "
         "ones are rendered (with any strategy and rank count; the other options must be the same)");
+    add("frames", po::value<int>()->value_name("N"),
+        "render an animation of N frames (1 to 100000) as one run of N x height rows, which the strategy "
+        "balances across frames; the scene's moving spheres say where things are at each frame "
+        "(docs/SCENES.md). --output is then a pattern with one integer conversion (frames/f%04d.png, "
+        "default image%04d.png), --checksum prints one line per frame in frame order, and rank 0 writes "
+        "each frame when its last row has arrived");
+    add("frame", po::value<int>()->value_name("K"),
+        "render frame K (0 to 99999) alone, as a still: the very bits of frame K of --frames; with --frames "
+        "N, K must be below N and --output's pattern names the file");
+    add("video", po::value<std::string>()->value_name("FILE.mp4"),
+        "with --frames: assemble the frames into an H.264 video (yuv420p; an odd width or height gets one "
+        "black column or row) with ffmpeg, which must be on PATH; without --output the frames go to a "
+        "temporary directory, removed afterwards");
+    add("fps", po::value<double>()->value_name("N"),
+        "the frame rate of --video (default 25); changes no frame's picture");
     add("quiet",
         "print nothing on stderr except errors; otherwise rank 0 shows progress there (a bar on a terminal, "
         "else a line every 2 s)");
@@ -145,10 +162,10 @@ std::filesystem::path checked_path(const po::variables_map& vm, const char* name
 /// Two outputs naming one file would overwrite each other.
 void check_distinct_outputs(const Options& options) {
     using Output = std::pair<const char*, const std::optional<std::filesystem::path>*>;
-    const std::array<Output, 5> outputs = {
-        Output{"--output", &options.output}, Output{"--stats", &options.stats},
-        Output{"--trace", &options.trace}, Output{"--costs", &options.costs},
-        Output{"--checkpoint", &options.checkpoint}};
+    const std::array<Output, 6> outputs = {
+        Output{"--output", &options.output},         Output{"--stats", &options.stats},
+        Output{"--trace", &options.trace},           Output{"--costs", &options.costs},
+        Output{"--checkpoint", &options.checkpoint}, Output{"--video", &options.video}};
     for (std::size_t i = 0; i < outputs.size(); ++i) {
         for (std::size_t j = i + 1; j < outputs.size(); ++j) {
             const auto& a = *outputs[i].second;
@@ -171,6 +188,39 @@ int checked_int(const po::variables_map& vm, const char* name, int fallback, int
                          std::to_string(maximum) + ", not " + std::to_string(value) + ".");
     }
     return value;
+}
+
+/// --frames, --frame, --video and --fps.
+void parse_animation(const po::variables_map& vm, Options& options) {
+    if (vm.count("frames") != 0)
+        options.frames = checked_int(vm, "frames", 1, 1, kMaxFrames);
+    if (vm.count("frame") != 0) {
+        options.frame_given = true;
+        options.render.frame = checked_int(vm, "frame", 0, 0, kMaxFrames - 1);
+        if (options.frames && options.render.frame >= *options.frames) {
+            throw UsageError("--frame " + std::to_string(options.render.frame) +
+                             " is not a frame of --frames " + std::to_string(*options.frames) +
+                             " (they are 0 to " + std::to_string(*options.frames - 1) + ").");
+        }
+    }
+    if (vm.count("video") != 0) {
+        options.video = checked_path(vm, "video");
+        if (!options.animated())
+            throw UsageError(options.frame_given ? "--video makes a video of all frames; drop --frame K."
+                                                 : "--video needs --frames N, the frames to make it of.");
+        std::string extension = options.video->extension().string();
+        std::transform(extension.begin(), extension.end(), extension.begin(),
+                       [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+        if (extension != ".mp4")
+            throw UsageError("--video '" + options.video->string() + "' must end in .mp4 (H.264 in MP4).");
+    }
+    if (vm.count("fps") != 0) {
+        if (!options.video)
+            throw UsageError("--fps is the frame rate of --video, which is not given.");
+        options.fps = vm["fps"].as<double>();
+        if (!(options.fps > 0.0 && options.fps <= 1000.0))
+            throw UsageError("--fps must be more than 0 and at most 1000.");
+    }
 }
 
 }  // namespace
@@ -304,14 +354,25 @@ Options parse_options(int argc, const char* const* argv) {
     }
     options.checksum = vm.count("checksum") != 0;
     options.quiet = vm.count("quiet") != 0;
+    parse_animation(vm, options);
     if (vm.count("output") != 0) {
         const std::string output = vm["output"].as<std::string>();
         if (output.empty()) {
             throw UsageError("--output needs a file name.");
         }
         options.output = output;
-    } else if (!options.checksum) {
-        options.output = "image.png";
+    } else if (!options.checksum && !options.video) {
+        options.output = options.frames ? "image%04d.png" : "image.png";
+    }
+    if (options.frames && options.output) {
+        // --output is a pattern: one file per frame, or frame K's file with --frame K.
+        OutputPattern pattern(options.output->string());
+        if (options.frame_given) {
+            options.output = pattern.path(options.render.frame);
+        } else {
+            options.frame_output = std::move(pattern);
+            options.output.reset();
+        }
     }
     check_distinct_outputs(options);
     return options;

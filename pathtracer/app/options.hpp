@@ -8,6 +8,8 @@
 #include <pt/error.hpp>
 #include <pt/render.hpp>
 
+#include "output_pattern.hpp"
+
 namespace pt::app {
 
 /// A mistake in what the user asked for; the program prints what() and exits with status 2.
@@ -18,9 +20,10 @@ public:
 
 /// Everything the command line asks for, validated.
 struct Options {
-    RenderSettings render;                        ///< Image size and samples per pixel.
-    std::optional<std::filesystem::path> scene;   ///< Scene file (docs/SCENES.md); none = the built-in Cornell box.
-    int threads = 1;                              ///< OpenMP threads for rendering, >= 1.
+    RenderSettings render;  ///< Image size and samples per pixel.
+    std::optional<std::filesystem::path>
+        scene;        ///< Scene file (docs/SCENES.md); none = the built-in Cornell box.
+    int threads = 1;  ///< OpenMP threads for rendering, >= 1.
     std::optional<std::filesystem::path> output;  ///< Where to write the image; none = write no image.
     bool checksum = false;                        ///< Print "checksum: <hex>" on stdout.
     bool quiet = false;                           ///< Print nothing on stderr except errors.
@@ -52,6 +55,17 @@ struct Options {
     /// stderr is not a terminal or the render is short (for tests). None: a bar on a terminal, else a
     /// line every 2 s.
     std::optional<double> progress_interval_s;
+
+    // Animation (README, "Animation"): time is counted in frames, so a frame's picture never depends
+    // on --fps. The frame rendered alone by --frame K is render.frame.
+    std::optional<int> frames;                   ///< --frames N: frames 0..N-1 as one run of N x height rows.
+    bool frame_given = false;                    ///< --frame K: render.frame = K alone, as a still.
+    std::optional<OutputPattern> frame_output;   ///< --output of --frames (no --frame): each frame's file.
+    std::optional<std::filesystem::path> video;  ///< --video FILE.mp4: the frames assembled by ffmpeg.
+    double fps = 25.0;                           ///< --fps: the video's frame rate.
+
+    /// True when the run renders an animation (--frames without --frame), not one image.
+    [[nodiscard]] bool animated() const { return frames.has_value() && !frame_given; }
 };
 
 /// Parses and validates the command line. Throws UsageError (one sentence) for unknown or repeated

@@ -24,7 +24,8 @@ std::string duration_text(double seconds) {
 
 }  // namespace
 
-std::string progress_text(std::size_t done, std::size_t total, double elapsed_s) {
+std::string progress_text(std::size_t done, std::size_t total, double elapsed_s,
+                          std::optional<FrameProgress> frames) {
     const double fraction = total == 0 ? 1.0 : static_cast<double>(done) / static_cast<double>(total);
     const double rate = elapsed_s > 0.0 ? static_cast<double>(done) / elapsed_s : 0.0;
     std::array<char, 160> text{};
@@ -36,26 +37,29 @@ std::string progress_text(std::size_t done, std::size_t total, double elapsed_s)
         std::snprintf(text.data(), text.size(), "%zu/%zu rows (%.0f%%), %.1f rows/s, ETA %s", done, total,
                       std::floor(100.0 * fraction), rate, duration_text(eta_s).c_str());
     }
+    if (frames)
+        return std::to_string(frames->done) + "/" + std::to_string(frames->total) + " frames, " + text.data();
     return text.data();
 }
 
-std::string progress_bar(std::size_t done, std::size_t total, double elapsed_s, int width) {
+std::string progress_bar(std::size_t done, std::size_t total, double elapsed_s, int width,
+                         std::optional<FrameProgress> frames) {
     const double fraction =
         total == 0 ? 1.0 : static_cast<double>(std::min(done, total)) / static_cast<double>(total);
     const auto filled = static_cast<std::size_t>(std::floor(fraction * width));
     return "[" + std::string(filled, '#') + std::string(static_cast<std::size_t>(width) - filled, '-') +
-           "] " + progress_text(done, total, elapsed_s);
+           "] " + progress_text(done, total, elapsed_s, frames);
 }
 
 ProgressMeter::ProgressMeter(std::FILE* out, bool terminal, double interval_s)
     : _out(out), _terminal(terminal), _interval_s(interval_s) {}
 
-void ProgressMeter::update(std::size_t done, std::size_t total) {
+void ProgressMeter::update(std::size_t done, std::size_t total, std::optional<FrameProgress> frames) {
     const auto now = Clock::now();
     const double elapsed_s = std::chrono::duration<double>(now - _start).count();
     if (_terminal) {
         // Redraw in place; spaces wipe what a longer previous line left.
-        const std::string bar = "pathtracer: " + progress_bar(done, total, elapsed_s, 30);
+        const std::string bar = "pathtracer: " + progress_bar(done, total, elapsed_s, 30, frames);
         const std::string padding(_drawn > bar.size() ? _drawn - bar.size() : 0, ' ');
         std::fprintf(_out, "\r%s%s", bar.c_str(), padding.c_str());
         std::fflush(_out);
@@ -66,7 +70,7 @@ void ProgressMeter::update(std::size_t done, std::size_t total) {
         return;
     }
     _last_line = now;
-    std::fprintf(_out, "pathtracer: %s\n", progress_text(done, total, elapsed_s).c_str());
+    std::fprintf(_out, "pathtracer: %s\n", progress_text(done, total, elapsed_s, frames).c_str());
 }
 
 void ProgressMeter::finish() {

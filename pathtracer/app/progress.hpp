@@ -5,17 +5,26 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdio>
+#include <optional>
 #include <string>
 
 namespace pt::app {
 
+/// Frames of an animation complete so far, and in all.
+struct FrameProgress {
+    std::size_t done = 0;   ///< Frames whose every row has arrived.
+    std::size_t total = 0;  ///< Frames of the animation.
+};
+
 /// "96/192 rows (50%), 123.4 rows/s, ETA 0.8 s": `done` of `total` rows after `elapsed_s` seconds,
 /// the rate so far, and the time left at that rate ("ETA ?" before the first row; "4m05s" and
-/// "2h07m" for long ones).
-std::string progress_text(std::size_t done, std::size_t total, double elapsed_s);
+/// "2h07m" for long ones). An animation's frames come first: "3/100 frames, 96/19200 rows ...".
+std::string progress_text(std::size_t done, std::size_t total, double elapsed_s,
+                          std::optional<FrameProgress> frames = std::nullopt);
 
 /// `progress_text` behind a bar of `width` characters: "[#####-----] 96/192 rows ...".
-std::string progress_bar(std::size_t done, std::size_t total, double elapsed_s, int width);
+std::string progress_bar(std::size_t done, std::size_t total, double elapsed_s, int width,
+                         std::optional<FrameProgress> frames = std::nullopt);
 
 /// Shows progress on a stream. On a terminal it redraws a bar in place (carriage return) and clears
 /// it when done, so the lines that follow start clean; elsewhere (a file, a pipe, mpirun's
@@ -28,8 +37,9 @@ public:
     ProgressMeter& operator=(const ProgressMeter&) = delete;
     ~ProgressMeter() { finish(); }
 
-    /// `done` of `total` rows are in. Called from one thread at a time (libwq's coordinator).
-    void update(std::size_t done, std::size_t total);
+    /// `done` of `total` rows are in (and `frames` of an animation). Called from one thread at a
+    /// time (libwq's coordinator).
+    void update(std::size_t done, std::size_t total, std::optional<FrameProgress> frames = std::nullopt);
     /// Clears the bar, if one is drawn. Call when no update() can run any more.
     void finish();
 

@@ -4,7 +4,8 @@
 
 namespace pt::app {
 
-std::string stats_json(const wq::RunReport& report, const std::vector<RenderCounts>& counts) {
+std::string stats_json(const wq::RunReport& report, const std::vector<RenderCounts>& counts,
+                       std::optional<FrameStats> frames) {
     nlohmann::json ranks = nlohmann::json::array();
     for (const wq::RankStats& r : report.ranks) {
         const auto i = static_cast<std::size_t>(r.rank);
@@ -29,6 +30,10 @@ std::string stats_json(const wq::RunReport& report, const std::vector<RenderCoun
         ranks[0]["coordinator_cpu_s"] = report.coordinator_cpu_s;
         ranks[0]["coordinator_thread_cpu_s"] = report.coordinator_thread_cpu_s;
         ranks[0]["replayed_items"] = report.replayed_items;  // rows taken from --checkpoint (--resume)
+        if (frames) {
+            ranks[0]["frames"] = frames->frames;
+            ranks[0]["frames_in_flight_max"] = frames->frames_in_flight_max;
+        }
     }
     return ranks.dump(2) + "\n";
 }

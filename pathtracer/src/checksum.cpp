@@ -29,6 +29,12 @@ std::uint64_t checksum(const Scene& scene) {
     add(scene.camera.origin);
     add(scene.camera.direction);
     numbers.push_back(scene.camera.film_scale);
+    // Motions only where there are some, so that a still scene's digest is what it always was.
+    for (const SphereMotion& m : scene.motions) {
+        numbers.push_back(static_cast<double>(m.sphere));
+        add(m.sine.axis);
+        numbers.insert(numbers.end(), {m.sine.amplitude, m.sine.period_frames, m.sine.phase_turns});
+    }
     return XXH64(numbers.data(), numbers.size() * sizeof(double), 0);
 }
 

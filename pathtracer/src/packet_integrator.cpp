@@ -253,7 +253,7 @@ struct PendingBranch {
 class PacketTracer {
 public:
     PacketTracer(const Scene& scene, const Camera& camera, Integrator integrator, int camera_y, int first_x,
-                 int samples_per_subpixel, std::span<Vec3> out, std::size_t window)
+                 int samples_per_subpixel, std::span<Vec3> out, std::size_t window, std::uint32_t frame)
         : _scene(scene),
           _nee(integrator == Integrator::nee),
           _emitters(_nee ? find_emitters(scene) : std::vector<Emitter>{}),
@@ -263,7 +263,8 @@ public:
           _first_x(first_x),
           _samples(samples_per_subpixel),
           _sample_count(out.size() * 4 * static_cast<std::size_t>(samples_per_subpixel)),
-          _sums(out, samples_per_subpixel, window) {}
+          _sums(out, samples_per_subpixel, window),
+          _frame(frame) {}
 
     void run(RenderCounts& counts) {
         prepare_primary_rays(0);
@@ -492,9 +493,9 @@ private:
         const Lanes sample_lanes(sample.data(), stdx::element_aligned);
         const Lanes y_lanes = static_cast<double>(_camera_y);
         // Dimensions 0 and 1 of each stream (Philox block 0) jitter the ray by the tent filter.
-        const std::array<Lanes, 2> u =
-            philox_uniform_pair_lanes(to_u64_exact(x_lanes), to_u64_exact(y_lanes),
-                                      to_u64_exact(subpixel_lanes), to_u64_exact(sample_lanes), LaneU64(0));
+        const std::array<Lanes, 2> u = philox_uniform_pair_lanes(
+            to_u64_exact(x_lanes), to_u64_exact(y_lanes), to_u64_exact(subpixel_lanes),
+            to_u64_exact(sample_lanes), LaneU64(0), LaneU64(_frame));
         const auto tent = [](const Lanes& v) {  // tent_offset() per lane
             const Lanes r = 2.0 * v;
             return select(r < 1.0, stdx::sqrt(r) - 1.0, 1.0 - stdx::sqrt(2.0 - r));
@@ -522,7 +523,7 @@ private:
         const SampleKey key{static_cast<std::uint32_t>(_first_x + static_cast<int>(g / per_pixel)),
                             static_cast<std::uint32_t>(_camera_y),
                             static_cast<std::uint32_t>(g / static_cast<std::size_t>(_samples) % 4),
-                            static_cast<std::uint32_t>(g % static_cast<std::size_t>(_samples))};
+                            static_cast<std::uint32_t>(g % static_cast<std::size_t>(_samples)), _frame};
         _sampler.start(l, key, 2);  // after the camera's two numbers
         _origin.x[l] = _batch_origin.x[b];
         _origin.y[l] = _batch_origin.y[b];
@@ -557,6 +558,7 @@ private:
     int _samples;
     std::size_t _sample_count;  // camera samples in all: 4 sub-pixels x samples per pixel
     OrderedSums _sums;
+    std::uint32_t _frame;  // the animation frame: the last word of every Philox counter (sampler.hpp)
     std::size_t _next_sample = 0;
     bool _waiting = false;  // some lane went idle although samples remain
     // The primary rays of camera samples _batch_first.., one per lane (prepare_primary_rays()).
@@ -583,11 +585,12 @@ private:
 
 void render_pixels_packet(const Scene& scene, const Camera& camera, Integrator integrator, int camera_y,
                           int first_x, int samples_per_subpixel, std::span<Vec3> out, RenderCounts& counts,
-                          std::size_t window) {
+                          std::size_t window, std::uint32_t frame) {
     if (window == 0) {
         throw SettingsError("The packet integrator's window must hold at least one sample.");
     }
-    PacketTracer(scene, camera, integrator, camera_y, first_x, samples_per_subpixel, out, window).run(counts);
+    PacketTracer(scene, camera, integrator, camera_y, first_x, samples_per_subpixel, out, window, frame)
+        .run(counts);
 }
 
 }  // namespace pt

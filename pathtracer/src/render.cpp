@@ -19,7 +19,7 @@ double clamp01(double v) { return v < 0.0 ? 0.0 : v > 1.0 ? 1.0 : v; }
 /// Pixel (`x`, `y`) in camera coordinates (y = 0 at the bottom), smallpt's way: 2x2 sub-pixels, each
 /// the clamped mean of `samples` tent-filtered paths, averaged.
 template <class Estimator>
-Vec3 render_pixel(const Estimator& estimate, const Camera& camera, int x, int y, int samples,
+Vec3 render_pixel(const Estimator& estimate, const Camera& camera, int x, int y, int samples, int frame,
                   RenderCounts& counts) {
     Vec3 pixel;
     const double weight = 1.0 / samples;
@@ -28,7 +28,8 @@ Vec3 render_pixel(const Estimator& estimate, const Camera& camera, int x, int y,
             Vec3 sum;
             for (int s = 0; s < samples; ++s) {
                 PathSampler sampler({static_cast<std::uint32_t>(x), static_cast<std::uint32_t>(y),
-                                     static_cast<std::uint32_t>(2 * sy + sx), static_cast<std::uint32_t>(s)});
+                                     static_cast<std::uint32_t>(2 * sy + sx), static_cast<std::uint32_t>(s),
+                                     static_cast<std::uint32_t>(frame)});
                 const double u1 = sampler.next();
                 const double u2 = sampler.next();
                 sum += estimate(camera.primary_ray(x, y, sx, sy, u1, u2), sampler, counts.rays) * weight;
@@ -47,7 +48,8 @@ void render_pixels_unchecked(const Scene& scene, const Camera& camera, const Ren
     const int camera_y = settings.height - 1 - row;  // framebuffer row 0 is the top, camera row 0 the bottom
     const int samples = settings.spp / 4;
     if (settings.kernel == Kernel::packet) {
-        render_pixels_packet(scene, camera, settings.integrator, camera_y, first_x, samples, out, counts);
+        render_pixels_packet(scene, camera, settings.integrator, camera_y, first_x, samples, out, counts,
+                             kDefaultPacketWindow, static_cast<std::uint32_t>(settings.frame));
         return;
     }
     if (settings.integrator == Integrator::nee) {
@@ -56,7 +58,8 @@ void render_pixels_unchecked(const Scene& scene, const Camera& camera, const Ren
             return radiance_nee(scene, emitters, ray, sampler, rays);
         };
         for (std::size_t i = 0; i < out.size(); ++i) {
-            out[i] = render_pixel(nee, camera, first_x + static_cast<int>(i), camera_y, samples, counts);
+            out[i] = render_pixel(nee, camera, first_x + static_cast<int>(i), camera_y, samples,
+                                  settings.frame, counts);
         }
         return;
     }
@@ -64,7 +67,8 @@ void render_pixels_unchecked(const Scene& scene, const Camera& camera, const Ren
         return radiance(scene, ray, sampler, rays);
     };
     for (std::size_t i = 0; i < out.size(); ++i) {
-        out[i] = render_pixel(path, camera, first_x + static_cast<int>(i), camera_y, samples, counts);
+        out[i] = render_pixel(path, camera, first_x + static_cast<int>(i), camera_y, samples, settings.frame,
+                              counts);
     }
 }
 
@@ -72,6 +76,13 @@ void render_pixels_unchecked(const Scene& scene, const Camera& camera, const Ren
 void render_row_unchecked(const Scene& scene, const Camera& camera, const RenderSettings& settings, int row,
                           std::span<Vec3> out, RenderCounts& counts) {
     render_pixels_unchecked(scene, camera, settings, row, 0, out, counts);
+}
+
+/// The renderer draws spheres where they are; an animated scene must be posed for its frame first.
+void check_still(const Scene& scene) {
+    if (!scene.motions.empty()) {
+        throw SettingsError("The scene has moving spheres; pose it for a frame with scene_at_frame() first.");
+    }
 }
 
 void check_row(const RenderSettings& settings, int row) {
@@ -97,10 +108,15 @@ void validate(const RenderSettings& settings) {
         throw SettingsError("The number of samples per pixel must be at least 4, not " +
                             std::to_string(settings.spp) + ".");
     }
+    if (settings.frame < 0 || settings.frame >= kMaxFrames) {
+        throw SettingsError("The frame must be between 0 and " + std::to_string(kMaxFrames - 1) + ", not " +
+                            std::to_string(settings.frame) + ".");
+    }
 }
 
 void render_row(const Scene& scene, const RenderSettings& settings, int row, std::span<Vec3> out) {
     validate(settings);
+    check_still(scene);
     check_row(settings, row);
     if (out.size() != static_cast<std::size_t>(settings.width)) {
         throw SettingsError("The output row holds " + std::to_string(out.size()) +
@@ -120,6 +136,7 @@ void render_pixels(const Scene& scene, const RenderSettings& settings, int row, 
 void render_pixels(const Scene& scene, const RenderSettings& settings, int row, int first_x,
                    std::span<Vec3> out, RenderCounts& counts) {
     validate(settings);
+    check_still(scene);
     check_row(settings, row);
     if (first_x < 0 ||
         static_cast<std::size_t>(first_x) + out.size() > static_cast<std::size_t>(settings.width)) {
@@ -140,6 +157,7 @@ void render_rows(const Scene& scene, const RenderSettings& settings, std::span<c
 void render_rows(const Scene& scene, const RenderSettings& settings, std::span<const int> rows,
                  Framebuffer& framebuffer, int threads, RenderCounts& counts) {
     validate(settings);
+    check_still(scene);
     if (framebuffer.width() != settings.width || framebuffer.height() != settings.height) {
         throw SettingsError("The framebuffer is " + std::to_string(framebuffer.width()) + "x" +
                             std::to_string(framebuffer.height()) + " but the settings ask for " +

@@ -268,6 +268,10 @@ public:
         }
         for (std::size_t i = 0; i < spheres.size(); ++i) {
             scene.spheres.push_back(sphere(spheres[i], "spheres[" + std::to_string(i) + "]"));
+            if (spheres[i].contains("motion")) {
+                const std::string path = "spheres[" + std::to_string(i) + "].motion";
+                scene.motions.push_back({i, motion(spheres[i]["motion"], path, scene.spheres.back())});
+            }
         }
         bool lit = false;
         for (const Sphere& s : scene.spheres) {
@@ -397,7 +401,7 @@ private:
         if (!value.is_object()) {
             fail(path, path + " must be an object {radius, position, ...}, not " + value_text(value));
         }
-        check_keys(value, path, {"name", "radius", "position", "emission", "colour", "material"});
+        check_keys(value, path, {"name", "radius", "position", "emission", "colour", "material", "motion"});
         for (const char* required : {"radius", "position"}) {
             if (!value.contains(required)) {
                 fail(path, path + " has no \"" + required + "\" (every sphere needs radius and position)");
@@ -441,6 +445,73 @@ private:
             }
         }
         return s;
+    }
+
+    /// A sphere's "motion" (docs/SCENES.md): {"type": "sine", "axis", "amplitude", "period", "phase"}.
+    SineMotion motion(const json& value, const std::string& path, const Sphere& sphere) const {
+        if (!value.is_object()) {
+            fail(path, path + " must be an object {type, axis, amplitude, period, phase}, not " +
+                           value_text(value));
+        }
+        check_keys(value, path, {"type", "axis", "amplitude", "period", "phase"});
+        for (const char* required : {"type", "axis", "amplitude", "period"}) {
+            if (!value.contains(required)) {
+                fail(path, path + " has no \"" + required +
+                               "\" (a motion needs type, axis, amplitude and period; phase is optional)");
+            }
+        }
+        const json& type = value["type"];
+        if (!type.is_string() || type.get<std::string>() != "sine") {
+            fail(path + ".type", "unknown " + path + ".type " + value_text(type) + " (expected \"sine\")");
+        }
+        SineMotion m;
+        m.axis = axis(value["axis"], path + ".axis");
+        m.amplitude = number(value["amplitude"], path + ".amplitude");
+        // The centre must stay within the limits a still sphere's centre has, at every frame.
+        const Vec3 reach = m.axis * std::abs(m.amplitude);
+        for (const auto& [centre, extent] :
+             {std::pair{sphere.center.x, reach.x}, std::pair{sphere.center.y, reach.y},
+              std::pair{sphere.center.z, reach.z}}) {
+            if (!(std::abs(centre) + std::abs(extent) <= kMaxSceneExtent)) {
+                fail(path + ".amplitude",
+                     path + ".amplitude " + number_text(m.amplitude) + " would move the centre beyond -" +
+                         number_text(kMaxSceneExtent) + " to " + number_text(kMaxSceneExtent));
+            }
+        }
+        m.period_frames = number(value["period"], path + ".period");
+        if (!(m.period_frames > 0.0 && m.period_frames <= kMaxMotionPeriod)) {
+            fail(path + ".period", path + ".period must be above 0 and at most " +
+                                       number_text(kMaxMotionPeriod) + " frames, not " +
+                                       number_text(m.period_frames));
+        }
+        if (value.contains("phase")) {
+            m.phase_turns = number(value["phase"], path + ".phase");
+            if (!(std::abs(m.phase_turns) <= kMaxMotionPeriod)) {
+                fail(path + ".phase", path + ".phase must be between -" + number_text(kMaxMotionPeriod) +
+                                          " and " + number_text(kMaxMotionPeriod) + " periods, not " +
+                                          number_text(m.phase_turns));
+            }
+        }
+        return m;
+    }
+
+    /// A motion's axis: "x", "y", "z" or a list [x, y, z] of non-zero length, normalised.
+    Vec3 axis(const json& value, const std::string& path) const {
+        if (value.is_string()) {
+            const std::string name = value.get<std::string>();
+            if (name == "x" || name == "y" || name == "z") {
+                return {name == "x" ? 1.0 : 0.0, name == "y" ? 1.0 : 0.0, name == "z" ? 1.0 : 0.0};
+            }
+            fail(path, path + " must be \"x\", \"y\", \"z\" or a list [x, y, z], not " + value_text(value));
+        }
+        const Vec3 d =
+            bounded_vec3(value, path, -kMaxSceneExtent, kMaxSceneExtent,
+                         "between -" + number_text(kMaxSceneExtent) + " and " + number_text(kMaxSceneExtent));
+        const Vec3 n = normalize(d);
+        if (!(std::isfinite(n.x) && std::isfinite(n.y) && std::isfinite(n.z))) {
+            fail(path, path + " must not be of zero length, not " + value_text(value));
+        }
+        return n;
     }
 
     const std::string& _name;

@@ -40,8 +40,8 @@ inline Lanes to_unit_lanes(const LaneU64& hi, const LaneU64& lo) {
 /// philox_uniform_pair() per lane: the two numbers of Philox block `block` of each lane's stream.
 inline std::array<Lanes, 2> philox_uniform_pair_lanes(const LaneU64& key_x, const LaneU64& key_y,
                                                       const LaneU64& subpixel, const LaneU64& sample,
-                                                      const LaneU64& block) {
-    const std::array<LaneU64, 4> r = philox4x32_lanes({subpixel, sample, block, LaneU64(0)}, {key_x, key_y});
+                                                      const LaneU64& block, const LaneU64& frame = 0) {
+    const std::array<LaneU64, 4> r = philox4x32_lanes({subpixel, sample, block, frame}, {key_x, key_y});
     return {to_unit_lanes(r[0], r[1]), to_unit_lanes(r[2], r[3])};
 }
 
@@ -59,6 +59,7 @@ public:
         _key_y[lane] = key.y;
         _subpixel[lane] = key.subpixel;
         _sample[lane] = key.sample;
+        _frame[lane] = key.frame;
         _next_block[lane] = static_cast<double>(dimension >> 1u);
         _odd_ready[lane] = false;
     }
@@ -68,8 +69,8 @@ public:
         const LaneMask fresh = draw && !_odd_ready;
         Lanes result = _odd;
         if (stdx::any_of(fresh)) {
-            const std::array<Lanes, 2> pair =
-                philox_uniform_pair_lanes(_key_x, _key_y, _subpixel, _sample, to_u64_exact(_next_block));
+            const std::array<Lanes, 2> pair = philox_uniform_pair_lanes(_key_x, _key_y, _subpixel, _sample,
+                                                                        to_u64_exact(_next_block), _frame);
             stdx::where(fresh, result) = pair[0];
             stdx::where(fresh, _odd) = pair[1];
             stdx::where(fresh, _next_block) = _next_block + 1.0;
@@ -84,6 +85,7 @@ private:
     LaneU64 _key_y = 0;
     LaneU64 _subpixel = 0;
     LaneU64 _sample = 0;
+    LaneU64 _frame = 0;
     Lanes _next_block = 0.0;     // the Philox block a lane's next even dimension comes from
     Lanes _odd = 0.0;            // the odd number of the block last computed
     LaneMask _odd_ready{false};  // _odd holds the lane's next number

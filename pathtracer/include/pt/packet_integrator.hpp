@@ -45,9 +45,10 @@ inline constexpr std::size_t kDefaultPacketWindow = 256;
 /// next camera sample at once, so lanes do not wait for the longest path of a group; finished samples
 /// wait for their turn in a window of `window` samples, and a lane that would start a sample beyond it
 /// waits instead (a smaller window only costs speed; tests use tiny ones). Adds what it did to
-/// `counts`. Throws pt::SettingsError for a window of 0.
+/// `counts`. `frame` is the animation frame, which keys the random numbers (sampler.hpp; 0 for a
+/// still image). Throws pt::SettingsError for a window of 0.
 void render_pixels_packet(const Scene& scene, const Camera& camera, Integrator integrator, int camera_y,
                           int first_x, int samples_per_subpixel, std::span<Vec3> out, RenderCounts& counts,
-                          std::size_t window = kDefaultPacketWindow);
+                          std::size_t window = kDefaultPacketWindow, std::uint32_t frame = 0);
 
 }  // namespace pt

@@ -26,6 +26,10 @@ struct RenderSettings {
                        ///< gets spp / 4 samples, so spp is effectively rounded down to a multiple of 4.
     Integrator integrator = Integrator::path;  ///< The estimator; `nee` converges to the same image faster.
     Kernel kernel = Kernel::packet;            ///< How paths are traced; changes the speed, never a bit.
+    /// The animation frame, 0..kMaxFrames-1 (0 for a still image). It keys the random numbers
+    /// (sampler.hpp), so that frames have noise of their own; where things are at that frame is the
+    /// scene's business (scene_at_frame() in motion.hpp poses it before it is rendered).
+    int frame = 0;
 };
 
 /// Throws pt::SettingsError (one sentence naming the bad value) unless `settings` can be rendered.
@@ -39,7 +43,8 @@ constexpr int effective_spp(const RenderSettings& settings) { return settings.sp
 ///
 /// A pure function of its arguments: thread-safe, allocation-free, and bit-identical however often,
 /// in whatever order and on whatever thread or process it is called (see the sampler's determinism
-/// contract). Throws pt::SettingsError for invalid settings, a row out of range or a wrong-sized `out`.
+/// contract). Throws pt::SettingsError for invalid settings, a row out of range or a wrong-sized `out`,
+/// and for a scene with motions (pose it with scene_at_frame() first; so do the functions below).
 void render_row(const Scene& scene, const RenderSettings& settings, int row, std::span<Vec3> out);
 
 /// Renders the out.size() pixels first_x, first_x+1, ... of framebuffer row `row` into `out`: the same

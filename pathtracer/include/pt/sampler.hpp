@@ -15,16 +15,18 @@ namespace pt {
 // ====================
 // Every random number the renderer uses is a pure function of where it is used:
 //
-//     u = F(pixel x, pixel y, sub-pixel, sample, dimension)
+//     u = F(pixel x, pixel y, sub-pixel, sample, dimension, frame)
 //
 // F is Philox4x32-10 (J. K. Salmon, M. A. Moraes, R. O. Dror, D. E. Shaw, "Parallel Random Numbers:
 // As Easy as 1, 2, 3", SC 2011; Random123's philox.h) used as a keyed counter-based generator:
 //
 //     key     = { x, y }
-//     counter = { sub-pixel, sample, dimension / 2, 0 }
+//     counter = { sub-pixel, sample, dimension / 2, frame }
 //
 // with (x, y) the pixel in camera coordinates (y = 0 is the bottom row), sub-pixel = 2 * sy + sx
-// in 0..3, sample in 0..spp/4-1; the last counter word is reserved (always 0).
+// in 0..3, sample in 0..spp/4-1, and frame the index of the animation frame (RenderSettings::frame;
+// 0 for a still image, so a still and frame 0 of an animation draw the very same numbers). Each
+// frame gets numbers of its own, so the noise of an animation is not frozen while things move.
 //
 // One Philox block yields four 32-bit words r0..r3, turned into two doubles with 53 random bits:
 //
@@ -41,8 +43,8 @@ namespace pt {
 //
 // Nothing is shared between pixels, samples, threads or ranks: no generator state survives a camera
 // sample. A pixel's value therefore depends only on the scene, the image size (through the camera),
-// the sample count and the pixel itself, never on the thread count, the order rows are rendered
-// in or the process that renders them.
+// the sample count, the frame and the pixel itself, never on the thread count, the order rows are
+// rendered in or the process that renders them.
 //
 // Across machines, the arithmetic is kept just as reproducible: only IEEE-754 + - * / and sqrt
 // reach the framebuffer (no libm sin/cos, see trig.hpp), compiled with -ffp-contract=off and never
@@ -56,13 +58,14 @@ struct SampleKey {
     std::uint32_t y = 0;         ///< Pixel row in camera coordinates (0 = bottom).
     std::uint32_t subpixel = 0;  ///< 2 * sy + sx, in 0..3.
     std::uint32_t sample = 0;    ///< Sample index within the sub-pixel.
+    std::uint32_t frame = 0;     ///< Animation frame (0 for a still image).
 };
 
 /// The two uniform numbers of Philox block `block` of stream `key`: dimensions 2*block and 2*block+1.
 inline std::array<double, 2> philox_uniform_pair(const SampleKey& key, std::uint32_t block) {
     using Philox = r123::Philox4x32;
     const Philox::key_type k = {{key.x, key.y}};
-    const Philox::ctr_type c = {{key.subpixel, key.sample, block, 0u}};
+    const Philox::ctr_type c = {{key.subpixel, key.sample, block, key.frame}};
     const Philox::ctr_type r = Philox{}(c, k);
     constexpr double kTwoToMinus53 = 0x1p-53;
     const auto to_unit = [](std::uint32_t hi, std::uint32_t lo) {

@@ -3,6 +3,7 @@
 #include <vector>
 
 #include <pt/camera.hpp>
+#include <pt/motion.hpp>
 #include <pt/ray.hpp>
 #include <pt/sphere.hpp>
 
@@ -21,6 +22,9 @@ struct Scene {
 
     std::vector<Sphere> spheres;  ///< All objects; lights are spheres with non-zero emission.
     CameraPose camera;            ///< Camera position and direction.
+    /// Spheres that move over the frames of an animation (pt/motion.hpp); empty for a still scene.
+    /// The renderer refuses a scene with motions: pose it first with scene_at_frame().
+    std::vector<SphereMotion> motions;
 
     /// The nearest hit along `ray`, or false if the ray escapes.
     ///

@@ -30,13 +30,16 @@ inline constexpr double kMaxSceneExtent = 1e7;
 inline constexpr double kMaxSceneEmission = 1e6;
 /// Largest film_scale of the camera (half the film's height at unit distance: 10 is about 169 degrees).
 inline constexpr double kMaxFilmScale = 10.0;
+/// Longest period of a sphere's motion, in frames, and largest magnitude of its phase, in periods.
+inline constexpr double kMaxMotionPeriod = 1e9;
 /// Largest scene file, in bytes.
 inline constexpr std::size_t kMaxSceneFileBytes = std::size_t{4} << 20;
 
 /// The scene described by the JSON text `text`, read from the file named `name` (used in messages
 /// only). The format is in docs/SCENES.md: an object with an optional "description" string, an
 /// optional "camera" {position, direction, film_scale} (smallpt's camera by default) and "spheres",
-/// a list of {name, radius, position, emission, colour, material}.
+/// a list of {name, radius, position, emission, colour, material, motion}; a motion is
+/// {type "sine", axis, amplitude, period (frames), phase (periods)} and goes to Scene::motions.
 ///
 /// Throws SceneFileError, naming `name`, the line and the key, for a syntax error, a key given
 /// twice, an unknown key or material, a missing key, a value of the wrong type or with the wrong
