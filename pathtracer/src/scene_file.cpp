@@ -474,7 +474,7 @@ private:
               std::pair{sphere.center.z, reach.z}}) {
             if (!(std::abs(centre) + std::abs(extent) <= kMaxSceneExtent)) {
                 fail(path + ".amplitude",
-                     path + ".amplitude " + number_text(m.amplitude) + " would move the centre beyond -" +
+                     path + ".amplitude " + number_text(m.amplitude) + " would move the centre outside -" +
                          number_text(kMaxSceneExtent) + " to " + number_text(kMaxSceneExtent));
             }
         }
@@ -509,7 +509,7 @@ private:
                          "between -" + number_text(kMaxSceneExtent) + " and " + number_text(kMaxSceneExtent));
         const Vec3 n = normalize(d);
         if (!(std::isfinite(n.x) && std::isfinite(n.y) && std::isfinite(n.z))) {
-            fail(path, path + " must not be of zero length, not " + value_text(value));
+            fail(path, path + " must have a non-zero length, not " + value_text(value));
         }
         return n;
     }

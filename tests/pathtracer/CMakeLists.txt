@@ -35,6 +35,9 @@ set(PT_SCENE_DIRS PT_SCENES_DIR="${PROJECT_SOURCE_DIR}/pathtracer/scenes"
                   PT_BAD_SCENES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/bad_scenes")
 pt_add_test(scene_file_test)
 target_compile_definitions(scene_file_test PRIVATE ${PT_SCENE_DIRS})
+# Animation in the core: sine motions, the frame in the random numbers, scene files with motion.
+pt_add_test(motion_test)
+target_compile_definitions(motion_test PRIVATE ${PT_SCENE_DIRS})
 pt_add_test(scene_cli_test)
 target_compile_definitions(scene_cli_test PRIVATE ${PT_SCENE_DIRS} PATHTRACER_EXE="$<TARGET_FILE:pathtracer>"
                                                   MPIEXEC_EXE="${MPIEXEC_EXECUTABLE}")

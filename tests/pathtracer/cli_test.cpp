@@ -139,6 +139,27 @@ INSTANTIATE_TEST_SUITE_P(
         BadInput{"checkpoint_directory_missing", {"--checkpoint", "{dir}/no/c.ckpt", "--checksum"}},
         BadInput{"checkpoint_is_the_output", {"--checkpoint", "{dir}/a.png", "--output", "{dir}/a.png"}},
         BadInput{"checkpoint_interval_zero", {"--checkpoint", "{dir}/c.ckpt", "--checkpoint-interval", "0"}},
+        // Animation: --frames, --frame, the --output pattern, --video, --fps.
+        BadInput{"frames_zero", {"--frames", "0"}}, BadInput{"frames_too_many", {"--frames", "100001"}},
+        BadInput{"frame_negative", {"--frame=-1"}}, BadInput{"frame_too_large", {"--frame", "100000"}},
+        BadInput{"frame_not_of_the_frames", {"--frames", "5", "--frame", "5"}},
+        BadInput{"pattern_without_conversion", {"--frames", "2", "--output", "{dir}/f.png"}},
+        BadInput{"pattern_with_two_conversions", {"--frames", "2", "--output", "{dir}/f%d_%d.png"}},
+        BadInput{"pattern_with_a_string_conversion", {"--frames", "2", "--output", "{dir}/f%s.png"}},
+        BadInput{"pattern_with_a_long_conversion", {"--frames", "2", "--output", "{dir}/f%ld.png"}},
+        BadInput{"pattern_with_only_a_literal_percent", {"--frames", "2", "--output", "{dir}/f%%.png"}},
+        BadInput{"pattern_with_a_trailing_percent", {"--frames", "2", "--output", "{dir}/f%04d%"}},
+        BadInput{"pattern_in_a_directory", {"--frames", "2", "--output", "{dir}/d%d/f.png"}},
+        BadInput{"pattern_too_wide", {"--frames", "2", "--output", "{dir}/f%099d.png"}},
+        BadInput{"pattern_directory_missing", {"--frames", "2", "--output", "{dir}/missing/f%d.png"}},
+        BadInput{"pattern_extension_unknown", {"--frames", "2", "--output", "{dir}/f%d.bmp"}},
+        BadInput{"video_without_frames", {"--video", "{dir}/v.mp4"}},
+        BadInput{"video_with_one_frame", {"--frames", "2", "--frame", "1", "--video", "{dir}/v.mp4"}},
+        BadInput{"video_not_mp4", {"--frames", "2", "--video", "{dir}/v.avi"}},
+        BadInput{"video_directory_missing", {"--frames", "2", "--video", "{dir}/missing/v.mp4"}},
+        BadInput{"video_is_the_stats", {"--frames", "2", "--video", "{dir}/v.mp4", "--stats", "{dir}/v.mp4"}},
+        BadInput{"fps_without_video", {"--frames", "2", "--fps", "30", "--checksum"}},
+        BadInput{"fps_zero", {"--frames", "2", "--video", "{dir}/v.mp4", "--fps", "0"}},
         // Found by fuzz/options_fuzz.cpp: Boost's error text looped for ever on its own placeholders.
         BadInput{"value_holding_a_boost_placeholder", {"--width", "%value%"}},
         BadInput{"unknown_option_holding_a_boost_placeholder", {"--x%canonical_option%"}}),
@@ -271,8 +292,8 @@ TEST(CliTest, help_goes_to_stdout_and_exits_zero) {
     const pt_test::Outcome outcome = run({"--help"}, dir.path());
     EXPECT_EQ(outcome.status, 0);
     EXPECT_EQ(outcome.err, "");
-    for (const char* option :
-         {"--width", "--height", "--spp", "--threads", "--output", "--checksum", "--quiet"}) {
+    for (const char* option : {"--width", "--height", "--spp", "--threads", "--output", "--checksum",
+                               "--quiet", "--frames", "--frame", "--video", "--fps", "%04d", "ffmpeg"}) {
         EXPECT_NE(outcome.out.find(option), std::string::npos) << option;
     }
     EXPECT_TRUE(dir.entries().empty());

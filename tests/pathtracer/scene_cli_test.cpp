@@ -146,7 +146,27 @@ INSTANTIATE_TEST_SUITE_P(
         BadScene{"negative_emission", "negative_emission.json", 4, "spheres[0].emission"},
         BadScene{"duplicate_key", "duplicate_key.json", 4, "spheres[0].radius is given twice"},
         BadScene{"camera_along_x", "camera_along_x.json", 3, "camera.direction"},
-        BadScene{"zero_film_scale", "zero_film_scale.json", 3, "camera.film_scale"}),
+        BadScene{"zero_film_scale", "zero_film_scale.json", 3, "camera.film_scale"},
+        // A sphere's motion (animation, --frames).
+        BadScene{"motion_nan_period", "motion_nan_period.json", 5,
+                 "syntax error in spheres[1].motion.period"},
+        BadScene{"motion_infinite_amplitude", "motion_infinite_amplitude.json", 5,
+                 "1e999 in spheres[1].motion.amplitude"},
+        BadScene{"motion_zero_period", "motion_zero_period.json", 5,
+                 "spheres[1].motion.period must be above 0"},
+        BadScene{"motion_unknown_type", "motion_unknown_type.json", 5,
+                 "unknown spheres[1].motion.type \"circle\""},
+        BadScene{"motion_unknown_key", "motion_unknown_key.json", 5, "unknown key spheres[1].motion.speed"},
+        BadScene{"motion_zero_axis", "motion_zero_axis.json", 5,
+                 "spheres[1].motion.axis must have a non-zero length"},
+        BadScene{"motion_bad_axis_name", "motion_bad_axis_name.json", 5,
+                 "spheres[1].motion.axis must be \"x\""},
+        BadScene{"motion_missing_period", "motion_missing_period.json", 5,
+                 "spheres[1].motion has no \"period\""},
+        BadScene{"motion_not_an_object", "motion_not_an_object.json", 5,
+                 "spheres[1].motion must be an object"},
+        BadScene{"motion_beyond_extent", "motion_beyond_extent.json", 5,
+                 "spheres[1].motion.amplitude 2e+07 would move the centre outside"}),
     [](const ::testing::TestParamInfo<BadScene>& param_info) { return std::string(param_info.param.name); });
 
 TEST(SceneCli, a_bad_scene_under_mpirun_stops_every_rank_with_status_2) {
