@@ -72,6 +72,13 @@ target_compile_definitions(observability_test PRIVATE PATHTRACER_EXE="$<TARGET_F
                                                       MPIEXEC_EXE="${MPIEXEC_EXECUTABLE}")
 add_dependencies(observability_test pathtracer)
 
+# Animation through the program, alone and under mpirun at 1-3 ranks: --frame K against --frames N for
+# every strategy, the --output pattern, frames in flight, --checkpoint, --video (needs ffmpeg/ffprobe).
+pt_add_test(animation_cli_test nlohmann_json::nlohmann_json)
+target_compile_definitions(animation_cli_test PRIVATE ${PT_SCENE_DIRS} PATHTRACER_EXE="$<TARGET_FILE:pathtracer>"
+                                                      MPIEXEC_EXE="${MPIEXEC_EXECUTABLE}")
+add_dependencies(animation_cli_test pathtracer)
+
 # A worker's memory is bounded by options, not by the image (spawns mpirun -np 2 per case).
 add_executable(worker_memory_test worker_memory_test.cpp)
 target_link_libraries(worker_memory_test PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main
