@@ -43,6 +43,7 @@ WQ_PACKAGES=(
     python3-pytest
     python3-numpy
     procps
+    ffmpeg
 )
 # Only scripts/lint needs these.
 # shellcheck disable=SC2034

@@ -364,6 +364,7 @@ private:
 
 TEST(AnimationCli, video_is_h264_in_yuv420p_with_every_frame_and_leaves_no_temporary_behind) {
     const pt_test::TempDir dir;
+    pt_test::use_own_session_directory();  // before TMPDIR moves: Open MPI's session folder stays out of it
     const pt_test::TempDir tmp;
     const ScopedEnv tmpdir("TMPDIR", tmp.path().string());
     const pt_test::Outcome outcome =
@@ -373,7 +374,9 @@ TEST(AnimationCli, video_is_h264_in_yuv420p_with_every_frame_and_leaves_no_tempo
                dir.path());
     ASSERT_EQ(outcome.status, 0) << outcome.err;
     EXPECT_EQ(dir.entries(), std::vector<std::string>{"cornell.mp4"});  // no frames, no partial video
-    EXPECT_EQ(tmp.entries(), std::vector<std::string>{});               // the frames' scratch directory went
+    // The frames' scratch directory went (the test's own capture files live there too, hence the filter).
+    for (const std::string& entry : tmp.entries())
+        EXPECT_NE(entry.rfind("pathtracer-", 0), 0u) << entry;
     EXPECT_EQ(probe(dir.path() / "cornell.mp4"),
               (std::vector<std::string>{"codec_name=h264", "height=24", "nb_read_frames=6", "pix_fmt=yuv420p",
                                         "r_frame_rate=12/1", "width=32"}));
