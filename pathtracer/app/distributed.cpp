@@ -26,9 +26,9 @@ void render_items(wq::Transport& transport, const Scene& scene, const RenderSett
     // one-row chunk keeps every thread busy. Every piece is its own slot, so the order in which the
     // threads finish does not touch a bit of the result.
     validate(settings);  // nothing may throw inside the parallel region
-    constexpr int piece_px = 32;
-    const int pieces_per_row = threads > 1 ? (settings.width + piece_px - 1) / piece_px : 1;
-    const int piece_width = threads > 1 ? piece_px : settings.width;
+    constexpr int kPiecePx = 32;
+    const int pieces_per_row = threads > 1 ? (settings.width + kPiecePx - 1) / kPiecePx : 1;
+    const int piece_width = threads > 1 ? kPiecePx : settings.width;
     const auto render_chunk = [&](wq::Range items) {
         std::vector<std::vector<Vec3>> out(items.count, std::vector<Vec3>(width));
         // Integer counts: their sum does not depend on which thread rendered what.
@@ -84,8 +84,9 @@ std::optional<Framebuffer> render_distributed(wq::Transport& transport, const Sc
                                               const wq::testing::Heterogeneity& heterogeneity, int threads,
                                               wq::RunReport& report, RenderCounts& counts) {
     std::optional<Framebuffer> image;
-    if (transport.rank() == 0)
+    if (transport.rank() == 0) {
         image.emplace(settings.width, settings.height);
+    }
     const auto store_row = [&](std::size_t row, std::vector<Vec3>&& pixels) {
         std::copy(pixels.begin(), pixels.end(), image->row(static_cast<int>(row)).begin());
     };

@@ -25,13 +25,15 @@ void FrameWriter::add_row(std::size_t item, std::span<const Vec3> pixels) {
         _in_flight_max = std::max(_in_flight_max, _in_flight.size());
     }
     std::copy(pixels.begin(), pixels.end(), found->second.image.row(row).begin());
-    if (--found->second.rows_missing > 0)
+    if (--found->second.rows_missing > 0) {
         return;
+    }
     // The frame is complete: keep its checksum, write it, and let its memory go.
     const Framebuffer& image = found->second.image;
     _checksums[frame] = checksum(image);
-    if (_output)
+    if (_output) {
         write_image(image, _output->path(static_cast<int>(frame)));
+    }
     _in_flight.erase(found);
     ++_frames_done;
 }

@@ -37,36 +37,43 @@ OutputPattern::OutputPattern(std::string pattern) : _text(std::move(pattern)) {
         // A conversion: %[0][width]d.
         std::size_t j = i + 1;
         const bool zero = j < _text.size() && _text[j] == '0';
-        if (zero)
+        if (zero) {
             ++j;
+        }
         const std::size_t digits_start = j;
-        while (j < _text.size() && is_digit(_text[j]))
+        while (j < _text.size() && is_digit(_text[j])) {
             ++j;
+        }
         const std::string digits = _text.substr(digits_start, j - digits_start);
         if (j >= _text.size() || _text[j] != 'd') {
             const std::string seen = _text.substr(i, std::min(j + 1, _text.size()) - i);
             reject(_text, "'" + seen + "' is not one (only %d, %0Nd and %Nd are, and %% for a %)");
         }
-        if (conversion)
+        if (conversion) {
             reject(_text, "it holds two conversions");
-        if (i < name_start)
+        }
+        if (i < name_start) {
             reject(_text, "the conversion must be in the file name, not in a directory");
-        if (digits.size() > 2 || (!digits.empty() && std::stoul(digits) > kMaxWidth))
+        }
+        if (digits.size() > 2 || (!digits.empty() && std::stoul(digits) > kMaxWidth)) {
             reject(_text, "a width of at most " + std::to_string(kMaxWidth) + " digits is enough");
+        }
         conversion = i;
         _zero_pad = zero;
         _width = digits.empty() ? 0 : std::stoul(digits);
         literal = &_after;
         i = j;
     }
-    if (!conversion)
+    if (!conversion) {
         reject(_text, "it holds none");
+    }
 }
 
 std::filesystem::path OutputPattern::path(int frame) const {
     std::string number = std::to_string(frame);
-    if (number.size() < _width)
+    if (number.size() < _width) {
         number.insert(0, _width - number.size(), _zero_pad ? '0' : ' ');
+    }
     return _before + number + _after;
 }
 

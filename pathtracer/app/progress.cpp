@@ -37,8 +37,9 @@ std::string progress_text(std::size_t done, std::size_t total, double elapsed_s,
         std::snprintf(text.data(), text.size(), "%zu/%zu rows (%.0f%%), %.1f rows/s, ETA %s", done, total,
                       std::floor(100.0 * fraction), rate, duration_text(eta_s).c_str());
     }
-    if (frames)
+    if (frames) {
         return std::to_string(frames->done) + "/" + std::to_string(frames->total) + " frames, " + text.data();
+    }
     return text.data();
 }
 

@@ -32,8 +32,9 @@ std::string escape_percent(const std::string& path) {
     std::string escaped;
     for (const char c : path) {
         escaped += c;
-        if (c == '%')
+        if (c == '%') {
             escaped += '%';
+        }
     }
     return escaped;
 }
@@ -43,8 +44,10 @@ std::string escape_percent(const std::string& path) {
 int run_program(const std::vector<std::string>& args) {
     std::vector<std::string> storage = args;
     std::vector<char*> argv;
-    for (std::string& s : storage)
+    argv.reserve(storage.size() + 1);
+    for (std::string& s : storage) {
         argv.push_back(s.data());
+    }
     argv.push_back(nullptr);
     posix_spawn_file_actions_t actions;
     posix_spawn_file_actions_init(&actions);
@@ -52,12 +55,14 @@ int run_program(const std::vector<std::string>& args) {
     pid_t pid = 0;
     const int started = ::posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
     posix_spawn_file_actions_destroy(&actions);
-    if (started != 0)
+    if (started != 0) {
         throw pt::Error("Cannot run '" + args[0] + "' (" + std::strerror(started) + ").");
+    }
     int status = 0;
     while (::waitpid(pid, &status, 0) < 0) {
-        if (errno != EINTR)
+        if (errno != EINTR) {
             throw pt::Error("Lost track of '" + args[0] + "' (" + std::strerror(errno) + ").");
+        }
     }
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
@@ -66,37 +71,42 @@ int run_program(const std::vector<std::string>& args) {
 
 std::optional<std::filesystem::path> find_on_path(const std::string& name) {
     const char* path = std::getenv("PATH");
-    if (path == nullptr)
+    if (path == nullptr) {
         return std::nullopt;
+    }
     const std::string directories = path;
     std::size_t start = 0;
     while (start <= directories.size()) {
         std::size_t end = directories.find(':', start);
-        if (end == std::string::npos)
+        if (end == std::string::npos) {
             end = directories.size();
+        }
         // An empty entry means the working directory, as in the shell.
         const std::filesystem::path directory = end == start ? "." : directories.substr(start, end - start);
         const std::filesystem::path candidate = directory / name;
         std::error_code error;
-        if (std::filesystem::is_regular_file(candidate, error) && ::access(candidate.c_str(), X_OK) == 0)
+        if (std::filesystem::is_regular_file(candidate, error) && ::access(candidate.c_str(), X_OK) == 0) {
             return candidate;
+        }
         start = end + 1;
     }
     return std::nullopt;
 }
 
 std::filesystem::path require_ffmpeg() {
-    if (auto ffmpeg = find_on_path("ffmpeg"))
+    if (auto ffmpeg = find_on_path("ffmpeg")) {
         return *ffmpeg;
+    }
     throw UsageError("ffmpeg was not found on PATH; install Debian's ffmpeg or drop --video.");
 }
 
 ScratchDirectory::ScratchDirectory() {
     std::error_code error;
     std::string pattern = (std::filesystem::temp_directory_path(error) / "pathtracer-XXXXXX").string();
-    if (error || ::mkdtemp(pattern.data()) == nullptr)
+    if (error || ::mkdtemp(pattern.data()) == nullptr) {
         throw pt::Error("Cannot create a temporary directory for the video's frames (" +
                         std::string(std::strerror(errno)) + ").");
+    }
     _path = pattern;
 }
 
@@ -116,9 +126,10 @@ void make_video(const std::filesystem::path& ffmpeg, const std::vector<std::file
         std::error_code error;
         std::filesystem::create_symlink(std::filesystem::absolute(frames[k]),
                                         links.path() / (std::string(name.data()) + extension), error);
-        if (error)
+        if (error) {
             throw pt::Error("Cannot link frame " + std::to_string(k) + " for ffmpeg (" + error.message() +
                             ").");
+        }
     }
     const std::filesystem::path target = std::filesystem::absolute(video);
     const std::filesystem::path partial = target.string() + ".partial";

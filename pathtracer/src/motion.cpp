@@ -18,8 +18,9 @@ Vec3 displacement(const SineMotion& motion, int frame) {
 Scene scene_at_frame(const Scene& scene, int frame) {
     Scene posed = scene;
     posed.motions.clear();
-    for (const SphereMotion& m : scene.motions)
+    for (const SphereMotion& m : scene.motions) {
         posed.spheres[m.sphere].center = scene.spheres[m.sphere].center + displacement(m.sine, frame);
+    }
     return posed;
 }
 

@@ -502,7 +502,7 @@ private:
             if (name == "x" || name == "y" || name == "z") {
                 return {name == "x" ? 1.0 : 0.0, name == "y" ? 1.0 : 0.0, name == "z" ? 1.0 : 0.0};
             }
-            fail(path, path + " must be \"x\", \"y\", \"z\" or a list [x, y, z], not " + value_text(value));
+            fail(path, path + R"( must be "x", "y", "z" or a list [x, y, z], not )" + value_text(value));
         }
         const Vec3 d =
             bounded_vec3(value, path, -kMaxSceneExtent, kMaxSceneExtent,

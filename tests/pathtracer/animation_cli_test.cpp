@@ -63,8 +63,9 @@ pt_test::Outcome mpirun(int ranks, const std::vector<std::string>& args, const s
 std::vector<std::string> ours(const std::string& err) {
     std::vector<std::string> result;
     for (const auto& line : lines(err)) {
-        if (line.rfind("pathtracer: ", 0) == 0)
+        if (line.rfind("pathtracer: ", 0) == 0) {
             result.push_back(line);
+        }
     }
     return result;
 }
@@ -92,8 +93,9 @@ TEST(AnimationCli, the_frames_of_the_moving_box_differ_from_each_other) {
     const std::vector<std::string>& alone = frames_alone();
     for (std::size_t a = 0; a < alone.size(); ++a) {
         EXPECT_EQ(alone[a].rfind("checksum: ", 0), 0u) << alone[a];
-        for (std::size_t b = a + 1; b < alone.size(); ++b)
+        for (std::size_t b = a + 1; b < alone.size(); ++b) {
             EXPECT_NE(alone[a], alone[b]) << "frames " << a << " and " << b;
+        }
     }
 }
 
@@ -184,8 +186,9 @@ TEST(AnimationCli, the_output_pattern_writes_one_file_per_frame_with_that_frames
     EXPECT_EQ(outcome.status, 0) << outcome.err;
     EXPECT_EQ(outcome.out, "");
     std::vector<std::string> written;
-    for (const auto& entry : std::filesystem::directory_iterator(dir.path() / "frames"))
+    for (const auto& entry : std::filesystem::directory_iterator(dir.path() / "frames")) {
         written.push_back(entry.path().filename().string());
+    }
     std::sort(written.begin(), written.end());
     EXPECT_EQ(written, (std::vector<std::string>{"f000.ppm", "f001.ppm", "f002.ppm"}));  // no temporary left
     // Frame 1 alone, into --frames' pattern, writes only its own file, with the same bytes.
@@ -264,8 +267,9 @@ TEST(AnimationCli, progress_counts_frames_too) {
     EXPECT_EQ(outcome.status, 0) << outcome.err;
     std::vector<std::string> progress;
     for (const std::string& line : lines(outcome.err)) {
-        if (pt_test::is_progress_line(line))
+        if (pt_test::is_progress_line(line)) {
             progress.push_back(line);
+        }
     }
     ASSERT_FALSE(progress.empty()) << outcome.err;
     EXPECT_EQ(progress.back().rfind("pathtracer: 3/3 frames, 30/30 rows (100%)", 0), 0u) << progress.back();
@@ -284,15 +288,17 @@ TEST(AnimationCli, a_resumed_checkpoint_completes_the_frames_it_holds_and_render
     // As if the job had been killed part way: half the journal, and no frames yet.
     const auto size = std::filesystem::file_size(dir.path() / "c.ckpt");
     std::filesystem::resize_file(dir.path() / "c.ckpt", size / 2);
-    for (int k = 0; k < kFrames; ++k)
+    for (int k = 0; k < kFrames; ++k) {
         std::filesystem::remove(dir.path() / ("f" + std::to_string(k) + ".png"));
+    }
     std::vector<std::string> resume = args;
     resume.insert(resume.end(), {"--resume", "--stats", "s.json"});
     const pt_test::Outcome second = mpirun(3, resume, dir.path());
     ASSERT_EQ(second.status, 0) << second.err;
     EXPECT_EQ(lines(second.out), frames_alone());
-    for (int k = 0; k < kFrames; ++k)
+    for (int k = 0; k < kFrames; ++k) {
         EXPECT_TRUE(std::filesystem::exists(dir.path() / ("f" + std::to_string(k) + ".png"))) << k;
+    }
     const nlohmann::json stats = nlohmann::json::parse(pt_test::slurp(dir.path() / "s.json"));
     const auto replayed = stats.at(0).at("replayed_items").get<std::size_t>();
     EXPECT_GT(replayed, 0u);
@@ -315,8 +321,9 @@ std::optional<std::string> program_on_path(const std::string& name) {
         const std::size_t end = std::min(directories.find(':', start), directories.size());
         const std::filesystem::path candidate =
             std::filesystem::path(directories.substr(start, end - start)) / name;
-        if (::access(candidate.c_str(), X_OK) == 0)
+        if (::access(candidate.c_str(), X_OK) == 0) {
             return candidate.string();
+        }
         start = end + 1;
     }
     return std::nullopt;
@@ -326,8 +333,9 @@ std::optional<std::string> program_on_path(const std::string& name) {
 std::vector<std::string> probe(const std::filesystem::path& video) {
     const std::optional<std::string> ffprobe = program_on_path("ffprobe");
     EXPECT_TRUE(ffprobe.has_value()) << "ffprobe (Debian's ffmpeg) is not on PATH";
-    if (!ffprobe)
+    if (!ffprobe) {
         return {};
+    }
     const pt_test::TempDir dir;
     const pt_test::Outcome outcome =
         pt_test::spawn({*ffprobe, "-v", "error", "-select_streams", "v:0", "-count_frames", "-show_entries",
@@ -344,17 +352,19 @@ std::vector<std::string> probe(const std::filesystem::path& video) {
 class ScopedEnv {
 public:
     ScopedEnv(const char* name, const std::string& value) : _name(name) {
-        if (const char* old = std::getenv(name))
+        if (const char* old = std::getenv(name)) {
             _old = old;
+        }
         ::setenv(name, value.c_str(), 1);
     }
     ScopedEnv(const ScopedEnv&) = delete;
     ScopedEnv& operator=(const ScopedEnv&) = delete;
     ~ScopedEnv() {
-        if (_old)
+        if (_old) {
             ::setenv(_name, _old->c_str(), 1);
-        else
+        } else {
             ::unsetenv(_name);
+        }
     }
 
 private:
@@ -375,8 +385,9 @@ TEST(AnimationCli, video_is_h264_in_yuv420p_with_every_frame_and_leaves_no_tempo
     ASSERT_EQ(outcome.status, 0) << outcome.err;
     EXPECT_EQ(dir.entries(), std::vector<std::string>{"cornell.mp4"});  // no frames, no partial video
     // The frames' scratch directory went (the test's own capture files live there too, hence the filter).
-    for (const std::string& entry : tmp.entries())
+    for (const std::string& entry : tmp.entries()) {
         EXPECT_NE(entry.rfind("pathtracer-", 0), 0u) << entry;
+    }
     EXPECT_EQ(probe(dir.path() / "cornell.mp4"),
               (std::vector<std::string>{"codec_name=h264", "height=24", "nb_read_frames=6", "pix_fmt=yuv420p",
                                         "r_frame_rate=12/1", "width=32"}));

@@ -96,8 +96,9 @@ TEST(MotionTest, the_moving_ball_changes_the_picture_beyond_the_noise) {
     const pt::Framebuffer moving = render_frame(moving_box(), 2);
     const pt::Framebuffer still = render_frame(pt::cornell_box(), 2);
     int changed = 0;
-    for (std::size_t i = 0; i < moving.size(); ++i)
+    for (std::size_t i = 0; i < moving.size(); ++i) {
         changed += moving.data()[i] == still.data()[i] ? 0 : 1;
+    }
     EXPECT_GT(changed, 10);
     EXPECT_LT(changed, static_cast<int>(moving.size()));  // the far walls' pixels that see no ball stay
 }
