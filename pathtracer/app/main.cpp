@@ -331,7 +331,10 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
                     const pt::Framebuffer frame =
                         pt::render(pt::scene_at_frame(scene, k), settings, threads, counts);
                     for (int row = 0; row < frame.height(); ++row)
-                        frames->add_row(static_cast<std::size_t>(k * frame.height() + row), frame.row(row));
+                        frames->add_row(
+                            static_cast<std::size_t>(k) * static_cast<std::size_t>(frame.height()) +
+                                static_cast<std::size_t>(row),
+                            frame.row(row));
                 }
             } else {
                 image = pt::render(scene, options.render, threads, counts);

@@ -93,7 +93,7 @@ po::options_description describe() {
         "chunk of rows on each rank, plus requests, steals and reassignments (not with --strategy serial)");
     add("costs", po::value<std::string>()->value_name("FILE.csv"),
         "write 'item,rank,seconds': each row's render time and the rank that rendered it, sorted by row "
-        "(not with --strategy serial)");
+        "(with --frames, item = frame * height + row; not with --strategy serial)");
     add("checkpoint", po::value<std::string>()->value_name("FILE"),
         "journal every row as it arrives at rank 0 (flushed every second), so that a killed render can be "
         "continued with --resume; FILE must not exist yet (or be empty) unless --resume is given");
