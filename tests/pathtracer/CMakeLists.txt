@@ -38,6 +38,9 @@ set(PT_SCENE_DIRS PT_SCENES_DIR="${PROJECT_SOURCE_DIR}/pathtracer/scenes"
 pt_add_test(scene_file_test)
 target_compile_definitions(packet_integrator_test PRIVATE ${PT_SCENE_DIRS})  # shapes.json
 target_compile_definitions(scene_file_test PRIVATE ${PT_SCENE_DIRS})
+# Animation in the core: sine motions, the frame in the random numbers, scene files with motion.
+pt_add_test(motion_test)
+target_compile_definitions(motion_test PRIVATE ${PT_SCENE_DIRS})
 pt_add_test(scene_cli_test)
 target_compile_definitions(scene_cli_test PRIVATE ${PT_SCENE_DIRS} PATHTRACER_EXE="$<TARGET_FILE:pathtracer>"
                                                   MPIEXEC_EXE="${MPIEXEC_EXECUTABLE}")
@@ -71,6 +74,13 @@ pt_add_test(observability_test nlohmann_json::nlohmann_json)
 target_compile_definitions(observability_test PRIVATE PATHTRACER_EXE="$<TARGET_FILE:pathtracer>"
                                                       MPIEXEC_EXE="${MPIEXEC_EXECUTABLE}")
 add_dependencies(observability_test pathtracer)
+
+# Animation through the program, alone and under mpirun at 1-3 ranks: --frame K against --frames N for
+# every strategy, the --output pattern, frames in flight, --checkpoint, --video (needs ffmpeg/ffprobe).
+pt_add_test(animation_cli_test nlohmann_json::nlohmann_json)
+target_compile_definitions(animation_cli_test PRIVATE ${PT_SCENE_DIRS} PATHTRACER_EXE="$<TARGET_FILE:pathtracer>"
+                                                      MPIEXEC_EXE="${MPIEXEC_EXECUTABLE}")
+add_dependencies(animation_cli_test pathtracer)
 
 # A worker's memory is bounded by options, not by the image (spawns mpirun -np 2 per case).
 add_executable(worker_memory_test worker_memory_test.cpp)

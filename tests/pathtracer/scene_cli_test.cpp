@@ -175,7 +175,27 @@ INSTANTIATE_TEST_SUITE_P(
                  "cylinders[0].top must differ from cylinders[0].base"},
         BadScene{"cylinder_unknown_key", "cylinder_unknown_key.json", 6, "unknown key cylinders[0].color"},
         BadScene{"cylinder_huge_coordinate", "cylinder_huge_coordinate.json", 6,
-                 "cylinders[0].top must have every component between"}),
+                 "cylinders[0].top must have every component between"},
+        // A sphere's motion (animation, --frames).
+        BadScene{"motion_nan_period", "motion_nan_period.json", 5,
+                 "syntax error in spheres[1].motion.period"},
+        BadScene{"motion_infinite_amplitude", "motion_infinite_amplitude.json", 5,
+                 "1e999 in spheres[1].motion.amplitude"},
+        BadScene{"motion_zero_period", "motion_zero_period.json", 5,
+                 "spheres[1].motion.period must be above 0"},
+        BadScene{"motion_unknown_type", "motion_unknown_type.json", 5,
+                 "unknown spheres[1].motion.type \"circle\""},
+        BadScene{"motion_unknown_key", "motion_unknown_key.json", 5, "unknown key spheres[1].motion.speed"},
+        BadScene{"motion_zero_axis", "motion_zero_axis.json", 5,
+                 "spheres[1].motion.axis must have a non-zero length"},
+        BadScene{"motion_bad_axis_name", "motion_bad_axis_name.json", 5,
+                 "spheres[1].motion.axis must be \"x\""},
+        BadScene{"motion_missing_period", "motion_missing_period.json", 5,
+                 "spheres[1].motion has no \"period\""},
+        BadScene{"motion_not_an_object", "motion_not_an_object.json", 5,
+                 "spheres[1].motion must be an object"},
+        BadScene{"motion_beyond_extent", "motion_beyond_extent.json", 5,
+                 "spheres[1].motion.amplitude 2e+07 would move the centre outside"}),
     [](const ::testing::TestParamInfo<BadScene>& param_info) { return std::string(param_info.param.name); });
 
 TEST(SceneCli, a_bad_scene_under_mpirun_stops_every_rank_with_status_2) {

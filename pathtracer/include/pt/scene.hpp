@@ -5,6 +5,7 @@
 #include <pt/bvh.hpp>
 #include <pt/camera.hpp>
 #include <pt/cylinder.hpp>
+#include <pt/motion.hpp>
 #include <pt/ray.hpp>
 #include <pt/sphere.hpp>
 #include <pt/triangle.hpp>
@@ -47,6 +48,9 @@ struct Scene {
     std::vector<Triangle> triangles;  ///< Triangles, those of meshes included (none emit).
     Bvh bvh;                          ///< Over `triangles` once build_bvh() made it; else empty.
     CameraPose camera;                ///< Camera position and direction.
+    /// Spheres that move over the frames of an animation (pt/motion.hpp); empty for a still scene.
+    /// The renderer refuses a scene with motions: pose it first with scene_at_frame().
+    std::vector<SphereMotion> motions;
 
     /// Builds `bvh` over `triangles` if there are more than kBvhMinTriangles, else empties it. Call
     /// it after changing `triangles`: intersect() uses the tree whenever it is not empty.

@@ -36,16 +36,20 @@ inline constexpr std::size_t kMaxSceneCylinders = 1000;
 inline constexpr std::size_t kMaxSceneTriangles = 200000;
 /// Most meshes (OBJ files) a scene may name.
 inline constexpr std::size_t kMaxSceneMeshes = 16;
+/// Longest period of a sphere's motion, in frames, and largest magnitude of its phase, in periods.
+inline constexpr double kMaxMotionPeriod = 1e9;
 /// Largest scene file, in bytes.
 inline constexpr std::size_t kMaxSceneFileBytes = std::size_t{4} << 20;
 
 /// The scene described by the JSON text `text`, read from the file named `name` (used in messages
 /// only). The format is in docs/SCENES.md: an object with an optional "description" string, an
 /// optional "camera" {position, direction, film_scale} (smallpt's camera by default), "spheres",
-/// a list of {name, radius, position, emission, colour, material}, and optional lists "cylinders"
-/// {name, base, top, radius, colour, material}, "triangles" {name, vertices, colour, material} and
-/// "meshes" {name, file, scale, translate, colour, material}, whose OBJ file is read relative to the
-/// folder of `name`. The scene's bounding volume hierarchy is built (Scene::build_bvh()).
+/// a list of {name, radius, position, emission, colour, material, motion}, and optional lists
+/// "cylinders" {name, base, top, radius, colour, material}, "triangles" {name, vertices, colour,
+/// material} and "meshes" {name, file, scale, translate, colour, material}, whose OBJ file is read
+/// relative to the folder of `name`. A motion is {type "sine", axis, amplitude, period (frames),
+/// phase (periods)} and goes to Scene::motions. The scene's bounding volume hierarchy is built
+/// (Scene::build_bvh()).
 ///
 /// Throws SceneFileError, naming `name`, the line and the key, for a syntax error, a key given
 /// twice, an unknown key or material, a missing key, a value of the wrong type or with the wrong
