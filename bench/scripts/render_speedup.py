@@ -2,6 +2,7 @@
 """Render-phase speedup of every strategy at 2 ranks against the serial renderer, in one run.
 
     bench/scripts/render_speedup.py [--build DIR] [--width 512 --height 384 --spp 64] [--runs 3] [--ranks 2]
+                                    [--scene pathtracer/scenes/wada.json] [--out FILE.json]
 
 For each configuration the render is repeated --runs times and the median render-phase wall time is
 used (the pathtracer's --stats wall_s, the slowest rank's). Every parallel image's checksum must equal
@@ -29,10 +30,13 @@ def main():
     parser.add_argument("--spp", type=int, default=64)
     parser.add_argument("--runs", type=int, default=3)
     parser.add_argument("--ranks", type=int, default=2)
+    parser.add_argument("--scene", help="scene file (default: the built-in Cornell box)")
     parser.add_argument("--out", default=str(RESULTS / "render_speedup.json"))
     args = parser.parse_args()
     exe = find_pathtracer(find_build(args.build))
     image = ["--width", str(args.width), "--height", str(args.height), "--spp", str(args.spp)]
+    if args.scene:
+        image += ["--scene", str(Path(args.scene).resolve())]
 
     serial = measure(exe, image, {"strategy": "serial", "threads": 1}, args.runs)
     reference = serial.runs[0].checksum

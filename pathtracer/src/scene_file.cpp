@@ -640,6 +640,8 @@ private:
             }
             triangles.push_back(make_triangle(v[0], v[1], v[2], colour, material));
         }
+    }
+
     /// A sphere's "motion" (docs/SCENES.md): {"type": "sine", "axis", "amplitude", "period", "phase"}.
     SineMotion motion(const json& value, const std::string& path, const Sphere& sphere) const {
         if (!value.is_object()) {
