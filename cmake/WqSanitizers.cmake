@@ -5,8 +5,8 @@
 #
 # Included before any target is defined, so that libwq, the path tracer, the examples and the tests
 # are all instrumented alike: a sanitizer sees only what was compiled with it. UBSan stops at its
-# first report (-fno-sanitize-recover), as ASan and TSan do, so that ctest sees a failure and not a
-# line in a log. Line tables (-g1) name the source lines in reports at little cost in build time.
+# first report (-fno-sanitize-recover), as ASan does and as scripts/test-sanitizers makes TSan do
+# (halt_on_error), so that ctest sees a failure and not a line in a log. Line tables (-g1) name the source lines in reports at little cost in build time.
 #
 # Tests that cannot run instrumented carry the ctest label "unsanitized_only" with a comment at the
 # place they are registered saying why; scripts/test-sanitizers leaves them out with `ctest -LE`.

@@ -4,8 +4,8 @@
     bench/scripts/scene_benchmarks.py [--build DIR] [--width 320 --height 240 --spp 64] [--runs 3]
                                       [--ranks 2] [--scenes wada,sky] [--out FILE.json]
 
-First the cost map of every shipped scene: a serial render at 160x120, 16 spp, with --costs, giving
-each row's seconds. Each map is divided by its mean, and its distance from the Cornell box's is the
+First the cost map of every shipped scene: a render by one process (static_block, one rank) at
+160x120, 16 spp, with --costs, giving each row's seconds. Each map is divided by its mean, and its distance from the Cornell box's is the
 mean absolute difference of the two over the rows; the two scenes farthest from the box are
 benchmarked (or --scenes). The maps are plotted in bench/results/scene_cost_maps.png.
 
@@ -32,11 +32,12 @@ MAP_IMAGE = ["--width", "160", "--height", "120", "--spp", "16"]
 
 
 def row_costs(exe, scene):
-    """Seconds per row of a small serial render of `scene` (None: the built-in Cornell box)."""
+    """Seconds per row of a small one-process render of `scene` (None: the built-in Cornell box);
+    --costs needs a libwq strategy, and one rank of static_block renders the rows in order."""
     image = list(MAP_IMAGE) + (["--scene", str(scene)] if scene else [])
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "costs.csv"
-        run_pathtracer(exe, image, costs=path)
+        run_pathtracer(exe, image, strategy="static_block", costs=path)
         rows = sorted(read_costs(path))
     return [seconds for _, _, seconds in rows]
 
@@ -56,7 +57,7 @@ def plot_maps(maps, chosen, out):
         ax.plot(normalised(costs), label=name, linewidth=2.0 if bold else 0.8, alpha=1.0 if bold else 0.5)
     ax.set_xlabel("row (0 = top)")
     ax.set_ylabel("cost of the row / mean row cost")
-    ax.set_title("Cost maps of the shipped scenes (160x120, 16 spp, serial); bold: benchmarked")
+    ax.set_title("Cost maps of the shipped scenes (160x120, 16 spp, one process); bold: benchmarked")
     ax.legend(ncol=4, fontsize=8)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
@@ -90,7 +91,7 @@ def main():
     log(f"benchmarking {', '.join(chosen)} and the Cornell box")
 
     results = {"map_image": MAP_IMAGE, "distance": distance, "maps": maps, "scenes": {}}
-    for name in ["cornell"] + chosen:
+    for name in ["cornell"] + [n for n in chosen if n != "cornell"]:
         image = ["--width", str(args.width), "--height", str(args.height), "--spp", str(args.spp)]
         if name != "cornell":
             image += ["--scene", str(SCENES / f"{name}.json")]

@@ -118,6 +118,37 @@ TEST(MotionTest, both_kernels_and_both_integrators_give_the_same_bits_at_any_fra
     }
 }
 
+// Motion and the other shapes together: the light of shapes.json (sphere 6, radius 600, poking
+// through the ceiling) bobbing along y above the torus mesh (under its hierarchy) and the cylinders.
+TEST(MotionTest, a_moving_light_over_meshes_and_cylinders_gives_the_same_bits_in_both_kernels) {
+    pt::Scene scene = pt::load_scene(std::string(PT_SCENES_DIR) + "/shapes.json");
+    ASSERT_FALSE(scene.bvh.empty());
+    ASSERT_FALSE(scene.cylinders.empty());
+    scene.motions.push_back({6, {{0.0, 1.0, 0.0}, 3.0, 8.0, 0.25}});
+    std::vector<pt::Framebuffer> frames;
+    for (const int frame : {0, 4}) {
+        for (const pt::Integrator integrator : {pt::Integrator::path, pt::Integrator::nee}) {
+            pt::RenderSettings settings = kSmall;
+            settings.frame = frame;
+            settings.integrator = integrator;
+            settings.kernel = pt::Kernel::packet;
+            const pt::Scene posed = pt::scene_at_frame(scene, frame);
+            EXPECT_FALSE(posed.bvh.empty());
+            const pt::Framebuffer packet = pt::render(posed, settings, 1);
+            settings.kernel = pt::Kernel::scalar;
+            EXPECT_TRUE(packet == pt::render(posed, settings, 1)) << "frame " << frame;
+            frames.push_back(packet);
+        }
+    }
+    // Phase 1/4: the light is 3 up at frame 0 and 3 down at frame 4 (period 8). The still scene at
+    // frame 4 has the same random numbers, so only the light's move can tell the two apart.
+    pt::Scene still = scene;
+    still.motions.clear();
+    pt::RenderSettings settings = kSmall;
+    settings.frame = 4;
+    EXPECT_FALSE(frames[2] == pt::render(still, settings, 1));
+}
+
 TEST(MotionTest, the_frame_is_the_last_word_of_the_philox_counter) {
     for (const std::uint32_t frame : {0u, 1u, 5u, 99999u}) {
         const pt::SampleKey key{3, 4, 1, 2, frame};

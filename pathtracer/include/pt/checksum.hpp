@@ -17,7 +17,8 @@ std::uint64_t checksum(const Framebuffer& framebuffer);
 /// XXH64 (seed 0) of every number of `scene` (each sphere's radius, centre, emission, colour and
 /// material, then the camera's origin, direction and film scale, then every number of each cylinder
 /// and each triangle, meshes' included, then each motion's sphere, axis, amplitude, period and
-/// phase), in order: equal digests mean the same scene bit for bit. Ranks compare it before rendering, so that none renders another scene.
+/// phase), in order: equal digests mean the same scene bit for bit. Ranks compare it before
+/// rendering, so that none renders another scene.
 std::uint64_t checksum(const Scene& scene);
 
 /// `value` as exactly 16 lowercase hexadecimal digits.
