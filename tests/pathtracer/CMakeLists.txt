@@ -90,9 +90,12 @@ target_compile_definitions(worker_memory_test PRIVATE PATHTRACER_EXE="$<TARGET_F
                                                       MPIEXEC_EXE="${MPIEXEC_EXECUTABLE}")
 add_dependencies(worker_memory_test pathtracer)
 # Not under the sanitizers: it measures resident memory, which AddressSanitizer's shadow memory and
-# quarantine inflate by design.
+# quarantine inflate by design (and its 2048x1536 renders would take most of an hour instrumented).
+# One label only: gtest_discover_tests writes a list's items as separate words, so "a;b" would
+# become the label a and a property named b (which is how "pathtracer;mpi" once swallowed
+# PROCESSORS and TIMEOUT here).
 gtest_discover_tests(worker_memory_test TEST_PREFIX "pt."
-                     PROPERTIES LABELS "pathtracer;mpi;unsanitized_only" PROCESSORS 2 TIMEOUT 900)
+                     PROPERTIES LABELS unsanitized_only PROCESSORS 2 TIMEOUT 900)
 
 # A short, seeded run of the randomised MPI stress (bench/scripts/mpi_stress.py runs hundreds): random
 # ranks, strategy, policy, prefetch, grain, threads, coordinator, threading level, size and delays.
