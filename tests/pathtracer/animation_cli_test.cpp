@@ -42,9 +42,7 @@ std::vector<std::string> tiny(std::vector<std::string> args) {
 }
 
 pt_test::Outcome run(const std::vector<std::string>& args, const std::filesystem::path& cwd) {
-    std::vector<std::string> command = {PATHTRACER_EXE};
-    command.insert(command.end(), args.begin(), args.end());
-    return pt_test::spawn(command, cwd);
+    return pt_test::spawn_program(PATHTRACER_EXE, args, cwd);
 }
 
 /// mpirun -np `ranks` [prefix...] pathtracer args...
@@ -59,16 +57,7 @@ pt_test::Outcome mpirun(int ranks, const std::vector<std::string>& args, const s
     return pt_test::spawn(command, cwd);
 }
 
-/// The lines of `err` that the pathtracer wrote (mpirun may add its own).
-std::vector<std::string> ours(const std::string& err) {
-    std::vector<std::string> result;
-    for (const auto& line : lines(err)) {
-        if (line.rfind("pathtracer: ", 0) == 0) {
-            result.push_back(line);
-        }
-    }
-    return result;
-}
+using pt_test::pathtracer_lines;
 
 /// The checksum line of each frame of the moving box rendered alone (--frame K), serially.
 const std::vector<std::string>& frames_alone() {
@@ -429,7 +418,7 @@ TEST(AnimationCli, video_without_ffmpeg_on_path_is_refused_before_rendering_on_e
     const pt_test::Outcome ranks =
         mpirun(2, args, dir.path(), {"/usr/bin/env", "PATH=" + empty_bin.path().string()});
     EXPECT_EQ(ranks.status, 2) << ranks.err;
-    EXPECT_EQ(ours(ranks.err), std::vector<std::string>{sentence});
+    EXPECT_EQ(pathtracer_lines(ranks.err), std::vector<std::string>{sentence});
     EXPECT_EQ(ranks.out, "");
     EXPECT_EQ(dir.entries(), std::vector<std::string>{});
 }

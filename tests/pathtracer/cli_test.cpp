@@ -29,9 +29,7 @@ using pt_test::slurp;
 
 /// Runs pathtracer with `args` in working directory `cwd`.
 pt_test::Outcome run(const std::vector<std::string>& args, const std::filesystem::path& cwd) {
-    std::vector<std::string> command = {PATHTRACER_EXE};
-    command.insert(command.end(), args.begin(), args.end());
-    return pt_test::spawn(command, cwd);
+    return pt_test::spawn_program(PATHTRACER_EXE, args, cwd);
 }
 
 /// stderr of `run(args)` without its progress lines ("pathtracer: 5/23 rows (21%), ..."): a render

@@ -33,14 +33,7 @@ pt_test::Outcome mpirun(const std::vector<std::vector<std::string>>& blocks,
     return pt_test::spawn(command, cwd);
 }
 
-std::vector<std::string> ours(const std::string& err) {
-    std::vector<std::string> result;
-    for (const auto& line : pt_test::lines(err)) {
-        if (line.rfind("pathtracer: ", 0) == 0)
-            result.push_back(line);
-    }
-    return result;
-}
+using pt_test::pathtracer_lines;
 
 std::vector<std::string> program(int ranks, std::vector<std::string> args, const std::string& spp = "4") {
     std::vector<std::string> block = {"-np",
@@ -74,7 +67,7 @@ TEST(MpiCli, bad_input_on_every_rank_gives_one_sentence_and_status_2) {
         const pt_test::TempDir dir;
         const pt_test::Outcome outcome = mpirun({program(2, args)}, dir.path());
         EXPECT_EQ(outcome.status, 2) << args[1] << "\n" << outcome.err;
-        EXPECT_EQ(ours(outcome.err).size(), 1U) << args[1] << "\n" << outcome.err;
+        EXPECT_EQ(pathtracer_lines(outcome.err).size(), 1U) << args[1] << "\n" << outcome.err;
         EXPECT_TRUE(outcome.out.empty()) << outcome.out;
         EXPECT_TRUE(empty_dir(dir.path())) << args[1];
     }
@@ -85,7 +78,7 @@ TEST(MpiCli, ranks_started_with_different_images_are_told_apart) {
     const pt_test::Outcome outcome =
         mpirun({program(1, {"--output", "x.png"}), program(1, {"--output", "x.png"}, "8")}, dir.path());
     EXPECT_EQ(outcome.status, 2) << outcome.err;
-    const auto said = ours(outcome.err);
+    const auto said = pathtracer_lines(outcome.err);
     ASSERT_EQ(said.size(), 1U) << outcome.err;
     EXPECT_NE(said[0].find("different configurations"), std::string::npos) << said[0];
     EXPECT_TRUE(empty_dir(dir.path()));
@@ -97,7 +90,7 @@ TEST(MpiCli, ranks_started_with_different_strategies_are_told_apart) {
                                              program(2, {"--checksum", "--strategy", "adaptive"})},
                                             dir.path());
     EXPECT_EQ(outcome.status, 2) << outcome.err;
-    const auto said = ours(outcome.err);
+    const auto said = pathtracer_lines(outcome.err);
     ASSERT_EQ(said.size(), 1U) << outcome.err;
     EXPECT_NE(said[0].find("strategy"), std::string::npos) << said[0];
     EXPECT_TRUE(outcome.out.empty()) << outcome.out;
@@ -106,11 +99,11 @@ TEST(MpiCli, ranks_started_with_different_strategies_are_told_apart) {
 TEST(MpiCli, ranks_started_with_different_integrators_are_told_apart) {
     // A different integrator gives a different image; a different kernel gives the same one and may differ.
     const pt_test::TempDir dir;
-    const pt_test::Outcome outcome = mpirun(
-        {program(1, {"--checksum", "--integrator", "nee"}), program(1, {"--checksum", "--integrator", "path"})},
-        dir.path());
+    const pt_test::Outcome outcome = mpirun({program(1, {"--checksum", "--integrator", "nee"}),
+                                             program(1, {"--checksum", "--integrator", "path"})},
+                                            dir.path());
     EXPECT_EQ(outcome.status, 2) << outcome.err;
-    const auto said = ours(outcome.err);
+    const auto said = pathtracer_lines(outcome.err);
     ASSERT_EQ(said.size(), 1U) << outcome.err;
     EXPECT_NE(said[0].find("different configurations"), std::string::npos) << said[0];
     EXPECT_TRUE(outcome.out.empty()) << outcome.out;

@@ -44,9 +44,7 @@ std::vector<std::string> render_args(std::vector<std::string> extra) {
 
 // The program alone (a singleton MPI process).
 pt_test::Outcome alone(const std::vector<std::string>& args, const std::filesystem::path& cwd) {
-    std::vector<std::string> command = {PATHTRACER_EXE};
-    command.insert(command.end(), args.begin(), args.end());
-    return pt_test::spawn(command, cwd);
+    return pt_test::spawn_program(PATHTRACER_EXE, args, cwd);
 }
 
 // The program on `ranks` ranks under mpirun, with a backstop timeout so that a hang fails the test.
@@ -315,10 +313,11 @@ TEST(ObservabilityTest, stats_count_each_ranks_samples_and_rays) {
     for (const char* integrator : {"path", "nee"}) {
         for (const char* kernel : {"packet", "scalar"}) {
             const pt_test::TempDir dir;
-            const pt_test::Outcome outcome = mpirun(
-                3, render_args({"--strategy", "work_stealing", "--integrator", integrator, "--kernel", kernel,
-                                "--stats", "stats.json", "--quiet"}),
-                dir.path());
+            const pt_test::Outcome outcome =
+                mpirun(3,
+                       render_args({"--strategy", "work_stealing", "--integrator", integrator, "--kernel",
+                                    kernel, "--stats", "stats.json", "--quiet"}),
+                       dir.path());
             ASSERT_EQ(outcome.status, 0) << outcome.err;
             const nlohmann::json stats = nlohmann::json::parse(pt_test::slurp(dir.path() / "stats.json"));
             ASSERT_EQ(stats.size(), 3U);

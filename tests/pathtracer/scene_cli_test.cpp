@@ -36,9 +36,7 @@ std::vector<std::string> small(std::vector<std::string> args) {
 }
 
 pt_test::Outcome run(const std::vector<std::string>& args, const std::filesystem::path& cwd) {
-    std::vector<std::string> command = {PATHTRACER_EXE};
-    command.insert(command.end(), args.begin(), args.end());
-    return pt_test::spawn(command, cwd);
+    return pt_test::spawn_program(PATHTRACER_EXE, args, cwd);
 }
 
 pt_test::Outcome mpirun(const std::vector<std::vector<std::string>>& blocks,
@@ -54,16 +52,7 @@ pt_test::Outcome mpirun(const std::vector<std::vector<std::string>>& blocks,
     return pt_test::spawn(command, cwd);
 }
 
-/// The lines of `err` that the pathtracer wrote (mpirun may add its own).
-std::vector<std::string> ours(const std::string& err) {
-    std::vector<std::string> result;
-    for (const auto& line : pt_test::lines(err)) {
-        if (line.rfind("pathtracer: ", 0) == 0) {
-            result.push_back(line);
-        }
-    }
-    return result;
-}
+using pt_test::pathtracer_lines;
 
 struct BadScene {
     const char* name;
@@ -207,7 +196,7 @@ TEST(SceneCli, a_bad_scene_under_mpirun_stops_every_rank_with_status_2) {
         block.push_back(a);
     }
     const pt_test::Outcome outcome = mpirun({block}, dir.path());
-    expect_rejected(outcome, c, file, dir, ours(outcome.err));
+    expect_rejected(outcome, c, file, dir, pathtracer_lines(outcome.err));
 }
 
 std::string checksum_line(const std::vector<std::string>& args) {
@@ -260,7 +249,7 @@ TEST(SceneCli, ranks_given_different_scenes_are_told_apart) {
     const pt_test::Outcome outcome =
         mpirun({block(kScenes + "/cornell.json"), block(kScenes + "/forest.json")}, dir.path());
     EXPECT_EQ(outcome.status, 2) << outcome.err;
-    const auto said = ours(outcome.err);
+    const auto said = pathtracer_lines(outcome.err);
     ASSERT_EQ(said.size(), 1u) << outcome.err;
     EXPECT_NE(said[0].find("different configurations"), std::string::npos) << said[0];
     EXPECT_EQ(outcome.out, "");

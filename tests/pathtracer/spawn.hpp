@@ -94,4 +94,23 @@ inline Outcome spawn(const std::vector<std::string>& command, const std::filesys
     return outcome;
 }
 
+/// Runs `program` with `args` in working directory `cwd` (spawn() of the two).
+inline Outcome spawn_program(const std::string& program, const std::vector<std::string>& args,
+                             const std::filesystem::path& cwd) {
+    std::vector<std::string> command = {program};
+    command.insert(command.end(), args.begin(), args.end());
+    return spawn(command, cwd);
+}
+
+/// The lines of `err` that the pathtracer wrote ("pathtracer: ..."); mpirun may add its own.
+inline std::vector<std::string> pathtracer_lines(const std::string& err) {
+    std::vector<std::string> result;
+    for (const auto& line : lines(err)) {
+        if (line.rfind("pathtracer: ", 0) == 0) {
+            result.push_back(line);
+        }
+    }
+    return result;
+}
+
 }  // namespace pt_test
