@@ -428,27 +428,7 @@ private:
             s.emission = bounded_vec3(value["emission"], path + ".emission", 0.0, kMaxSceneEmission,
                                       "between 0 and " + number_text(kMaxSceneEmission));
         }
-        if (value.contains("colour")) {
-            s.colour = bounded_vec3(value["colour"], path + ".colour", 0.0, 1.0, "between 0 and 1");
-        }
-        if (value.contains("material")) {
-            const json& m = value["material"];
-            const std::string where = path + ".material";
-            if (!m.is_string()) {
-                fail(where, where + R"( must be "diffuse", "specular" or "glass", not )" + value_text(m));
-            }
-            const std::string material = m.get<std::string>();
-            if (material == "diffuse") {
-                s.material = Material::diffuse;
-            } else if (material == "specular") {
-                s.material = Material::specular;
-            } else if (material == "glass") {
-                s.material = Material::glass;
-            } else {
-                fail(where,
-                     "unknown " + where + " \"" + material + "\" (expected diffuse, specular or glass)");
-            }
-        }
+        std::tie(s.colour, s.material) = look(value, path);
         return s;
     }
 
@@ -520,7 +500,7 @@ private:
             "between -" + number_text(kMaxSceneExtent) + " and " + number_text(kMaxSceneExtent));
     }
 
-    /// A shape's colour (default black) and material (default diffuse).
+    /// A sphere's or another shape's colour (default black) and material (default diffuse).
     std::pair<Vec3, Material> look(const json& value, const std::string& path) const {
         Vec3 colour;
         if (value.contains("colour")) {
