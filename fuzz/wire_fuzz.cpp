@@ -134,6 +134,17 @@ void decode(std::uint8_t which, std::span<const std::byte> payload) {
         case 22:
             (void)GroupAsk::decode(payload);
             return;
+        // A group leader's bundle of other ranks' messages, each decoded as the coordinator would.
+        case 23:
+            for (const auto& entry : wq::detail::RelayBundle::decode(payload).entries) {
+                if (entry.tag == wq::detail::tag_value(wq::detail::Tag::hello) && !entry.payload.empty())
+                    (void)Hello::decode(entry.payload);
+                else if (entry.tag == wq::detail::tag_value(wq::detail::Tag::result))
+                    (void)ResultPiece::decode(entry.payload);
+                else if (entry.tag == wq::detail::tag_value(wq::detail::Tag::done))
+                    (void)Done::decode(entry.payload);
+            }
+            return;
         default:
             return;
     }

@@ -12,6 +12,7 @@ add_library(wq
   src/core/handshake.cpp
   src/core/journal.cpp
   src/core/messages.cpp
+  src/core/relay.cpp
   src/core/options.cpp
   src/core/testing.cpp
   src/core/trace.cpp

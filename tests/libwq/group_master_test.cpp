@@ -307,6 +307,65 @@ TEST(GroupMasterRetries, a_failing_first_call_is_retried_and_every_result_arrive
     }
 }
 
+// An error on a member whose go and bye come through its leader ends the run on every rank, with
+// the error's rank and text, and leaves nothing behind for the next run on the same transports
+// (rank 0's abort goes straight to the member, and may overtake its go or fall behind its bye).
+TEST(GroupMasterErrors, an_error_on_a_relayed_member_ends_the_run_everywhere_and_the_next_run_is_whole) {
+    int failed_runs = 0;
+    for (const auto mode : {wq::CoordinatorMode::thread, wq::CoordinatorMode::dedicated}) {
+        for (int round = 0; round < 12; ++round) {
+            constexpr int kRanks = 7;
+            constexpr std::size_t kItems = 300;
+            std::mutex mutex;
+            std::vector<std::string> errors(kRanks);
+            std::atomic<bool> thrown{false};
+            std::vector<std::uint64_t> second;
+            // Thread mode: groups {0,1,2} {3,4,5} {6}; dedicated: {1,2,3} {4,5,6}. Ranks 4-6 are
+            // members relayed by rank 3, or (dedicated) rank 4's group with rank 4 itself.
+            const int failing = 4 + round % 3;
+            wq::run_in_process(kRanks, [&](wq::Transport& transport) {
+                wq::Options options;
+                options.chunk = "ss";
+                options.group_size = 3;
+                options.coordinator = mode;
+                try {
+                    (void)wq::map(
+                        transport, kItems,
+                        [&](std::size_t item) {
+                            if (transport.rank() == failing) {
+                                thrown = true;
+                                throw std::runtime_error("member failure");
+                            }
+                            std::this_thread::sleep_for(std::chrono::microseconds(50));
+                            return value_of(item);
+                        },
+                        options);
+                } catch (const wq::Error& e) {
+                    const std::lock_guard lock(mutex);
+                    errors[static_cast<std::size_t>(transport.rank())] = e.what();
+                }
+                auto values = wq::map(
+                    transport, kItems, [](std::size_t item) { return value_of(item); }, options);
+                if (transport.rank() == 0)
+                    second = std::move(values);
+            });
+            // The failing rank may (rarely, on a loaded machine) have been given no item at all.
+            if (thrown) {
+                ++failed_runs;
+                for (int rank = 0; rank < kRanks; ++rank) {
+                    const std::string& error = errors[static_cast<std::size_t>(rank)];
+                    EXPECT_NE(error.find("member failure"), std::string::npos)
+                        << "rank " << rank << " round " << round << ": '" << error << "'";
+                }
+            }
+            ASSERT_EQ(second.size(), kItems);
+            for (std::size_t item = 0; item < kItems; ++item)
+                ASSERT_EQ(second[item], value_of(item)) << "round " << round << " item " << item;
+        }
+    }
+    EXPECT_GT(failed_runs, 0) << "no run met the failing rank";
+}
+
 TEST(GroupMasterJournal, a_run_aborted_by_a_body_resumes_with_groups) {
     constexpr std::size_t kItems = 600;
     const std::string path = ::testing::TempDir() + "group_master_journal.wqj";
@@ -391,6 +450,15 @@ TEST(GroupMasterOptions, bad_group_sizes_are_refused_on_every_rank) {
         EXPECT_NE(message.find("needs strategy master_worker"), std::string::npos) << message;
     for (const auto& message : config_errors(3, [](int rank) { return rank == 1 ? 3 : 2; }))
         EXPECT_NE(message.find("group size '2' but rank 1 has '3'"), std::string::npos) << message;
+    // Ranks that disagree on who leads whom (relays, core/relay.hpp): rank 3 takes itself for the
+    // leader of ranks 3-5, while rank 2 expects rank 3's hello and rank 4 leads rank 5. Every hello
+    // still reaches rank 0, which tells every rank; none waits for a hello that went elsewhere.
+    for (const int odd : {3, 4}) {
+        for (const auto& message : config_errors(6, [&](int rank) { return rank == odd ? 3 : 2; }))
+            EXPECT_NE(message.find("group size '2' but rank " + std::to_string(odd) + " has '3'"),
+                      std::string::npos)
+                << message;
+    }
     for (const auto& message : config_errors(
              3, [](int) { return 1; }, "work_stealing"))
         EXPECT_TRUE(message.empty()) << "1 is a single master, which every strategy accepts: " << message;

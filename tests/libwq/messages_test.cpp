@@ -178,6 +178,33 @@ TEST(MessagesTest, group_messages_round_trip_and_refuse_every_other_size) {
     EXPECT_THROW((void)GroupAsk::decode(bad_flag), ProtocolError);
 }
 
+TEST(MessagesTest, relay_bundles_and_byes_round_trip_and_refuse_every_other_size) {
+    RelayBundle bundle;
+    bundle.entries.push_back({4, tag_value(Tag::hello), Hello{"", {{"items", "10"}}}.encode()});
+    bundle.entries.push_back({5, tag_value(Tag::hello), {}});  // "the same as the relay's own"
+    bundle.entries.push_back({5, tag_value(Tag::result), ResultPiece::encode(Range{3, 1}, {}, Bytes(8))});
+    const Bytes wire = bundle.encode();
+    expect_only_whole_accepted(wire, [](Payload p) { (void)RelayBundle::decode(p); });
+    const RelayBundle back = RelayBundle::decode(wire);
+    ASSERT_EQ(back.entries.size(), 3U);
+    EXPECT_EQ(back.entries[0].source, 4);
+    EXPECT_EQ(back.entries[0].payload, bundle.entries[0].payload);
+    EXPECT_TRUE(back.entries[1].payload.empty());
+    EXPECT_EQ(back.entries[2].tag, tag_value(Tag::result));
+    EXPECT_EQ(ResultPiece::decode(back.entries[2].payload).range.first, 3U);
+    EXPECT_TRUE(RelayBundle::decode(RelayBundle{}.encode()).entries.empty());
+    EXPECT_THROW((void)RelayBundle::decode(u64s({kMax})), ProtocolError);  // a count beyond the bytes
+    // An entry announcing more bytes than the bundle holds.
+    Writer writer;
+    writer.put<std::uint64_t>(1).put<std::int32_t>(4).put<std::int32_t>(1).put<std::uint64_t>(kHuge);
+    EXPECT_THROW((void)RelayBundle::decode(std::move(writer).take()), ProtocolError);
+
+    const Bye bye{{0, 3, 1}};
+    expect_only_whole_accepted(bye.encode(), [](Payload p) { (void)Bye::decode(p); });
+    EXPECT_EQ(Bye::decode(bye.encode()).sent, bye.sent);
+    EXPECT_THROW((void)Bye::decode(u64s({kHuge})), ProtocolError);
+}
+
 TEST(MessagesTest, range_list_refuses_truncation_huge_counts_and_wrapping_ranges) {
     const RangeList list{{Range{0, 2}, Range{5, 1}}};
     EXPECT_EQ(RangeList::decode(list.encode()).ranges.size(), 2U);

@@ -83,27 +83,45 @@ TEST(SimTransport, master_worker_chunk_policies_deliver_every_item_once) {
 }
 
 // Groups (Options::group_size) take the answers to requests off rank 0: at 64 ranks with ss, rank 0
-// sends one batch per request of 8 leaders instead of one chunk per request of everybody, so it
-// sends fewer messages; every item still arrives once in its slot. (What rank 0 receives does not
-// shrink: every chunk's results still come to it, and with one master the requests already ride on
-// them.)
+// sends one batch per request of 8 leaders instead of one chunk per request of everybody, and the
+// leaders relay their members' hellos, results and dones in bundles (core/relay.hpp), so rank 0
+// sends and receives fewer messages; every item still arrives once in its slot.
 TEST(SimTransport, master_worker_in_groups_delivers_every_item_once_and_unloads_rank_0) {
     const std::size_t items = 2000;
-    const auto rank_0_sent = [&](int group_size) {
+    const auto rank_0 = [&](int group_size) {
         auto options = options_of("master_worker", "ss");
         options.group_size = group_size;
-        return map_and_check(64, items, options).sim.ranks.at(0).messages_sent;
+        return map_and_check(64, items, options).sim.ranks.at(0);
     };
-    const auto flat = rank_0_sent(0);
-    const auto grouped = rank_0_sent(8);
-    EXPECT_LT(grouped, flat / 2) << "rank 0 sent " << grouped << " messages in groups of 8, " << flat
-                                 << " with one master";
+    const auto flat = rank_0(0);
+    const auto grouped = rank_0(8);
+    EXPECT_LT(grouped.messages_sent, flat.messages_sent / 2)
+        << "rank 0 sent " << grouped.messages_sent << " messages in groups of 8, " << flat.messages_sent
+        << " with one master";
+    EXPECT_LT(grouped.messages_received, flat.messages_received / 2)
+        << "rank 0 received " << grouped.messages_received << " messages in groups of 8, "
+        << flat.messages_received << " with one master";
     for (const int group_size : {2, 3, 5})
         for (const int ranks : {1, 2, 7, 16}) {
             auto options = options_of("master_worker", "fac2");
             options.group_size = group_size;
             map_and_check(ranks, 500, options);
         }
+}
+
+// With relays, what rank 0 handles no longer grows with the ranks: at 512 ranks in groups of 64,
+// one item each, a dedicated rank 0 receives fewer messages than there are ranks (without groups:
+// a hello, a result and a done from every rank).
+TEST(SimTransport, in_groups_rank_0_receives_fewer_messages_than_there_are_ranks) {
+    constexpr int kRanks = 512;
+    auto options = options_of("master_worker", "fac2");
+    options.coordinator = wq::CoordinatorMode::dedicated;
+    options.group_size = 64;
+    const auto grouped = map_and_check(kRanks, kRanks, options).sim.ranks.at(0);
+    EXPECT_LT(grouped.messages_received, static_cast<std::uint64_t>(kRanks));
+    options.group_size = 0;
+    const auto flat = map_and_check(kRanks, kRanks, options).sim.ranks.at(0);
+    EXPECT_GE(flat.messages_received, static_cast<std::uint64_t>(3 * (kRanks - 1)));
 }
 
 TEST(SimTransport, a_dedicated_coordinator_delivers_every_item_once) {

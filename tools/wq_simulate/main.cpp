@@ -9,8 +9,11 @@
 #include <cstdint>
 #include <cstdio>
 #include <exception>
+#include <fstream>
 #include <iostream>
 #include <numeric>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include <malloc.h>
@@ -121,6 +124,28 @@ nlohmann::json results_json(const Options& options, const std::vector<double>& c
     return json;
 }
 
+// --ranks-csv: where each rank's time went, for a look at leaders against members.
+void write_ranks_csv(const std::string& path, const Outcome& outcome) {
+    std::ofstream out(path);
+    if (!out)
+        throw std::runtime_error("cannot write " + path);
+    out << "rank,end_s,compute_s,messaging_s,messages_sent,messages_received,items,chunks\n";
+    char line[256];
+    for (const wq::sim::RankResult& rank : outcome.sim.ranks) {
+        const auto r = static_cast<std::size_t>(rank.rank);
+        const wq::RankStats stats =
+            r < outcome.report.ranks.size() ? outcome.report.ranks[r] : wq::RankStats{};
+        std::snprintf(line, sizeof line, "%d,%.9f,%.9f,%.9f,%llu,%llu,%llu,%llu\n", rank.rank, rank.end_s,
+                      rank.compute_s, rank.messaging_s, static_cast<unsigned long long>(rank.messages_sent),
+                      static_cast<unsigned long long>(rank.messages_received),
+                      static_cast<unsigned long long>(stats.items),
+                      static_cast<unsigned long long>(stats.chunks));
+        out << line;
+    }
+    if (!out.flush())
+        throw std::runtime_error("cannot write " + path);
+}
+
 void print_text(const nlohmann::json& json, double real_s) {
     std::printf("%d ranks, %s (chunk %s, coordinator %s), %zu items, %.6g s of work\n",
                 json["ranks"].get<int>(), json["strategy"].get<std::string>().c_str(),
@@ -156,6 +181,8 @@ int main(int argc, char** argv) {
         const Outcome outcome = simulate(*options, costs);
         const double real_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         const nlohmann::json json = results_json(*options, costs, outcome);
+        if (options->ranks_csv)
+            write_ranks_csv(*options->ranks_csv, outcome);
         if (options->json)
             std::cout << json.dump() << '\n';
         else

@@ -75,6 +75,9 @@ po::options_description describe() {
     add("cfg", po::value<std::vector<std::string>>()->value_name("NAME:VALUE"),
         "a SimGrid setting (as its --cfg=; repeatable), e.g. network/model:LV08 (default CM02)");
     add("json", "print one JSON object with the results on stdout instead of text");
+    add("ranks-csv", po::value<std::string>()->value_name("FILE.csv"),
+        "also write one line per rank: its end, compute and messaging times (simulated s), messages "
+        "sent and received, and the items and chunks it computed");
     return description;
 }
 
@@ -203,6 +206,8 @@ std::optional<Options> parse_options(int argc, const char* const* argv) {
     if (vm.count("cfg") != 0)
         sim.simgrid_config = vm["cfg"].as<std::vector<std::string>>();
     options.json = vm.count("json") != 0;
+    if (vm.count("ranks-csv") != 0)
+        options.ranks_csv = vm["ranks-csv"].as<std::string>();
     return options;
 }
 

@@ -27,6 +27,7 @@ struct Options {
     std::size_t result_bytes = 24 * 64;  ///< a 64-pixel tile of three doubles
     wq::sim::Config sim;
     bool json = false;
+    std::optional<std::string> ranks_csv;  ///< --ranks-csv: one line per rank
 };
 
 /// The parsed command line, or nothing after --help (printed on stdout). Throws UsageError.

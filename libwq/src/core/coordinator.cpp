@@ -52,7 +52,31 @@ CoordinatorOutcome Coordinator::take_outcome() { return std::move(_outcome); }
 
 void Coordinator::handle_one(Message& message) {
     if (_phase == Phase::handshake) {
-        on_hello(message);
+        if (message.tag != tag_value(Tag::relayed)) {
+            on_hello(message);
+            return;
+        }
+        // A leader's bundle of hellos (relay.hpp). Before the configurations are compared, any rank
+        // may relay any other's: one whose group size differs may have taken it for its leader.
+        // An empty hello is "the same as the relay's own", which comes first in the bundle.
+        RelayBundle bundle = RelayBundle::decode(message.payload);
+        const Bytes* relays_own = nullptr;
+        for (auto& entry : bundle.entries) {
+            check_relayed(message.source, entry);
+            if (_phase != Phase::handshake)
+                throw ProtocolError("rank " + std::to_string(message.source) + " relayed a " +
+                                    tag_name(entry.tag) + " after every rank had said hello");
+            if (entry.payload.empty() && entry.tag == tag_value(Tag::hello)) {
+                if (!relays_own)
+                    throw ProtocolError("rank " + std::to_string(message.source) + " relayed rank " +
+                                        std::to_string(entry.source) + "'s hello as its own before its own");
+                entry.payload = *relays_own;
+            }
+            if (entry.source == message.source)
+                relays_own = &entry.payload;
+            Message inner{entry.source, entry.tag, entry.payload};
+            on_hello(inner);
+        }
         return;
     }
     if (_phase == Phase::finished) {
@@ -83,6 +107,9 @@ void Coordinator::handle_one(Message& message) {
             }
             case Tag::done:
                 on_done(message);
+                break;
+            case Tag::relayed:
+                on_relayed(message);
                 break;
             case Tag::error: {
                 Failure failure = Failure::decode(message.payload);
@@ -131,7 +158,10 @@ void Coordinator::on_hello(const Message& message) {
     _context.start_clock();  // the coordinator's origin of the trace's time base
     for (int rank = 0; rank < _transport.size(); ++rank) {
         if (_outcome.config_problem.empty()) {
-            _transport.send(rank, Mailbox::worker, tag_value(Tag::go), go);
+            if (relay_parent(_options, _layout, rank) == 0) {  // the others' comes through their leader
+                _context.note_sent(rank);
+                _transport.send(rank, Mailbox::worker, tag_value(Tag::go), go);
+            }
         } else {
             _transport.send(rank, Mailbox::worker, tag_value(Tag::config_error),
                             ConfigProblem{_outcome.config_problem}.encode());
@@ -142,6 +172,40 @@ void Coordinator::on_hello(const Message& message) {
         return;
     }
     start_run();
+}
+
+// Throws ProtocolError unless `entry`, relayed by rank `relay`, is a message a rank may have
+// relayed: another rank's hello, result or done; once the run has begun, only of a rank it leads.
+void Coordinator::check_relayed(int relay, const RelayBundle::Entry& entry) const {
+    const bool relayable = entry.tag == tag_value(Tag::hello) || entry.tag == tag_value(Tag::result) ||
+                           entry.tag == tag_value(Tag::done);
+    if (!relayable)
+        throw ProtocolError("rank " + std::to_string(relay) +
+                            " relayed a message that is not relayed: " + tag_name(entry.tag));
+    if (entry.source < 0 || entry.source >= _transport.size())
+        throw ProtocolError("rank " + std::to_string(relay) + " relayed a message of rank " +
+                            std::to_string(entry.source) + ", which does not exist");
+    if (_phase != Phase::handshake && entry.source != relay &&
+        relay_parent(_options, _layout, entry.source) != relay)
+        throw ProtocolError("rank " + std::to_string(relay) + " relayed a " + tag_name(entry.tag) +
+                            " of rank " + std::to_string(entry.source) + ", which it does not lead");
+}
+
+// A leader's bundle of its members' result pieces or dones (its own done among them), each handled
+// as if it had come from its rank.
+void Coordinator::on_relayed(const Message& message) {
+    RelayBundle bundle = RelayBundle::decode(message.payload);
+    for (auto& entry : bundle.entries) {
+        check_relayed(message.source, entry);
+        const Message inner{entry.source, entry.tag, std::move(entry.payload)};
+        if (entry.tag == tag_value(Tag::result))
+            on_result(inner);
+        else if (entry.tag == tag_value(Tag::done))
+            on_done(inner);
+        else
+            throw ProtocolError("rank " + std::to_string(message.source) +
+                                " relayed a hello after the run had begun");
+    }
 }
 
 // Replays a resumed journal's results to the sink and lays the run's items over the missing ones,
@@ -250,6 +314,7 @@ void Coordinator::on_failed(const Message& message) {
         to = (from + 1 + _next_retry_offset % (workers - 1)) % workers;
         ++_next_retry_offset;
     }
+    _context.note_sent(_layout.rank_of(to));
     _transport.send(_layout.rank_of(to), Mailbox::worker, tag_value(Tag::retry),
                     RetryAsk{failed.unit, failed.item}.encode());
     ++_retries_out;
@@ -339,8 +404,10 @@ void Coordinator::begin_abort(int origin, std::string text) {
 
 void Coordinator::send_abort(int origin) {
     const Bytes abort = Failure{origin, _outcome.error_text}.encode();
-    for (int rank = 0; rank < _transport.size(); ++rank)
+    for (int rank = 0; rank < _transport.size(); ++rank) {
+        _context.note_sent(rank);
         _transport.send(rank, Mailbox::worker, tag_value(Tag::abort), abort);
+    }
 }
 
 void Coordinator::finish() {
@@ -359,8 +426,18 @@ void Coordinator::finish() {
             costs[_map.caller_item(item)] = _outcome.report.costs[item];
         _outcome.report.costs = std::move(costs);
     }
-    for (int rank = 0; rank < _transport.size(); ++rank)
-        _transport.send(rank, Mailbox::worker, tag_value(Tag::bye), {});
+    // A rank whose bye comes through its leader may still have messages from us on their way (a
+    // retry, an abort): its leader tells it how many we sent it, so that it leaves none behind.
+    for (int rank = 0; rank < _transport.size(); ++rank) {
+        if (relay_parent(_options, _layout, rank) != 0)
+            continue;  // its bye comes through its leader
+        const auto [first, end] = relayed_ranks(_options, _layout, rank);
+        Bye bye;
+        for (int member = first; member < end; ++member)
+            bye.sent.push_back(_context.sent_to(member));
+        _transport.send(rank, Mailbox::worker, tag_value(Tag::bye),
+                        bye.sent.empty() ? Bytes{} : bye.encode());
+    }
     _outcome.report.wall_s = std::chrono::duration<double>(Clock::now() - _start).count();
     std::vector<TraceEvent>& events = _outcome.report.events;
     events.insert(events.end(), _context.events().begin(), _context.events().end());

@@ -56,6 +56,8 @@ private:
     void on_result(const Message& message, bool retry = false);
     void on_failed(const Message& message);
     void on_done(const Message& message);
+    void check_relayed(int relay, const RelayBundle::Entry& entry) const;
+    void on_relayed(const Message& message);
     void on_strategy_message(const Message& message);
     void report_progress();
     void begin_abort(int origin, std::string text);

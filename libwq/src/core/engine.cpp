@@ -136,25 +136,53 @@ private:
     double _cpu_s = 0.0;
 };
 
-// Hello, and the coordinator's answer: returns on go, throws ConfigError on config_error.
+// Hello, and the coordinator's answer: returns on go (passing it on to the ranks this one relays
+// for), throws ConfigError on config_error.
 void handshake(Transport& transport, std::size_t items, const Options& options, WorkerContext& context) {
-    transport.send(0, Mailbox::coordinator, tag_value(Tag::hello),
-                   Hello{validate(options, transport), settings_of(items, options)}.encode());
-    for (;;) {
-        const Message answer = context.next_message(/*soon=*/true);
+    Bytes hello = Hello{validate(options, transport), settings_of(items, options)}.encode();
+    Relay& relay = context.relay();
+    // Before go, a worker's mailbox can only hold leftovers of an earlier run on this transport
+    // that was aborted while peers were messaging each other (a late steal request, say): no rank
+    // sends a strategy message of this run before every rank has been told to go (strategies whose
+    // workers message each other synchronise their start after go, as work_stealing does).
+    const auto answered = [&](Message answer) {
         if (answer.tag == tag_value(Tag::config_error))
             throw ConfigError(ConfigProblem::decode(answer.payload).text);
         if (answer.tag == tag_value(Tag::go)) {
             if (!answer.payload.empty())
                 context.set_item_map(item_map_of(RangeList::decode(answer.payload).ranges, items));
-            return;
+            relay.pass_down(Tag::go, answer.payload);
+            context.release_deferred();
+            return true;
         }
-        // Before go, a worker's mailbox can only hold leftovers of an earlier run on this transport
-        // that was aborted while peers were messaging each other (a late steal request, say): no rank
-        // sends a strategy message of this run before every rank has been told to go (strategies whose
-        // workers message each other synchronise their start after go, as work_stealing does).
+        if (answer.tag == tag_value(Tag::retry) || answer.tag == tag_value(Tag::abort)) {
+            context.defer(std::move(answer));  // straight from rank 0, overtaking our go through our leader
+            return false;
+        }
         if (!is_strategy_tag(answer.tag))
             throw ProtocolError("expected the coordinator's go, got " + tag_name(answer.tag));
+        return false;
+    };
+    if (relay.leads()) {
+        // Our hello goes with our members', once theirs are in (relay.hpp): wait for them a while.
+        relay.hold_own(Tag::hello, std::move(hello));
+        const auto deadline = Clock::now() + kHelloWait;
+        Backoff backoff(kSoonMaxSleep);
+        while (!relay.hellos_sent()) {
+            if (Clock::now() >= deadline) {
+                relay.flush(/*force_hellos=*/true);
+            } else if (auto message = context.receive_now()) {
+                if (answered(std::move(*message)))
+                    return;
+                backoff.reset();
+            } else {
+                backoff.pause();
+            }
+        }
+    } else {
+        context.send_up(Tag::hello, std::move(hello));
+    }
+    while (!answered(context.next_message(/*soon=*/true))) {
     }
 }
 
@@ -185,14 +213,34 @@ std::string finish(Transport& transport, WorkerContext& context, Clock::time_poi
     stats.idle_s = std::max(0.0, stats.wall_s - stats.busy_s);
     stats.messages = transport.messages_sent() + 1;  // + the done message itself
     stats.peak_rss_bytes = peak_rss_bytes();
-    transport.send(0, Mailbox::coordinator, tag_value(Tag::done),
-                   Done{stats, context.events(), context.costs()}.encode());
+    Bytes done = Done{stats, context.events(), context.costs()}.encode();
+    Relay& relay = context.relay();
+    if (relay.leads()) {  // with our members' dones, once theirs are in (relay.hpp)
+        relay.hold_own(Tag::done, std::move(done));
+        relay.flush();
+    } else {
+        context.send_up(Tag::done, std::move(done));
+    }
     context.done_sent();
     std::string abort_text = context.abort_text();
+    // Through a relay, bye says how many messages rank 0 sent us: some may still be on their way.
+    std::optional<std::uint64_t> bye_after;
     for (;;) {
-        const Message message = context.next_message(/*soon=*/true);
-        if (message.tag == tag_value(Tag::bye))
+        if (bye_after && context.received_from_rank_0() >= *bye_after)
             break;
+        const Message message = context.next_message(/*soon=*/true);
+        if (message.tag == tag_value(Tag::bye)) {
+            relay.pass_down(Tag::bye, message.payload);
+            bye_after = 0;
+            if (relay.parent() != 0 && !message.payload.empty()) {
+                const Bye bye = Bye::decode(message.payload);
+                if (bye.sent.size() != 1)
+                    throw ProtocolError("a relayed bye must hold one count, not " +
+                                        std::to_string(bye.sent.size()));
+                bye_after = bye.sent.front();
+            }
+            continue;
+        }
         if (message.tag == tag_value(Tag::retry)) {
             // The coordinator hands out retries until every item is in, done or not; after an abort
             // they are only answered.

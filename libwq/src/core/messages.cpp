@@ -78,6 +78,8 @@ std::string tag_name(int tag) {
             return "retry_result";
         case Tag::retry_done:
             return "retry_done";
+        case Tag::relayed:
+            return "relayed";
         case Tag::shared:
             return "shared";
         case Tag::shared_failure:
@@ -416,6 +418,51 @@ ReleaseAsk ReleaseAsk::decode(std::span<const std::byte> payload) {
     ReleaseAsk ask{reader.get<std::uint64_t>()};
     reader.expect_end();
     return ask;
+}
+
+Bytes RelayBundle::encode() const {
+    Writer writer;
+    writer.put<std::uint64_t>(entries.size());
+    for (const Entry& entry : entries) {
+        writer.put<std::int32_t>(entry.source).put<std::int32_t>(entry.tag);
+        writer.put<std::uint64_t>(entry.payload.size()).put_bytes(entry.payload);
+    }
+    return std::move(writer).take();
+}
+
+RelayBundle RelayBundle::decode(std::span<const std::byte> payload) {
+    Reader reader(payload);
+    RelayBundle bundle;
+    const auto count = get_count(reader, 2 * sizeof(std::int32_t) + sizeof(std::uint64_t));
+    bundle.entries.reserve(count);
+    for (std::uint64_t i = 0; i < count; ++i) {
+        Entry entry;
+        entry.source = reader.get<std::int32_t>();
+        entry.tag = reader.get<std::int32_t>();
+        const auto size = reader.get<std::uint64_t>();
+        if (size > reader.rest().size())
+            throw ProtocolError("a libwq message is shorter than the relayed message it announces");
+        const std::span<const std::byte> bytes = reader.rest().first(size);
+        entry.payload.assign(bytes.begin(), bytes.end());
+        (void)reader.skip(size);
+        bundle.entries.push_back(std::move(entry));
+    }
+    reader.expect_end();
+    return bundle;
+}
+
+Bytes Bye::encode() const {
+    Writer writer;
+    put_array(writer, sent);
+    return std::move(writer).take();
+}
+
+Bye Bye::decode(std::span<const std::byte> payload) {
+    Reader reader(payload);
+    Bye bye;
+    bye.sent = get_array<std::uint64_t>(reader);
+    reader.expect_end();
+    return bye;
 }
 
 Bytes RangeList::encode() const {

@@ -11,6 +11,9 @@
 //      a piece may carry a note for the strategy's coordinator (master_worker's next request);
 //   3. each worker sends `done` (its statistics) when it has finished, and waits for `bye`;
 //   4. the coordinator sends `bye` to all when every rank is done.
+// With master_worker's groups (Options::group_size > 1), a group's leader relays its members'
+// `hello`, `result` and `done` to the coordinator in `relayed` bundles, and their `go` and `bye` from
+// it (relay.hpp): rank 0 then handles a few messages per group instead of several per rank.
 // On an error, the rank that saw it sends `error`; the coordinator sends `abort` to every rank, which
 // stops computing, sends `done` unless it has, and waits for `bye` as above. Because every message is
 // answered or expected, no message is left unreceived when a run ends, and the transport can be used
@@ -49,6 +52,8 @@ enum class Tag : int {
     retry = 10,         ///< coordinator -> worker: RetryAsk; compute these items again.
     retry_result = 11,  ///< worker -> coordinator: ResultPiece of a retry (not the strategy's).
     retry_done = 12,    ///< worker -> coordinator: RetryDone; a retry is answered (after its results).
+    relayed = 13,       ///< group leader -> coordinator: RelayBundle, other ranks' hello, result or
+                        ///< done (relay.hpp); their go and bye come back through the leader.
 
     // Between runs (broadcast.cpp): rank 0's bytes for every rank, such as wq::expand()'s next
     // generation of tasks; no run is in progress, so nothing else is in the worker mailbox.
@@ -65,7 +70,7 @@ enum class Tag : int {
     mw_group_chunk = 105,  ///< group leader -> member: ChunkGrant, a chunk of the group's batches or
                            ///< "no more".
     mw_group_leave = 106,  ///< group member -> its leader: empty; every ask of mine is answered.
-    mw_group_start = 107,  ///< top master -> group member: empty; its leader has begun, ask away.
+    mw_group_start = 107,  ///< top master -> member of the group rank 0 leads: empty; ask away.
 
     // work_stealing (work_stealing.cpp); all empty but ws_steal_reply.
     ws_ready = 200,          ///< worker -> coordinator: this rank's strategy has begun.
@@ -105,6 +110,29 @@ struct Hello {
 
     [[nodiscard]] Bytes encode() const;
     [[nodiscard]] static Hello decode(std::span<const std::byte> payload);
+};
+
+/// relayed: messages of other ranks, each with its sender and tag, passed on by a group leader.
+struct RelayBundle {
+    struct Entry {
+        int source = -1;
+        int tag = 0;
+        Bytes payload;
+    };
+    std::vector<Entry> entries;
+
+    [[nodiscard]] Bytes encode() const;
+    /// Checks the sizes only; what the entries may be is the coordinator's business.
+    [[nodiscard]] static RelayBundle decode(std::span<const std::byte> payload);
+};
+
+/// bye to a group's leader (relay.hpp): how many messages rank 0 sent straight to each of its
+/// members, in rank order; passed on to each member as its own count alone. Empty otherwise.
+struct Bye {
+    std::vector<std::uint64_t> sent;
+
+    [[nodiscard]] Bytes encode() const;
+    [[nodiscard]] static Bye decode(std::span<const std::byte> payload);
 };
 
 /// config_error: the sentence every rank throws as wq::ConfigError.

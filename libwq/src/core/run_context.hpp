@@ -23,22 +23,14 @@
 
 #include "item_map.hpp"
 #include "messages.hpp"
+#include "relay.hpp"
 #include "trace_buffer.hpp"
+#include "worker_layout.hpp"
 
 namespace wq::detail {
 
 /// Thrown inside a strategy's worker to leave it when the run is being aborted; caught by the engine.
 struct Unwind {};
-
-/// Which ranks compute: every rank, or all but rank 0 (whose coordinator then has the rank alone).
-struct WorkerLayout {
-    int offset = 0;  ///< Worker w is rank w + offset.
-    int ranks = 1;   ///< Ranks of the transport.
-
-    [[nodiscard]] int workers() const noexcept { return ranks - offset; }
-    [[nodiscard]] int rank_of(int worker) const noexcept { return worker + offset; }
-    [[nodiscard]] int worker_of(int rank) const noexcept { return rank - offset; }
-};
 
 /// Something that does the coordinator's work when asked, by rank 0's worker between its items (and,
 /// when nobody else would, while it waits).
@@ -98,6 +90,14 @@ public:
     void send_to_worker(int worker, Tag tag, Bytes payload) {
         _transport.send(_layout.rank_of(worker), Mailbox::worker, tag_value(tag), std::move(payload));
     }
+    /// Sends this rank's hello, result piece or done towards the coordinator: to its group's
+    /// leader if one relays for it (relay.hpp), else straight to it.
+    void send_up(Tag tag, Bytes payload) {
+        if (_relay.parent() == 0)
+            send_to_coordinator(tag, std::move(payload));
+        else
+            _transport.send(_relay.parent(), Mailbox::worker, tag_value(tag), std::move(payload));
+    }
 
     /// Records an instant event (Options::trace; nothing otherwise) on this rank's worker thread;
     /// `from` and `to` are ranks (layout().rank_of() turns a worker number into its rank).
@@ -129,6 +129,22 @@ public:
     [[nodiscard]] const std::string& abort_text() const { return _abort_text; }
     void report_error(std::string_view text);
     [[nodiscard]] bool error_reported() const { return _error_reported; }
+    /// This rank's relay of its group's engine messages (relay.hpp).
+    Relay& relay() { return _relay; }
+    /// Keeps a retry or abort that arrived before go (possible when go comes through a relay and
+    /// they straight from rank 0) for the first poll() or wait() after it.
+    void defer(Message message) { _deferred.push_back(std::move(message)); }
+    /// After go: the deferred messages go first.
+    void release_deferred() {
+        _set_aside.insert(_set_aside.begin(), std::make_move_iterator(_deferred.begin()),
+                          std::make_move_iterator(_deferred.end()));
+        _deferred.clear();
+    }
+    /// The messages received from rank 0's coordinator so far (bye's count is checked against it).
+    [[nodiscard]] std::uint64_t received_from_rank_0() const { return _from_rank_0; }
+    /// The next message of any kind in the worker mailbox, if one is there; messages to pass on are
+    /// taken by the relay on the way, which sends on what is due once the mailbox is empty.
+    std::optional<Message> receive_now();
     /// Handles control messages; returns the message, its source a worker number, if it is for the
     /// strategy.
     std::optional<Message> filter(Message message);
@@ -151,8 +167,11 @@ private:
     const ComputeFn& _compute;
     WorkerLayout _layout;
     CoordinatorPump* _pump;
+    Relay _relay;
     std::function<void()> _between_items;
     std::deque<Message> _set_aside;  // control messages poll_strategy() found, for poll() and wait()
+    std::deque<Message> _deferred;   // retries and aborts that came before go
+    std::uint64_t _from_rank_0 = 0;  // messages received from rank 0 (on ranks other than 0)
     ItemMap _map;
     RankStats _stats;
     TraceBuffer _trace;
@@ -171,7 +190,8 @@ public:
           _items(items),
           _options(options),
           _layout(layout),
-          _trace(options.trace, 0, coordinator_thread) {}
+          _trace(options.trace, 0, coordinator_thread),
+          _sent_to(static_cast<std::size_t>(transport.size()), 0) {}
     /// The number of workers.
     [[nodiscard]] int size() const { return _layout.workers(); }
     /// The run's items (fewer than the caller's if the run was resumed from a journal).
@@ -181,8 +201,13 @@ public:
     /// Engine side: the run's items once the journal has been read.
     void set_items(std::size_t items) { _items = items; }
     void send_to_worker(int worker, Tag tag, Bytes payload) {
+        note_sent(_layout.rank_of(worker));
         _transport.send(_layout.rank_of(worker), Mailbox::worker, tag_value(tag), std::move(payload));
     }
+    /// Engine side: counts a message the coordinator sent to `rank`'s worker mailbox. A rank whose
+    /// go and bye come through a relay is told with its bye how many to wait for (relay.hpp).
+    void note_sent(int rank) { ++_sent_to[static_cast<std::size_t>(rank)]; }
+    [[nodiscard]] std::uint64_t sent_to(int rank) const { return _sent_to[static_cast<std::size_t>(rank)]; }
 
     /// Records an instant event (Options::trace; nothing otherwise) on the coordinator; `from` and
     /// `to` are ranks (layout().rank_of() turns a worker number into its rank).
@@ -199,6 +224,7 @@ private:
     const Options& _options;
     WorkerLayout _layout;
     TraceBuffer _trace;
+    std::vector<std::uint64_t> _sent_to;  // by rank: messages sent to its worker mailbox
 };
 
 /// A strategy's part on rank 0's coordinator: answers the strategy's own messages. Sources are

@@ -65,6 +65,12 @@ public:
         _bytes = _bytes.subspan(length);
         return text;
     }
+    /// Skips `count` bytes (read through rest()); returns *this.
+    Reader& skip(std::size_t count) {
+        need(count);
+        _bytes = _bytes.subspan(count);
+        return *this;
+    }
     /// Whatever has not been read yet.
     [[nodiscard]] std::span<const std::byte> rest() const noexcept { return _bytes; }
     /// Throws ProtocolError unless everything was read: a message longer than its format is as

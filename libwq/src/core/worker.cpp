@@ -99,7 +99,10 @@ private:
         stats.result_bytes += bytes.size();
         Bytes message = ResultPiece::encode(range, note, std::move(bytes));
         stats.largest_message_bytes = std::max<std::uint64_t>(stats.largest_message_bytes, message.size());
-        _context.send_to_coordinator(_retry ? Tag::retry_result : Tag::result, std::move(message));
+        if (_retry)  // a retry's answer goes straight to rank 0, as its ask came
+            _context.send_to_coordinator(Tag::retry_result, std::move(message));
+        else
+            _context.send_up(Tag::result, std::move(message));
     }
 
     WorkerContext& _context;
@@ -137,6 +140,7 @@ WorkerContext::WorkerContext(Transport& transport, std::size_t items, const Opti
       _compute(compute),
       _layout(layout),
       _pump(pump),
+      _relay(transport, options, layout),
       _trace(options.trace, transport.rank(), 0) {
     _stats.rank = transport.rank();
 }
@@ -283,6 +287,23 @@ std::optional<Message> WorkerContext::filter(Message message) {
     return message;
 }
 
+std::optional<Message> WorkerContext::receive_now() {
+    for (;;) {
+        auto message = _transport.try_receive(Mailbox::worker);
+        if (!message) {
+            _relay.flush();
+            return std::nullopt;
+        }
+        if (message->source == 0 && _transport.rank() != 0)
+            ++_from_rank_0;
+        if (!_relay.take(*message)) {
+            // What is due goes before the caller acts on this message, which may end the run (bye).
+            _relay.flush();
+            return message;
+        }
+    }
+}
+
 std::optional<Message> WorkerContext::poll() {
     pump_coordinator();
     if (!_set_aside.empty()) {
@@ -290,7 +311,7 @@ std::optional<Message> WorkerContext::poll() {
         _set_aside.pop_front();
         return filter(std::move(message));
     }
-    auto message = _transport.try_receive(Mailbox::worker);
+    auto message = receive_now();
     if (!message)
         return std::nullopt;
     return filter(std::move(*message));
@@ -301,7 +322,7 @@ std::optional<Message> WorkerContext::poll_strategy() {
     // behind it.
     if (!_set_aside.empty())
         return std::nullopt;
-    auto message = _transport.try_receive(Mailbox::worker);
+    auto message = receive_now();
     if (!message)
         return std::nullopt;
     if (!is_strategy_tag(message->tag)) {
@@ -318,14 +339,26 @@ Message WorkerContext::next_message(bool soon) {
         _set_aside.pop_front();
         return message;
     }
-    if (!_pump || !_pump->needs_waiting_turns())
-        return soon ? receive_with(_transport, Mailbox::worker, kSoonMaxSleep)
-                    : _transport.receive(Mailbox::worker);
+    if (!_pump || !_pump->needs_waiting_turns()) {
+        // Nothing is held for the coordinator while this rank waits: receive_now() sends it on.
+        for (;;) {
+            if (auto message = receive_now())
+                return std::move(*message);
+            Message message = soon ? receive_with(_transport, Mailbox::worker, kSoonMaxSleep)
+                                   : _transport.receive(Mailbox::worker);
+            if (message.source == 0 && _transport.rank() != 0)
+                ++_from_rank_0;
+            if (!_relay.take(message)) {
+                _relay.flush();
+                return message;
+            }
+        }
+    }
     Backoff backoff(kInlineWaitMax, kInlineYieldFor);
     for (;;) {
         if (_pump->pump())
             backoff.reset();
-        if (auto message = _transport.try_receive(Mailbox::worker))
+        if (auto message = receive_now())
             return std::move(*message);
         backoff.pause();
     }

@@ -21,27 +21,22 @@
 //    out, at most one ask in flight, so the group rarely waits for rank 0's answer.
 //  - the leader computes too: it is a member of its own group, served without messages, and
 //    answers its members between its items (a range body is then called item by item).
-//  - a member asks nothing before rank 0's mw_group_start, which it sends to a group's members
-//    when the group's leader asks for its first batch. The engine's `go` reaches the ranks in no
-//    particular order, and a worker drops strategy messages that arrive before its own `go` (they
-//    can only be an earlier aborted run's), so a message between two workers could be lost (seen
-//    over MPI: a member's ask overtook its leader's `go`). Rank 0's messages to a rank follow its
-//    `go`, and the leader has seen its own `go` when it asks: so a member's asks reach a leader that
-//    has begun, and the leader's answers a member that has. This costs rank 0 one message per
-//    member per run, beside the `go` and `bye` it sends every rank anyway (work_stealing has its
-//    ready/start round for the same reason).
+//  - a member asks nothing before its leader has begun. The engine's `go` reaches a group's members
+//    through their leader (core/relay.hpp), which has then begun, and the leader's answers follow
+//    its `go` to them; a worker drops strategy messages that arrive before its own `go` (they can
+//    only be an earlier aborted run's), so without that a message between two workers could be
+//    lost (seen over MPI: a member's ask overtook its leader's `go`). A group led by rank 0 gets
+//    its `go` from rank 0's coordinator, in no particular order with rank 0's worker's: there rank 0
+//    sends the members mw_group_start when its worker asks for the group's first batch.
 //  - members ask their leader (mw_group_ask), one request each way per chunk; when a member has
 //    every ask answered and nothing left, it says so (mw_group_leave), and the leader returns once
 //    all its members have left and it has nothing left itself: no strategy message is left
 //    unreceived.
 //
-// Results still go straight to rank 0, piece by piece, as with every strategy: the coordinator
-// delivers them to the sink, checks that each item arrives once, writes the journal and counts
-// failed items for retries, and routing them through the leaders would need an engine message that
-// bundles other ranks' pieces. So rank 0 still handles one message per result piece (about one per
-// chunk); what it no longer does is answer each chunk's request: with a single master the request
-// rides on the result and the answer costs rank 0 a send and a policy step per chunk, with groups
-// one per batch. A member sends one message more per chunk (its ask, to its leader).
+// Results, hellos and dones reach rank 0 through the leaders too (core/relay.hpp): rank 0 handles
+// a few messages per group and batch, not several per rank and chunk. A member sends two messages
+// per chunk (its ask, its results) to its leader, and the leader one bundle per look at its
+// mailbox to rank 0.
 
 #include "group_master.hpp"
 
@@ -111,10 +106,13 @@ public:
         const int members = _groups.members(leader);
         const auto group = static_cast<std::size_t>(_groups.group_of(leader));
         if (!_started.at(group)) {
-            // The leader has begun: its members may ask it.
+            // The leader has begun: its members may ask it. Only a group led by rank 0 needs telling;
+            // the others' members had their go through their leader.
             _started[group] = true;
-            for (int worker = leader + 1; worker < leader + members; ++worker)
-                context.send_to_worker(worker, Tag::mw_group_start, {});
+            if (context.layout().rank_of(leader) == 0) {
+                for (int worker = leader + 1; worker < leader + members; ++worker)
+                    context.send_to_worker(worker, Tag::mw_group_start, {});
+            }
         }
         for (const MemberTiming& member : BatchAsk::decode(message.payload).members) {
             if (member.worker < leader || member.worker >= leader + members || member.total.items == 0)
@@ -391,9 +389,11 @@ void follow(WorkerContext& context, int leader) {
         own.take(chunk);
     };
 
-    const Message start = context.wait();  // rank 0's first message to us
-    if (start.tag != tag_value(Tag::mw_group_start))
-        unexpected_message("a master_worker group member waiting for its start", start);
+    if (context.layout().rank_of(leader) == 0) {
+        const Message start = context.wait();  // rank 0's first message to us
+        if (start.tag != tag_value(Tag::mw_group_start))
+            unexpected_message("a master_worker group member waiting for its start", start);
+    }
     for (int k = 0; k <= context.options().prefetch; ++k)
         ask(GroupAsk{});
     for (;;) {
