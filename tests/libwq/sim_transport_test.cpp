@@ -83,24 +83,28 @@ TEST(SimTransport, master_worker_chunk_policies_deliver_every_item_once) {
 }
 
 // Groups (Options::group_size) take the answers to requests off rank 0: at 64 ranks with ss, rank 0
-// sends one batch per request of 8 leaders instead of one chunk per request of everybody, and the
-// leaders relay their members' hellos, results and dones in bundles (core/relay.hpp), so rank 0
-// sends and receives fewer messages; every item still arrives once in its slot.
+// sends one batch per request of 8 leaders instead of one chunk per request of everybody; and the
+// leaders relay their members' hellos, results and dones in bundles (core/relay.hpp), so that a
+// rank 0 that only coordinates also receives fewer messages (one that computes still serves its
+// own group's requests and takes its results one by one). Every item still arrives once in its slot.
 TEST(SimTransport, master_worker_in_groups_delivers_every_item_once_and_unloads_rank_0) {
     const std::size_t items = 2000;
-    const auto rank_0 = [&](int group_size) {
+    const auto rank_0 = [&](int group_size, wq::CoordinatorMode mode) {
         auto options = options_of("master_worker", "ss");
         options.group_size = group_size;
+        options.coordinator = mode;
         return map_and_check(64, items, options).sim.ranks.at(0);
     };
-    const auto flat = rank_0(0);
-    const auto grouped = rank_0(8);
+    const auto flat = rank_0(0, wq::CoordinatorMode::automatic);
+    const auto grouped = rank_0(8, wq::CoordinatorMode::automatic);
     EXPECT_LT(grouped.messages_sent, flat.messages_sent / 2)
         << "rank 0 sent " << grouped.messages_sent << " messages in groups of 8, " << flat.messages_sent
         << " with one master";
-    EXPECT_LT(grouped.messages_received, flat.messages_received / 2)
-        << "rank 0 received " << grouped.messages_received << " messages in groups of 8, "
-        << flat.messages_received << " with one master";
+    const auto flat_dedicated = rank_0(0, wq::CoordinatorMode::dedicated);
+    const auto grouped_dedicated = rank_0(8, wq::CoordinatorMode::dedicated);
+    EXPECT_LT(grouped_dedicated.messages_received, flat_dedicated.messages_received / 2)
+        << "a dedicated rank 0 received " << grouped_dedicated.messages_received << " messages in groups of 8, "
+        << flat_dedicated.messages_received << " with one master";
     for (const int group_size : {2, 3, 5})
         for (const int ranks : {1, 2, 7, 16}) {
             auto options = options_of("master_worker", "fac2");

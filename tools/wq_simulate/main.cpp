@@ -129,17 +129,18 @@ void write_ranks_csv(const std::string& path, const Outcome& outcome) {
     std::ofstream out(path);
     if (!out)
         throw std::runtime_error("cannot write " + path);
-    out << "rank,end_s,compute_s,messaging_s,messages_sent,messages_received,items,chunks\n";
+    out << "rank,end_s,compute_s,messaging_s,messages_sent,messages_received,items,chunks,run_s\n";
     char line[256];
     for (const wq::sim::RankResult& rank : outcome.sim.ranks) {
         const auto r = static_cast<std::size_t>(rank.rank);
         const wq::RankStats stats =
             r < outcome.report.ranks.size() ? outcome.report.ranks[r] : wq::RankStats{};
-        std::snprintf(line, sizeof line, "%d,%.9f,%.9f,%.9f,%llu,%llu,%llu,%llu\n", rank.rank, rank.end_s,
-                      rank.compute_s, rank.messaging_s, static_cast<unsigned long long>(rank.messages_sent),
+        std::snprintf(line, sizeof line, "%d,%.9f,%.9f,%.9f,%llu,%llu,%llu,%llu,%.9f\n", rank.rank,
+                      rank.end_s, rank.compute_s, rank.messaging_s,
+                      static_cast<unsigned long long>(rank.messages_sent),
                       static_cast<unsigned long long>(rank.messages_received),
                       static_cast<unsigned long long>(stats.items),
-                      static_cast<unsigned long long>(stats.chunks));
+                      static_cast<unsigned long long>(stats.chunks), stats.wall_s);
         out << line;
     }
     if (!out.flush())

@@ -77,7 +77,7 @@ po::options_description describe() {
     add("json", "print one JSON object with the results on stdout instead of text");
     add("ranks-csv", po::value<std::string>()->value_name("FILE.csv"),
         "also write one line per rank: its end, compute and messaging times (simulated s), messages "
-        "sent and received, and the items and chunks it computed");
+        "sent and received, the items and chunks it computed, and its time from go to done");
     return description;
 }
 

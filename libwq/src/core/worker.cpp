@@ -297,8 +297,11 @@ std::optional<Message> WorkerContext::receive_now() {
         if (message->source == 0 && _transport.rank() != 0)
             ++_from_rank_0;
         if (!_relay.take(*message)) {
-            // What is due goes before the caller acts on this message, which may end the run (bye).
-            _relay.flush();
+            // What is due goes before the caller acts on an engine message, which may end the run
+            // (bye). Not before a strategy message: the bundle grows until the mailbox is empty,
+            // and every wait begins with an empty mailbox.
+            if (!is_strategy_tag(message->tag))
+                _relay.flush();
             return message;
         }
     }
@@ -349,7 +352,8 @@ Message WorkerContext::next_message(bool soon) {
             if (message.source == 0 && _transport.rank() != 0)
                 ++_from_rank_0;
             if (!_relay.take(message)) {
-                _relay.flush();
+                if (!is_strategy_tag(message.tag))
+                    _relay.flush();
                 return message;
             }
         }
