@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """libwq's strategies at 2 to 4096 simulated ranks (wq_simulate over SimGrid), for docs/SCALING.md.
 
-    bench/scripts/sim_scaling.py [--build DIR] [--ranks 2,4,...,4096] [--tiles 16] [--jobs 2]
+    bench/scripts/sim_scaling.py [--build DIR] [--ranks 2,8,...,4096] [--tiles 64] [--jobs 2]
                                  [--quick] [--out bench/results/sim/scaling.json]
 
 The items: a 3840x2160, 64 spp Cornell box split into rows x tiles, costed from a measured cost map
@@ -39,13 +39,17 @@ CONFIGS = [
     ("static_block", ["--strategy", "static_block"]),
     ("static_cyclic", ["--strategy", "static_cyclic"]),
     ("master_worker/ss", ["--strategy", "master_worker", "--chunk", "ss"]),
-    ("master_worker/gss", ["--strategy", "master_worker", "--chunk", "gss"]),
     ("master_worker/fac2", ["--strategy", "master_worker", "--chunk", "fac2"]),
-    ("master_worker/awf-c", ["--strategy", "master_worker", "--chunk", "awf-c"]),
-    ("master_worker/ss, groups of 32", ["--strategy", "master_worker", "--chunk", "ss", "--group-size", "32"]),
-    ("master_worker/fac2, groups of 64", ["--strategy", "master_worker", "--chunk", "fac2", "--group-size", "64"]),
+    ("master_worker/af", ["--strategy", "master_worker", "--chunk", "af"]),
     ("work_stealing", ["--strategy", "work_stealing"]),
     ("adaptive", ["--strategy", "adaptive"]),
+    # Groups of 64 with a rank 0 that only coordinates: the leaders relay their members' results.
+    ("master_worker/ss, groups of 64", ["--strategy", "master_worker", "--chunk", "ss", "--group-size", "64",
+                                        "--coordinator", "dedicated"]),
+    ("master_worker/fac2, groups of 64", ["--strategy", "master_worker", "--chunk", "fac2", "--group-size", "64",
+                                          "--coordinator", "dedicated"]),
+    ("master_worker/af, groups of 64", ["--strategy", "master_worker", "--chunk", "af", "--group-size", "64",
+                                        "--coordinator", "dedicated"]),
 ]
 
 
@@ -92,7 +96,7 @@ def simulate(exe, args):
     return json.loads(done.stdout)
 
 
-def plot(results, out_dir, configs):
+def plot(results, out_dir, configs, prefix="scaling"):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -121,15 +125,15 @@ def plot(results, out_dir, configs):
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7, ncol=2)
         fig.tight_layout()
-        fig.savefig(out_dir / f"scaling_{name}.png", dpi=110)
+        fig.savefig(out_dir / f"{prefix}_{name}.png", dpi=110)
         plt.close(fig)
 
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--build")
-    parser.add_argument("--ranks", default="2,4,8,16,32,64,128,256,512,1024,2048,4096")
-    parser.add_argument("--tiles", type=int, default=16)
+    parser.add_argument("--ranks", default="2,8,32,128,512,1024,2048,4096")
+    parser.add_argument("--tiles", type=int, default=64)
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--configs", help="comma-separated labels (default: all)")
     parser.add_argument("--extra", action="append", default=[],
@@ -140,6 +144,7 @@ def main():
                              "fitted in docs/SCALING.md)")
     parser.add_argument("--make-map", action="store_true", help="render the 640x480 cost map first (timed: run alone)")
     parser.add_argument("--out", default=str(SIM_RESULTS / "scaling.json"))
+    parser.add_argument("--plots", default="scaling", help="the plots' file names begin with this (default scaling)")
     parser.add_argument("--max-ranks", action="append", default=[],
                         help="LABEL=P: run that configuration only up to P ranks (a slow simulation)")
     args = parser.parse_args()
@@ -188,7 +193,7 @@ def main():
     write_json(Path(args.out), {"image": [WIDTH, HEIGHT, SPP], "tiles": args.tiles, "items": items,
                                 "work_s": work_s, "result_bytes": result_bytes, "runs": results,
                                 "complete": True})
-    plot(results, Path(args.out).parent, [c[0] for c in configs])
+    plot(results, Path(args.out).parent, [c[0] for c in configs], args.plots)
 
     print(f"| configuration | " + " | ".join(f"P={p}" for p in ranks) + " |")
     print("|---|" + "---:|" * len(ranks))

@@ -60,8 +60,9 @@ struct Options {
     /// group's members, summed, so batches shrink towards the end as the policy's chunks do), and
     /// the leader splits its batches into chunks for its members with the same policy, asking for
     /// the next batch when half of its last one is handed out. Rank 0 then answers one request per
-    /// batch instead of one per chunk; the results still go straight to rank 0. For many ranks with
-    /// small chunks, where a single master saturates. The two-level master-worker model of A.
+    /// batch instead of one per chunk, and the leaders relay their members' results, hellos and
+    /// dones to rank 0 in bundles (a result arrives up to one of its leader's items later). For many
+    /// ranks with small chunks, where a single master saturates. The two-level master-worker model of A.
     /// Eleliemy and F. M. Ciorba, "Hierarchical Dynamic Loop Self-Scheduling on Distributed-Memory
     /// Systems Using an MPI+MPI Approach", 20th International Workshop on Parallel and Distributed
     /// Scientific and Engineering Computing (PDSEC), 2019 (arXiv:1903.09510). >= 0.
