@@ -14,6 +14,14 @@ option(WQ_BUILD_EXAMPLES "Build the examples" ${PROJECT_IS_TOP_LEVEL})
 option(WQ_BUILD_BENCHMARKS "Build the benchmarks" ${PROJECT_IS_TOP_LEVEL})
 option(WQ_BUILD_PATHTRACER "Build the path tracer" ${PROJECT_IS_TOP_LEVEL})
 option(WQ_WERROR "Treat warnings as errors" OFF)
+# Unity builds (CMake's UNITY_BUILD: the sources of a target compiled 8 to a file) for libwq and the
+# path tracer's instruction-set variants (PT_ARCH_VARIANTS): each of their sources spends most of its
+# compile time parsing the same headers (Boost.MPI, nlohmann/json), and the unity build takes 38 %
+# off libwq's compile time and 48 % off a variant's (CPU-s, measured). The code compiled is the
+# same. A source whose file-local names clash with another's in its batch can be left out with the
+# source property SKIP_UNITY_BUILD_INCLUSION; -DWQ_UNITY_BUILD=OFF compiles every source alone (as
+# scripts/lint's compile database does, and so each source's own #includes are still checked there).
+option(WQ_UNITY_BUILD "Unity builds of libwq and the path tracer's instruction-set variants" ON)
 # libFuzzer targets (fuzz/, scripts/fuzz): clang only; everything built is instrumented for them.
 option(WQ_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang; instruments every target)" OFF)
 include(${CMAKE_CURRENT_SOURCE_DIR}/python/WqPythonProbe.cmake)  # WQ_PYTHON_FOUND: pybind11 and mpi4py

@@ -48,7 +48,7 @@ target_include_directories(wq PUBLIC
 target_link_libraries(wq
   PUBLIC MPI::MPI_CXX Boost::mpi Boost::serialization Threads::Threads
   PRIVATE $<BUILD_INTERFACE:wq_warnings>)
-set_target_properties(wq PROPERTIES EXPORT_NAME wq POSITION_INDEPENDENT_CODE ON)
+set_target_properties(wq PROPERTIES EXPORT_NAME wq POSITION_INDEPENDENT_CODE ON UNITY_BUILD ${WQ_UNITY_BUILD})
 
 # Installation: headers, the library, and a CMake package so that find_package(wq) gives wq::wq.
 include(CMakePackageConfigHelpers)
@@ -76,7 +76,7 @@ if(WQ_SIMGRID_ENABLED)
     src/sim/world.cpp)
   add_library(wq::sim ALIAS wq_sim)
   target_link_libraries(wq_sim PUBLIC wq PkgConfig::SIMGRID PRIVATE $<BUILD_INTERFACE:wq_warnings>)
-  set_target_properties(wq_sim PROPERTIES EXPORT_NAME sim POSITION_INDEPENDENT_CODE ON)
+  set_target_properties(wq_sim PROPERTIES EXPORT_NAME sim POSITION_INDEPENDENT_CODE ON UNITY_BUILD ${WQ_UNITY_BUILD})
   install(TARGETS wq_sim EXPORT wqSimTargets
     ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
     LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})

@@ -89,6 +89,9 @@ foreach(level IN LISTS PT_ARCH_VARIANTS)
     message(FATAL_ERROR "PT_ARCH_VARIANTS: '${level}' is not x86-64, x86-64-v2, x86-64-v3 or x86-64-v4")
   endif()
   pt_add_renderer("_${level}" "-march=${level}")
+  # Built only for the test, and compiled as unity builds (WQ_UNITY_BUILD, CMakeLists.txt): the same
+  # code at the same flags, in half the compile time.
+  set_target_properties(pt_${level} pt_wq_${level} pathtracer_${level} PROPERTIES UNITY_BUILD ${WQ_UNITY_BUILD})
   list(APPEND PT_ARCH_VARIANT_EXES "${level}=$<TARGET_FILE:pathtracer_${level}>")
 endforeach()
 set(PT_ARCH_VARIANT_EXES "${PT_ARCH_VARIANT_EXES}" PARENT_SCOPE)  # for tests/pathtracer
