@@ -34,6 +34,17 @@ set(PT_CORE_SOURCES
 set(PT_APP_SOURCES app/main.cpp app/options.cpp app/stats_json.cpp app/observability.cpp app/progress.cpp
                    app/output_pattern.cpp app/frame_writer.cpp app/video.cpp)
 
+# Instrumented (WQ_SANITIZE), the sources that only read and write files and options (the scene and
+# OBJ parsers, the command line, the --stats JSON, the ffmpeg driver) compile at -O0: they are the
+# slowest of the renderer to compile under ASan+UBSan at -O3 (135 CPU-s of the pass's 840 for these
+# five, 56 at -O0, measured), and their run time in the tests (small files, a few options) does not
+# show. Instrumentation is the same at every level. The renderer's kernels keep -O3: the tests
+# render with them, instrumented.
+if(WQ_SANITIZE)
+  set_source_files_properties(src/scene_file.cpp src/obj_mesh.cpp app/options.cpp app/stats_json.cpp app/video.cpp
+                              PROPERTIES COMPILE_OPTIONS -O0)
+endif()
+
 function(pt_add_renderer suffix arch_flags)
   set(core pt${suffix})
   add_library(${core} STATIC ${PT_CORE_SOURCES})
