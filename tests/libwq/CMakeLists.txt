@@ -41,12 +41,15 @@ wq_add_mpi_test(NAME mpi_strategy_single TARGET mpi_strategy_test RANKS 1 2 3 4 
                 ARGS --mpi-threading=single ENVIRONMENT WQ_MPI_PROBE=plain)
 
 # No thread of libwq spins while it waits: the coordinator thread's CPU time under rendezvous traffic.
-add_executable(mpi_waiting_test mpi_waiting_test.cpp)
-target_link_libraries(mpi_waiting_test PRIVATE wq::wq wq::mpi_gtest_main wq_warnings)
-wq_add_mpi_test(NAME mpi_waiting TARGET mpi_waiting_test RANKS 2 TIMEOUT 120)
 # Not under the sanitizers: it bounds the coordinator thread's share of CPU time, which instrumented
-# code inflates (7.4 % against the bound of 5 % under ASan here, for static_cyclic).
-set_property(TEST mpi_waiting.np2 APPEND PROPERTY LABELS unsanitized_only)
+# code inflates (7.4 % against the bound of 5 % under ASan here, for static_cyclic); so not built
+# instrumented either (WQ_SANITIZE), where its only test would not run.
+if(NOT WQ_SANITIZE)
+  add_executable(mpi_waiting_test mpi_waiting_test.cpp)
+  target_link_libraries(mpi_waiting_test PRIVATE wq::wq wq::mpi_gtest_main wq_warnings)
+  wq_add_mpi_test(NAME mpi_waiting TARGET mpi_waiting_test RANKS 2 TIMEOUT 120)
+  set_property(TEST mpi_waiting.np2 APPEND PROPERTY LABELS unsanitized_only)
+endif()
 
 # Strategy tests that reach into the strategies' internal headers; the tests play ranks through an
 # observed in-process transport (tests/support/observed_transport.hpp).

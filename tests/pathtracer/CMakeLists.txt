@@ -46,6 +46,12 @@ target_compile_definitions(scene_cli_test PRIVATE ${PT_SCENE_DIRS} PATHTRACER_EX
                                                   MPIEXEC_EXE="${MPIEXEC_EXECUTABLE}")
 add_dependencies(scene_cli_test pathtracer)
 
+# Not built instrumented (WQ_SANITIZE), as no test of theirs runs there, which saves the sanitizer
+# pass their compile time: the MPI renders (12 runs of 7-9 s each uninstrumented; every scene, 2
+# strategies x 2 integrators) would take longer instrumented than all the rest, and a worker's
+# resident memory (worker_memory_test, below) is what AddressSanitizer inflates by design. The code
+# they drive runs instrumented in smaller tests (scripts/test-sanitizers says which).
+if(NOT WQ_SANITIZE)
 # Bit-identical images over MPI, for every strategy, chunk policy, rank and thread count.
 add_executable(mpi_render_test mpi_render_test.cpp)
 target_link_libraries(mpi_render_test PRIVATE pt_wq wq::mpi_gtest_main $<BUILD_INTERFACE:wq_warnings>)
@@ -61,6 +67,7 @@ add_executable(mpi_scene_test mpi_scene_test.cpp)
 target_link_libraries(mpi_scene_test PRIVATE pt_wq wq::mpi_gtest_main $<BUILD_INTERFACE:wq_warnings>)
 target_compile_definitions(mpi_scene_test PRIVATE ${PT_SCENE_DIRS})
 wq_add_mpi_test(NAME pt.mpi_scenes TARGET mpi_scene_test RANKS 1 2 3 4 TIMEOUT 300)
+endif()
 
 # The program under mpirun: bad input and mismatched ranks (spawns mpiexec itself).
 pt_add_test(mpi_cli_test)
@@ -83,6 +90,7 @@ target_compile_definitions(animation_cli_test PRIVATE ${PT_SCENE_DIRS} PATHTRACE
 add_dependencies(animation_cli_test pathtracer)
 
 # A worker's memory is bounded by options, not by the image (spawns mpirun -np 2 per case).
+if(NOT WQ_SANITIZE)
 add_executable(worker_memory_test worker_memory_test.cpp)
 target_link_libraries(worker_memory_test PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main
                                                  $<BUILD_INTERFACE:wq_warnings>)
@@ -96,6 +104,7 @@ add_dependencies(worker_memory_test pathtracer)
 # PROCESSORS and TIMEOUT here).
 gtest_discover_tests(worker_memory_test TEST_PREFIX "pt."
                      PROPERTIES LABELS unsanitized_only PROCESSORS 2 TIMEOUT 900)
+endif()
 
 # A short, seeded run of the randomised MPI stress (bench/scripts/mpi_stress.py runs hundreds): random
 # ranks, strategy, policy, prefetch, grain, threads, coordinator, threading level, size and delays.
