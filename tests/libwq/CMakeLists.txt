@@ -53,11 +53,14 @@ endif()
 
 # Strategy tests that reach into the strategies' internal headers; the tests play ranks through an
 # observed in-process transport (tests/support/observed_transport.hpp).
+# COST: their seeded many-run tests are the longest in-process tests (6-7 s each uninstrumented,
+# 18-19 s under ASan, 12 s under TSan): started first in a fresh clone (no CTestCostData yet) rather
+# than last, where one of them alone would be the tail of the run.
 foreach(test adaptive_test work_stealing_test)
   add_executable(${test} ${test}.cpp)
   target_include_directories(${test} PRIVATE ${PROJECT_SOURCE_DIR}/libwq/src)
   target_link_libraries(${test} PRIVATE wq::wq wq::test_inprocess GTest::gtest_main wq_warnings)
-  gtest_discover_tests(${test} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS inprocess)
+  gtest_discover_tests(${test} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS inprocess COST 10)
 endforeach()
 
 # Observability: trace events, item costs and progress, for every strategy (in-process).

@@ -132,6 +132,11 @@ foreach(ranks 1 2 3)
   add_test(NAME pt.kill_and_resume.np${ranks}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kill_and_resume.sh $<TARGET_FILE:pathtracer> ${ranks}
                    -- ${MPIEXEC_EXECUTABLE} ${MPIEXEC_PREFLAGS} ${WQ_MPIEXEC_FLAGS})
-  set_tests_properties(pt.kill_and_resume.np${ranks} PROPERTIES TIMEOUT 600 PROCESSORS 2
+  # One processor, not min(ranks, 2) as for other MPI tests: the renders are tiny (48x36 at 4 spp)
+  # and made to last by --random-delay, so the ranks sleep most of the time (10-12 s of CPU in
+  # 40 s at 1 and 3 ranks, measured); a neighbour only makes the renders longer, which the kills do
+  # not mind. COST: the longest program tests (30-35 s each), started first, not last in a fresh
+  # clone (no CTestCostData yet), where they would be the tail of the run.
+  set_tests_properties(pt.kill_and_resume.np${ranks} PROPERTIES TIMEOUT 600 PROCESSORS 1 COST 35
                        LABELS "pathtracer;mpi;np${ranks}" ENVIRONMENT "${WQ_MPI_TEST_ENVIRONMENT}")
 endforeach()
