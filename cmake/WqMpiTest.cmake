@@ -58,6 +58,7 @@ set(WQ_MPI_TEST_ENVIRONMENT
     OMPI_MCA_mpi_yield_when_idle=0
     OMPI_MCA_btl_vader_single_copy_mechanism=none
     OMPI_MCA_pml=ob1
+    OMPI_MCA_ess_singleton_isolated=1
     OMPI_MCA_orte_tmpdir_base=${WQ_MPI_TMPDIR})
 
 function(wq_add_mpi_test)
