@@ -89,6 +89,16 @@ target_compile_definitions(animation_cli_test PRIVATE ${PT_SCENE_DIRS} PATHTRACE
                                                       MPIEXEC_EXE="${MPIEXEC_EXECUTABLE}")
 add_dependencies(animation_cli_test pathtracer)
 
+# Instrumented (WQ_SANITIZE), the program tests' own sources compile at -O0 instead of the -O1 of
+# tests/CMakeLists.txt: they only start the program and compare what it printed and wrote, so their
+# speed does not show, and under ASan+UBSan they are the slowest test sources to compile (-O1 36-40
+# CPU-s, -O0 21 for observability_test.cpp and animation_cli_test.cpp, measured). The program they
+# start is built as before.
+if(WQ_SANITIZE)
+  set_source_files_properties(cli_test.cpp scene_cli_test.cpp mpi_cli_test.cpp observability_test.cpp
+                              animation_cli_test.cpp PROPERTIES COMPILE_OPTIONS -O0)
+endif()
+
 # A worker's memory is bounded by options, not by the image (spawns mpirun -np 2 per case).
 if(NOT WQ_SANITIZE)
 add_executable(worker_memory_test worker_memory_test.cpp)
