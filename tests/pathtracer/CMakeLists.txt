@@ -46,6 +46,12 @@ target_compile_definitions(scene_cli_test PRIVATE ${PT_SCENE_DIRS} PATHTRACER_EX
                                                   MPIEXEC_EXE="${MPIEXEC_EXECUTABLE}")
 add_dependencies(scene_cli_test pathtracer)
 
+# Not built instrumented (WQ_SANITIZE), as no test of theirs runs there, which saves the sanitizer
+# pass their compile time: the MPI renders (12 runs of 7-9 s each uninstrumented; every scene, 2
+# strategies x 2 integrators) would take longer instrumented than all the rest, and a worker's
+# resident memory (worker_memory_test, below) is what AddressSanitizer inflates by design. The code
+# they drive runs instrumented in smaller tests (scripts/test-sanitizers says which).
+if(NOT WQ_SANITIZE)
 # Bit-identical images over MPI, for every strategy, chunk policy, rank and thread count.
 add_executable(mpi_render_test mpi_render_test.cpp)
 target_link_libraries(mpi_render_test PRIVATE pt_wq wq::mpi_gtest_main $<BUILD_INTERFACE:wq_warnings>)
@@ -61,6 +67,7 @@ add_executable(mpi_scene_test mpi_scene_test.cpp)
 target_link_libraries(mpi_scene_test PRIVATE pt_wq wq::mpi_gtest_main $<BUILD_INTERFACE:wq_warnings>)
 target_compile_definitions(mpi_scene_test PRIVATE ${PT_SCENE_DIRS})
 wq_add_mpi_test(NAME pt.mpi_scenes TARGET mpi_scene_test RANKS 1 2 3 4 TIMEOUT 300)
+endif()
 
 # The program under mpirun: bad input and mismatched ranks (spawns mpiexec itself).
 pt_add_test(mpi_cli_test)
@@ -82,7 +89,18 @@ target_compile_definitions(animation_cli_test PRIVATE ${PT_SCENE_DIRS} PATHTRACE
                                                       MPIEXEC_EXE="${MPIEXEC_EXECUTABLE}")
 add_dependencies(animation_cli_test pathtracer)
 
+# Instrumented (WQ_SANITIZE), the program tests' own sources compile at -O0 instead of the -O1 of
+# tests/CMakeLists.txt: they only start the program and compare what it printed and wrote, so their
+# speed does not show, and under ASan+UBSan they are the slowest test sources to compile (-O1 36-40
+# CPU-s, -O0 21 for observability_test.cpp and animation_cli_test.cpp, measured). The program they
+# start is built as before.
+if(WQ_SANITIZE)
+  set_source_files_properties(cli_test.cpp scene_cli_test.cpp mpi_cli_test.cpp observability_test.cpp
+                              animation_cli_test.cpp PROPERTIES COMPILE_OPTIONS -O0)
+endif()
+
 # A worker's memory is bounded by options, not by the image (spawns mpirun -np 2 per case).
+if(NOT WQ_SANITIZE)
 add_executable(worker_memory_test worker_memory_test.cpp)
 target_link_libraries(worker_memory_test PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main
                                                  $<BUILD_INTERFACE:wq_warnings>)
@@ -96,6 +114,7 @@ add_dependencies(worker_memory_test pathtracer)
 # PROCESSORS and TIMEOUT here).
 gtest_discover_tests(worker_memory_test TEST_PREFIX "pt."
                      PROPERTIES LABELS unsanitized_only PROCESSORS 2 TIMEOUT 900)
+endif()
 
 # A short, seeded run of the randomised MPI stress (bench/scripts/mpi_stress.py runs hundreds): random
 # ranks, strategy, policy, prefetch, grain, threads, coordinator, threading level, size and delays.
@@ -123,6 +142,11 @@ foreach(ranks 1 2 3)
   add_test(NAME pt.kill_and_resume.np${ranks}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kill_and_resume.sh $<TARGET_FILE:pathtracer> ${ranks}
                    -- ${MPIEXEC_EXECUTABLE} ${MPIEXEC_PREFLAGS} ${WQ_MPIEXEC_FLAGS})
-  set_tests_properties(pt.kill_and_resume.np${ranks} PROPERTIES TIMEOUT 600 PROCESSORS 2
+  # One processor, not min(ranks, 2) as for other MPI tests: the renders are tiny (48x36 at 4 spp)
+  # and made to last by --random-delay, so the ranks sleep most of the time (10-12 s of CPU in
+  # 40 s at 1 and 3 ranks, measured); a neighbour only makes the renders longer, which the kills do
+  # not mind. COST: the longest program tests (30-35 s each), started first, not last in a fresh
+  # clone (no CTestCostData yet), where they would be the tail of the run.
+  set_tests_properties(pt.kill_and_resume.np${ranks} PROPERTIES TIMEOUT 600 PROCESSORS 1 COST 35
                        LABELS "pathtracer;mpi;np${ranks}" ENVIRONMENT "${WQ_MPI_TEST_ENVIRONMENT}")
 endforeach()
