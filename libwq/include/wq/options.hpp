@@ -128,6 +128,23 @@ struct Options {
     /// holds only the items this run computed, and the trace's ranges count the run's items (only
     /// the missing ones, in order).
     bool resume = false;
+
+    /// Re-issue of outstanding work (after rDLB: A. Mohammed, A. Cavelan and F. M. Ciorba, "rDLB: A
+    /// Novel Approach for Robust Dynamic Load Balancing of Scientific Applications with Parallel
+    /// Independent Tasks", HPCS 2019, arXiv:1905.08073): once a computing rank has nothing left to do
+    /// and items are still out on other ranks, rank 0 hands it copies of the oldest of them, in item
+    /// order. The first result of an item to reach rank 0 is delivered; later copies are dropped
+    /// before the sink and the journal, and the rank still computing one is told to stop at its next
+    /// item. So a stalled, slow or dead rank costs only the items it held, and delivery stays
+    /// exactly-once and bit-identical. An item may then be *computed* twice: on by default, since libwq
+    /// already requires bodies to be pure for its results to be reproducible; turn it off for bodies
+    /// with side effects (files written, counters bumped).
+    bool reissue = true;
+    /// Once every result is delivered, how long rank 0 waits for a rank that has not said it is done
+    /// and has sent nothing for this long, before it ends the run without it (RunReport::left_behind
+    /// names such ranks; a rank that wakes later learns the run is over and returns without error).
+    /// > 0.
+    double silent_rank_s = 2.0;
 };
 
 }  // namespace wq

@@ -27,6 +27,11 @@ struct RankStats {
     /// CPU time of the whole process during the run (every thread: the worker, rank 0's coordinator,
     /// the body's own threads, MPI's), from getrusage: what the run cost, not just how long it took.
     double cpu_s = 0.0;
+    /// Options::reissue: items this rank was handed again because another rank held them too long.
+    std::size_t reissued_items = 0;
+    /// Options::reissue, on rank 0: results of this rank's that arrived after another copy of the same
+    /// items had been delivered, and were dropped (counted in items).
+    std::size_t duplicate_items = 0;
 };
 
 /// What one item cost, recorded when Options::record_costs is set.
@@ -70,6 +75,10 @@ struct RunReport {
     std::size_t replayed_items = 0;
     /// With Options::resume, on rank 0: what was cut off a damaged journal, and why (empty if nothing).
     std::string journal_warning;
+    /// On rank 0: ranks that had not said they were done when the run ended without them, silent for
+    /// longer than Options::silent_rank_s after every result was in (their entries in `ranks` hold
+    /// what rank 0 saw of them). Empty in a run every rank finished.
+    std::vector<int> left_behind;
 };
 
 }  // namespace wq
