@@ -11,8 +11,11 @@ add_library(wq
   src/core/worker.cpp
   src/core/handshake.cpp
   src/core/journal.cpp
+  src/core/left_behind.cpp
   src/core/messages.cpp
   src/core/relay.cpp
+  src/core/reissue_book.cpp
+  src/core/session_transport.cpp
   src/core/options.cpp
   src/core/testing.cpp
   src/core/trace.cpp

@@ -28,6 +28,10 @@
 #include "observed_transport.hpp"
 #include "test_rounds.hpp"
 
+// Options::reissue is off where these tests check what a run computes (each item once, on the rank
+// the strategy or the retry chose) or the strategy's own messages: with it on, an idle rank may
+// compute a copy of an item another rank holds, delivered once all the same (reissue_test.cpp).
+
 namespace {
 
 using namespace std::chrono_literals;
@@ -62,6 +66,7 @@ std::uint64_t value_of(std::size_t item) { return item * 2654435761ULL; }
 std::shared_ptr<Outcome> run_adaptive(int ranks, std::size_t items, wq::Options options,
                                       std::chrono::microseconds body_wait = 0us,
                                       const wq::testing::Heterogeneity& heterogeneity = {}) {
+    options.reissue = false;  // each item computed once (see the note at the top)
     auto outcome = std::make_shared<Outcome>(items);
     options.strategy = "adaptive";
     const bool finished = finishes_within(60s, [outcome, ranks, items, options, body_wait, heterogeneity] {
@@ -152,6 +157,7 @@ TEST(AdaptiveTest, a_silent_rank_is_asked_and_releases_items_that_are_handed_out
         const auto observe = wq::test::set_when_sent(asked, 0, 1, tag_value(Tag::ad_release));
         wq::test::run_in_process_observed(2, observe, [&](wq::Transport& transport) {
             wq::Options options;
+            options.reissue = false;  // exactly-once computation and the strategy's own protocol: see the note at the top
             options.strategy = "adaptive";
             options.trace = true;
             wq::RunReport report;
@@ -211,6 +217,7 @@ public:
     ScriptedWorker(std::size_t items, std::function<void(std::size_t)> body)
         : _world(2), _coordinator(_world, 0), _worker(_world, 1), _items(items), _body(std::move(body)) {
         _options.strategy = "adaptive";
+        _options.reissue = false;  // the protocol itself (see the note at the top)
         _thread = std::thread([this] {
             const wq::detail::ComputeFn compute = [this](wq::Range range, wq::detail::RangeTiming&,
                                                          wq::detail::PieceSink& sink) {
@@ -317,6 +324,7 @@ public:
           _rank1(_world, 1),
           _context(_rank0, items, _options, wq::detail::WorkerLayout{0, 2}) {
         _options.strategy = "adaptive";
+        _options.reissue = false;  // the protocol itself (see the note at the top)
         _role = wq::detail::make_rebalancer([this] { return _now; });
         _role->start(_context);
     }

@@ -170,7 +170,7 @@ TEST(ExpandTest, every_generation_is_one_run_over_its_tasks) {
     for (std::size_t g = 0; g < e.tree.generations.size(); ++g) {
         std::size_t items = 0;
         for (const auto& rank : e.tree.generations[g].ranks)
-            items += rank.items;
+            items += rank.items - rank.duplicate_items;  // copies (Options::reissue) counted once
         EXPECT_EQ(items, per_depth[g]) << "generation " << g;
     }
 }

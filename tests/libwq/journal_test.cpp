@@ -27,6 +27,10 @@
 
 #include <wq/wq.hpp>
 
+// Options::reissue is off where these tests check what a run computes (each item once, on the rank
+// the strategy or the retry chose) or the strategy's own messages: with it on, an idle rank may
+// compute a copy of an item another rank holds, delivered once all the same (reissue_test.cpp).
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -105,6 +109,7 @@ Outcome run_map(int ranks, const wq::Options& options, std::size_t items = kItem
 wq::Options journal_options(const std::string& path, bool resume,
                             const std::string& strategy = "master_worker") {
     wq::Options options;
+    options.reissue = false;  // exactly-once computation and the strategy's own protocol: see the note at the top
     options.strategy = strategy;
     options.journal = path;
     options.resume = resume;

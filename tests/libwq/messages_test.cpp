@@ -108,7 +108,7 @@ TEST(MessagesTest, done_refuses_truncation_huge_arrays_and_unknown_trace_kinds) 
 
     // The same message with the event's kind set past the last one.
     Done odd = done;
-    odd.events[0].kind = static_cast<wq::TraceKind>(static_cast<int>(wq::TraceKind::reassign) + 1);
+    odd.events[0].kind = static_cast<wq::TraceKind>(static_cast<int>(wq::TraceKind::duplicate) + 1);
     EXPECT_THROW((void)Done::decode(odd.encode()), ProtocolError);
     Done wrapping = done;
     wrapping.events[0].first = kMax;

@@ -163,7 +163,7 @@ TEST_P(ReduceStrategy, fewer_items_than_a_block_are_one_left_fold) {
         EXPECT_EQ(bits(*r.sum), bits(naive_sum(100))) << describe(GetParam(), ranks, kPlacements[0]);
         std::size_t blocks = 0;
         for (const auto& rank : r.report.ranks)
-            blocks += rank.items;
+            blocks += rank.items - rank.duplicate_items;  // a copy (Options::reissue) counts once
         EXPECT_EQ(blocks, 1U) << "the run's items are the blocks";
     }
 }

@@ -18,6 +18,10 @@
 
 #include <wq/wq.hpp>
 
+// Options::reissue is off where these tests check what a run computes (each item once, on the rank
+// the strategy or the retry chose) or the strategy's own messages: with it on, an idle rank may
+// compute a copy of an item another rank holds, delivered once all the same (reissue_test.cpp).
+
 namespace {
 
 constexpr std::size_t kItems = 200;
@@ -105,6 +109,7 @@ TEST_P(RetryStrategy,
         std::atomic<int> flaky{-1};
         Ledger ledger;
         wq::Options options;
+        options.reissue = false;  // exactly-once computation and the strategy's own protocol: see the note at the top
         options.strategy = GetParam();
         options.retries = 1;
         const Outcome o = run_with(ranks, options, ledger, [&](std::size_t, int rank, bool) {
@@ -133,6 +138,7 @@ TEST_P(RetryStrategy, a_body_that_always_fails_ends_the_run_after_its_retries_na
     for (int ranks : {1, 3}) {
         Ledger ledger;
         wq::Options options;
+        options.reissue = false;  // exactly-once computation and the strategy's own protocol: see the note at the top
         options.strategy = GetParam();
         options.retries = 2;
         const Outcome o =
@@ -153,6 +159,7 @@ INSTANTIATE_TEST_SUITE_P(AllStrategies, RetryStrategy, ::testing::ValuesIn(wq::s
 TEST(RetryTest, the_rest_of_a_failed_chunk_goes_with_the_retry_and_nothing_before_it_is_computed_again) {
     Ledger ledger;
     wq::Options options;
+    options.reissue = false;  // exactly-once computation and the strategy's own protocol: see the note at the top
     options.strategy = "master_worker";
     options.chunk = "fixed:50";
     options.retries = 1;
@@ -178,6 +185,7 @@ TEST(RetryTest, for_each_and_range_bodies_are_retried_without_repeating_what_suc
         std::vector<std::atomic<int>> done(kItems);
         std::vector<std::atomic<bool>> failed_once(kItems);  // items 7, 57, 107, 157 fail once each
         wq::Options options;
+        options.reissue = false;  // exactly-once computation and the strategy's own protocol: see the note at the top
         options.strategy = strategy;
         options.retries = 1;
         wq::run_in_process(3, [&](wq::Transport& transport) {
@@ -238,6 +246,7 @@ TEST(RetryTest, an_abort_while_retries_are_out_leaves_no_message_behind_for_the_
             std::atomic<int> second_right{0};
             wq::run_in_process(3, [&](wq::Transport& transport) {
                 wq::Options options;
+                options.reissue = false;  // exactly-once computation and the strategy's own protocol: see the note at the top
                 options.strategy = strategy;
                 options.retries = 1;
                 try {
@@ -271,6 +280,7 @@ TEST(RetryTest, a_bad_retry_count_is_a_config_error_on_every_rank) {
     std::atomic<int> errors{0};
     wq::run_in_process(2, [&](wq::Transport& transport) {
         wq::Options options;
+        options.reissue = false;  // exactly-once computation and the strategy's own protocol: see the note at the top
         options.retries = transport.rank() == 0 ? -1 : 0;
         try {
             (void)wq::map(transport, 10, value_of, options);

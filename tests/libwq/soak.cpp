@@ -63,6 +63,7 @@ struct RunSpec {
     int delay_permille = 0;  // items that sleep, per thousand
     int max_delay_us = 0;
     int group_size = 0;  // master_worker's Options::group_size
+    bool reissue = true;  // Options::reissue
 
     [[nodiscard]] std::string describe() const {
         return "run " + std::to_string(run) + ": " + std::to_string(ranks) + " ranks, " +
@@ -71,7 +72,8 @@ struct RunSpec {
                (threads ? "" : " (one thread)") + ", messages " + std::to_string(max_message_bytes) +
                " B, grain " + std::to_string(grain) + (range_body ? ", range body" : ", item body") +
                ", delays " + std::to_string(delay_permille) + "/1000 up to " + std::to_string(max_delay_us) +
-               " us" + (group_size > 1 ? ", groups of " + std::to_string(group_size) : "");
+               " us" + (group_size > 1 ? ", groups of " + std::to_string(group_size) : "") +
+               (reissue ? ", reissue" : ", no reissue");
     }
 };
 
@@ -128,6 +130,8 @@ RunSpec draw_run(std::uint64_t seed, std::uint64_t run, int max_ranks, std::size
     // parameter of a run stays what the same seed drew before groups existed.
     if (s.strategy == "master_worker" && mix(s.delay_key ^ 0x9e0f5ULL) % 2 == 0)
         s.group_size = 2 + static_cast<int>(mix(s.delay_key ^ 0x6a09ULL) % 4);
+    // Re-issue of outstanding work in three runs of four, drawn the same way.
+    s.reissue = mix(s.delay_key ^ 0x7e155ULL) % 4 != 0;
     return s;
 }
 
@@ -150,6 +154,7 @@ std::string soak_one(const RunSpec& spec) {
     options.grain = spec.grain;
     options.seed = spec.run;
     options.group_size = spec.group_size;
+    options.reissue = spec.reissue;
     const auto delay = [&](std::size_t item) {
         const std::uint64_t h = mix(spec.delay_key ^ item);
         if (spec.delay_permille > 0 && static_cast<int>(h % 1000) < spec.delay_permille)
@@ -182,7 +187,7 @@ std::string soak_one(const RunSpec& spec) {
                                     : wq::map_to(transport, spec.items, item_body, sink, options);
                 if (transport.rank() == 0) {
                     for (const auto& rank : report.ranks)
-                        reported += rank.items;
+                        reported += rank.items - rank.duplicate_items;  // each item delivered once
                 }
             },
             spec.threads);
@@ -190,7 +195,8 @@ std::string soak_one(const RunSpec& spec) {
         return std::string("the run threw: ") + e.what();
     }
     for (std::size_t item = 0; item < spec.items; ++item) {
-        if (computed[item].load() != 1)
+        // With re-issue an item may be computed twice (delivered once); without, exactly once.
+        if (spec.reissue ? computed[item].load() < 1 : computed[item].load() != 1)
             return "item " + std::to_string(item) + " was computed " + std::to_string(computed[item].load()) +
                    " times";
         if (delivered[item] != 1)

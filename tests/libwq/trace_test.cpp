@@ -26,6 +26,10 @@
 #include "core/messages.hpp"
 #include "observed_transport.hpp"
 
+// Options::reissue is off where these tests check what a run computes (each item once, on the rank
+// the strategy or the retry chose) or the strategy's own messages: with it on, an idle rank may
+// compute a copy of an item another rank holds, delivered once all the same (reissue_test.cpp).
+
 namespace {
 
 using namespace std::chrono_literals;
@@ -167,6 +171,7 @@ TEST(TraceTest, chunk_events_cover_every_item_exactly_once_for_every_strategy) {
         for (int ranks : {1, 2, 3, 4}) {
             for (std::size_t items : {std::size_t{0}, std::size_t{1}, std::size_t{7}, std::size_t{150}}) {
                 wq::Options options;
+                options.reissue = false;  // exactly-once computation and the strategy's own protocol: see the note at the top
                 options.strategy = strategy;
                 options.trace = true;
                 wq::testing::Heterogeneity delays;
@@ -182,6 +187,7 @@ TEST(TraceTest, chunk_events_cover_every_item_exactly_once_for_every_strategy) {
 
 TEST(TraceTest, master_worker_records_each_request_and_each_assignment) {
     wq::Options options;
+    options.reissue = false;  // exactly-once computation and the strategy's own protocol: see the note at the top
     options.trace = true;
     options.chunk = "gss";
     options.prefetch = 2;
@@ -239,6 +245,7 @@ Forcing hold_rank1_until(int tag) {
 
 TEST(TraceTest, work_stealing_records_who_stole_what_from_whom) {
     wq::Options options;
+    options.reissue = false;  // exactly-once computation and the strategy's own protocol: see the note at the top
     options.strategy = "work_stealing";
     options.trace = true;
     const std::size_t items = 200;
@@ -270,6 +277,7 @@ TEST(TraceTest, work_stealing_records_who_stole_what_from_whom) {
 // recorded as reassignments by rank 0's coordinator; it cannot contain item 100, which had started.
 TEST(TraceTest, adaptive_records_each_reassignment) {
     wq::Options options;
+    options.reissue = false;  // exactly-once computation and the strategy's own protocol: see the note at the top
     options.strategy = "adaptive";
     options.trace = true;
     const std::size_t items = 200;
@@ -298,6 +306,7 @@ TEST(TraceTest, adaptive_records_each_reassignment) {
 TEST(TraceTest, records_nothing_unless_asked) {
     for (const std::string& strategy : wq::strategy_names()) {
         wq::Options options;
+        options.reissue = false;  // exactly-once computation and the strategy's own protocol: see the note at the top
         options.strategy = strategy;
         const Observed run = run_map(3, 50, options);
         EXPECT_TRUE(run.report.events.empty()) << strategy;
@@ -319,6 +328,7 @@ TEST(CostsTest, one_cost_per_item_on_the_rank_that_computed_it) {
         for (int ranks : {1, 3}) {
             const std::size_t items = 60;
             wq::Options options;
+            options.reissue = false;  // exactly-once computation and the strategy's own protocol: see the note at the top
             options.strategy = strategy;
             options.record_costs = true;
             options.trace = true;
@@ -346,6 +356,7 @@ TEST(CostsTest, one_cost_per_item_on_the_rank_that_computed_it) {
 // A slowdown is part of the body (wq::testing wraps it), so an item's cost includes it.
 TEST(CostsTest, include_what_a_body_wrapper_adds) {
     wq::Options options;
+    options.reissue = false;  // exactly-once computation and the strategy's own protocol: see the note at the top
     options.strategy = "static_block";
     options.record_costs = true;
     wq::testing::Heterogeneity slow;
@@ -364,6 +375,7 @@ std::vector<std::size_t> range_counts(bool record_costs, wq::RunReport& report) 
     std::mutex mutex;
     wq::run_in_process(2, [&](wq::Transport& transport) {
         wq::Options options;
+        options.reissue = false;  // exactly-once computation and the strategy's own protocol: see the note at the top
         options.chunk = "fixed:8";
         options.prefetch = 0;  // every chunk 8 items (prefetch requests would get single items)
         options.record_costs = record_costs;
@@ -413,6 +425,7 @@ TEST(CostsTest, a_range_body_is_called_per_item_only_when_costs_are_recorded) {
 TEST(ProgressTest, counts_up_to_the_total_on_rank_0_only) {
     for (const std::string& strategy : wq::strategy_names()) {
         wq::Options options;
+        options.reissue = false;  // exactly-once computation and the strategy's own protocol: see the note at the top
         options.strategy = strategy;
         options.progress_interval_s = 0.0;
         const std::size_t items = 40;
@@ -431,6 +444,7 @@ TEST(ProgressTest, counts_up_to_the_total_on_rank_0_only) {
 
 TEST(ProgressTest, is_throttled_but_always_reports_the_end) {
     wq::Options options;
+    options.reissue = false;  // exactly-once computation and the strategy's own protocol: see the note at the top
     options.strategy = "static_cyclic";
     options.progress_interval_s = 3600.0;
     const std::size_t items = 200;

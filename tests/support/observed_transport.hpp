@@ -18,6 +18,8 @@
 #include <wq/inprocess_transport.hpp>
 #include <wq/transport.hpp>
 
+#include "core/session_transport.hpp"
+
 namespace wq::test {
 
 /// What the observer of a world is told of each message, once it is in the destination's mailbox.
@@ -43,7 +45,8 @@ public:
     [[nodiscard]] bool supports_threads() const override { return _inner.supports_threads(); }
     void send(int dest, Mailbox box, int tag, Bytes payload) override {
         _inner.send(dest, box, tag, std::move(payload));
-        _observer(SentMessage{_inner.rank(), dest, box, tag});
+        // The engine's tag, without the session libwq adds to it (src/core/session_transport.hpp).
+        _observer(SentMessage{_inner.rank(), dest, box, tag % wq::detail::SessionTransport::kTagSpan});
     }
     [[nodiscard]] std::optional<Message> try_receive(Mailbox box) override { return _inner.try_receive(box); }
     [[nodiscard]] std::optional<Message> receive_for(Mailbox box,

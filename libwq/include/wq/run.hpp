@@ -47,9 +47,10 @@ struct body_result<Body> {
 };
 
 /// Calls `call(item)` for each item of `range` on its own, timing each call into `timing`
-/// (and into timing.item_s if set).
+/// (and into timing.item_s if set), until the sink asks to stop between two items
+/// (Options::reissue: the rest was delivered from another copy). Returns the first item not called.
 template <class Call>
-void for_each_item_timed(Range range, RangeTiming& timing, Call&& call) {
+std::size_t for_each_item_timed(Range range, RangeTiming& timing, Call&& call, PieceSink& sink) {
     for (std::size_t item = range.first; item < range.end(); ++item) {
         const auto start = Clock::now();  // simulated time under wq::sim
         call(item);
@@ -57,7 +58,10 @@ void for_each_item_timed(Range range, RangeTiming& timing, Call&& call) {
         timing.sum_sq_item_s += item_s * item_s;
         if (timing.item_s)
             timing.item_s->push_back(item_s);
+        if (item + 1 < range.end() && sink.stop_requested())
+            return item + 1;
     }
+    return range.end();
 }
 
 /// Checks that a range body returned one result per item.
@@ -96,11 +100,12 @@ void compute_pieces(Body& body, Range range, RangeTiming& timing, PieceSink& sin
 template <class Body, class R>
 void compute_pieces_unguarded(Body& body, Range range, RangeTiming& timing, PieceSink& sink,
                               double& bytes_per_item, ResultEncoder<R>& encoder, std::size_t& first) {
-    const auto flush_if_full = [&](std::size_t end) {
+    std::size_t end = range.end();  // where the items stop: the range's end, unless the sink said stop
+    const auto flush_if_full = [&](std::size_t next) {
         if (encoder.bytes() >= sink.max_bytes()) {
             const std::size_t full = encoder.bytes();
-            sink.piece(Range{first, end - first}, encoder.take(), end == range.end());
-            first = end;
+            sink.piece(Range{first, next - first}, encoder.take(), next == range.end());
+            first = next;
             encoder.reserve(full + 256);  // the next piece is likely as large
         }
     };
@@ -130,31 +135,40 @@ void compute_pieces_unguarded(Body& body, Range range, RangeTiming& timing, Piec
                 sink.piece(Range{first, count}, encoder.take(), first + count == range.end());
                 first += count;
                 sink.between_items();
+                if (first < range.end() && sink.stop_requested())
+                    return;
             }
             return;
         }
-        for_each_item_timed(range, timing, [&](std::size_t item) {
-            const std::vector<R> one = call_body(item, [&] { return body(Range{item, 1}); });
-            check_result_count(one.size(), 1);
-            encoder.add(one.front());
-            flush_if_full(item + 1);
-            sink.between_items();
-        });
+        end = for_each_item_timed(
+            range, timing,
+            [&](std::size_t item) {
+                const std::vector<R> one = call_body(item, [&] { return body(Range{item, 1}); });
+                check_result_count(one.size(), 1);
+                encoder.add(one.front());
+                flush_if_full(item + 1);
+                sink.between_items();
+            },
+            sink);
     } else {
-        for_each_item_timed(range, timing, [&](std::size_t item) {
-            encoder.add(call_body(item, [&] { return body(item); }));
-            flush_if_full(item + 1);
-            sink.between_items();
-        });
+        end = for_each_item_timed(
+            range, timing,
+            [&](std::size_t item) {
+                encoder.add(call_body(item, [&] { return body(item); }));
+                flush_if_full(item + 1);
+                sink.between_items();
+            },
+            sink);
     }
-    if (first < range.end())
-        sink.piece(Range{first, range.end() - first}, encoder.take(), true);
+    if (first < end)
+        sink.piece(Range{first, end - first}, encoder.take(), true);
 }
 
 /// Runs a body without results over `range` and hands the sink one empty piece for it (and, if the
 /// body fails, one for the items before the failure, which are done).
 template <class Body>
 void compute_without_results(Body& body, Range range, RangeTiming& timing, PieceSink& sink) {
+    std::size_t end = range.end();  // where the items stop: the range's end, unless the sink said stop
     try {
         if constexpr (RangeBody<Body>) {
             if (!timing.item_s) {
@@ -164,25 +178,35 @@ void compute_without_results(Body& body, Range range, RangeTiming& timing, Piece
                     call_body(first, [&] { (void)body(Range{first, count}); });
                     first += count;
                     sink.between_items();
+                    if (first < range.end() && sink.stop_requested()) {
+                        end = first;
+                        break;
+                    }
                 }
             } else {
-                for_each_item_timed(range, timing, [&](std::size_t item) {
-                    call_body(item, [&] { (void)body(Range{item, 1}); });
-                    sink.between_items();
-                });
+                end = for_each_item_timed(
+                    range, timing,
+                    [&](std::size_t item) {
+                        call_body(item, [&] { (void)body(Range{item, 1}); });
+                        sink.between_items();
+                    },
+                    sink);
             }
         } else {
-            for_each_item_timed(range, timing, [&](std::size_t item) {
-                call_body(item, [&] { (void)body(item); });
-                sink.between_items();
-            });
+            end = for_each_item_timed(
+                range, timing,
+                [&](std::size_t item) {
+                    call_body(item, [&] { (void)body(item); });
+                    sink.between_items();
+                },
+                sink);
         }
     } catch (const BodyFailure& failure) {
         if (failure.item > range.first)
             sink.piece(Range{range.first, failure.item - range.first}, Bytes{}, false);
         throw;
     }
-    sink.piece(range, Bytes{}, true);
+    sink.piece(Range{range.first, end - range.first}, Bytes{}, true);
 }
 
 }  // namespace detail
@@ -238,7 +262,9 @@ requires(ItemBody<Body> || RangeBody<Body>) std::vector<result_of_t<Body>> map(T
 }
 
 /// Runs `body` for every item without collecting results (a body's return value is ignored).
-/// Collective, with the same guarantees and errors as map_to().
+/// Collective, with the same guarantees and errors as map_to(), except that it never re-issues work
+/// (Options::reissue is taken as off): a body without results acts by its side effects, which a
+/// copy would repeat. Each item is computed exactly once.
 template <class Body>
 requires(ItemBody<Body> || RangeBody<Body>) RunReport
     for_each(Transport& transport, std::size_t items, Body&& body, const Options& options = {}) {
@@ -246,7 +272,12 @@ requires(ItemBody<Body> || RangeBody<Body>) RunReport
                                           detail::PieceSink& pieces) {
         detail::compute_without_results(body, range, timing, pieces);
     };
-    return detail::run_erased(transport, items, compute, detail::DeliverFn{}, options, "none (for_each)");
+    Options once = options;
+    once.reissue = false;
+    if (options.on_progress) {  // the caller's callable itself, not a copy of it
+        once.on_progress = [&options](std::size_t done, std::size_t total) { options.on_progress(done, total); };
+    }
+    return detail::run_erased(transport, items, compute, detail::DeliverFn{}, once, "none (for_each)");
 }
 
 }  // namespace wq

@@ -31,11 +31,15 @@ enum class TraceKind : std::uint8_t {
     assign,    ///< master_worker: the master handed [first, first+count) to worker `to`.
     steal,     ///< work_stealing: thief `to` took [first, first+count) from victim `from`.
     reassign,  ///< adaptive: the coordinator moved [first, first+count) from rank `from` to rank `to`.
-    // A new kind goes last and replaces reassign in Done::decode() (messages.cpp), which refuses any
+    reissue,   ///< Options::reissue: the coordinator handed rank `to` a copy of [first, first+count).
+    duplicate,  ///< Options::reissue: results of [first, first+count) from rank `from` came after
+                ///< another copy's and were dropped.
+    // A new kind goes last and replaces duplicate in Done::decode() (messages.cpp), which refuses any
     // kind beyond it.
 };
 
-/// The event's name in a trace file: "chunk", "request", "assign", "steal" or "reassign".
+/// The event's name in a trace file: "chunk", "request", "assign", "steal", "reassign", "reissue" or
+/// "duplicate".
 [[nodiscard]] std::string_view trace_kind_name(TraceKind kind) noexcept;
 
 /// The thread id of events recorded by rank 0's coordinator thread; workers record as thread 0.

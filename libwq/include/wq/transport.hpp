@@ -12,6 +12,10 @@
 
 namespace wq {
 
+namespace detail {
+class SessionTransport;
+}
+
 /// A message's bytes. libwq encodes its messages into it (src/core/messages.hpp).
 using Bytes = std::vector<std::byte>;
 
@@ -78,6 +82,14 @@ public:
                 return std::move(*message);
         }
     }
+
+private:
+    // libwq's bookkeeping of the sessions (runs, and the broadcasts between them) on this transport:
+    // a rank that a run ended without (Options::silent_rank_s) may send its messages of that run
+    // later, and they must not be taken for the next one's (src/core/session_transport.hpp).
+    friend class detail::SessionTransport;
+    std::uint32_t _sessions_begun = 0;
+    std::vector<Message> _early[2];  // by mailbox: messages of a session this rank has not begun yet
 };
 
 }  // namespace wq

@@ -33,6 +33,7 @@
 #include <wq/error.hpp>
 #include <wq/expand.hpp>
 #include <wq/inprocess_transport.hpp>
+#include <wq/left_behind.hpp>
 #include <wq/mpi_threading.hpp>
 #include <wq/mpi_transport.hpp>
 #include <wq/options.hpp>

@@ -9,10 +9,12 @@
 #include <wq/error.hpp>
 
 #include "messages.hpp"
+#include "session_transport.hpp"
 
 namespace wq::detail {
 
-Bytes share_from_rank0(Transport& transport, Bytes bytes) {
+Bytes share_from_rank0(Transport& caller_transport, Bytes bytes) {
+    SessionTransport transport(caller_transport);  // a session of its own (session_transport.hpp)
     if (transport.rank() == 0) {
         for (int rank = 1; rank < transport.size(); ++rank)
             transport.send(rank, Mailbox::worker, tag_value(Tag::shared), bytes);
@@ -34,9 +36,10 @@ Bytes share_from_rank0(Transport& transport, Bytes bytes) {
     return std::move(message.payload);
 }
 
-void share_failure_from_rank0(Transport& transport, const std::string& text) {
-    if (transport.rank() != 0)
+void share_failure_from_rank0(Transport& caller_transport, const std::string& text) {
+    if (caller_transport.rank() != 0)
         return;
+    SessionTransport transport(caller_transport);  // in place of share_from_rank0's session
     const Bytes failure = Failure{0, text}.encode();
     for (int rank = 1; rank < transport.size(); ++rank)
         transport.send(rank, Mailbox::worker, tag_value(Tag::shared_failure), failure);

@@ -20,7 +20,16 @@ Coordinator::Coordinator(Transport& transport, std::size_t items, const Options&
       _hellos(static_cast<std::size_t>(transport.size())),
       _done(static_cast<std::size_t>(transport.size()), false),
       _seen(items, false),
-      _result_encoding(std::move(result_encoding)) {
+      _result_encoding(std::move(result_encoding)),
+      _heard(static_cast<std::size_t>(transport.size()), Clock::now()),
+      _idle(static_cast<std::size_t>(transport.size()), false),
+      _reissue(transport.size(), std::chrono::duration_cast<Clock::duration>(
+                                     std::chrono::duration<double>(options.silent_rank_s))),
+      _reissued(static_cast<std::size_t>(transport.size()), 0),
+      _duplicates(static_cast<std::size_t>(transport.size()), 0) {
+    _fixed_size_results = _result_encoding.rfind("raw of ", 0) == 0;
+    if (options.record_costs && options.reissue)
+        _delivered_by.assign(items, -1);
     _outcome.report.ranks.resize(static_cast<std::size_t>(transport.size()));
 }
 
@@ -44,6 +53,12 @@ bool Coordinator::pump() {
         } catch (const std::exception& e) {
             begin_abort(0, e.what());
         }
+    }
+    // What time alone decides: a copy for an idle rank once a holder has been silent long enough,
+    // and the end of a run whose last ranks do not answer.
+    if (_phase == Phase::running) {
+        reissue_to_idle();
+        end_if_due();
     }
     return any;
 }
@@ -83,6 +98,7 @@ void Coordinator::handle_one(Message& message) {
         throw ProtocolError("the coordinator got " + tag_name(message.tag) + " from rank " +
                             std::to_string(message.source) + " after the run ended");
     }
+    heard_from(message.source);
     try {
         switch (static_cast<Tag>(message.tag)) {
             case Tag::result:
@@ -103,6 +119,7 @@ void Coordinator::handle_one(Message& message) {
                 RankStats& stats = _outcome.report.ranks[static_cast<std::size_t>(message.source)];
                 stats.items += done.items_after_done;
                 stats.busy_s += done.busy_s_after_done;
+                record_costs(message.source, done.costs);
                 break;
             }
             case Tag::done:
@@ -116,15 +133,31 @@ void Coordinator::handle_one(Message& message) {
                 begin_abort(failure.origin, std::move(failure.text));
                 break;
             }
+            case Tag::idle:
+                set_idle(message.source);
+                break;
+            case Tag::reissue_done:
+                on_reissue_done(message);
+                break;
             default:
                 on_strategy_message(message);
         }
+        reissue_to_idle();
     } catch (const std::exception& e) {
         begin_abort(0, e.what());
     }
-    // Every rank done and every retry answered (retries are computed after a rank's done, too).
-    if (_done_count == _transport.size() && _retries_out == 0)
+    // Every rank done and every retry and copy answered (they are computed after a rank's done, too).
+    if (_done_count == _transport.size() && _retries_out == 0 && _copies_out == 0 &&
+        _options.reissue && !_aborting && _delivered != _items && _phase == Phase::running) {
+        // Every rank is done, but a duplicate piece that could not be cut apart left items
+        // outstanding: they go to the idle ranks now.
+        _last_reissue_look = Clock::time_point{};
+        reissue_to_idle();
+    }
+    if (_done_count == _transport.size() && _retries_out == 0 && _copies_out == 0)
         finish();
+    else
+        end_if_due();
 }
 
 // Collects every rank's hello and answers go, or config_error to all.
@@ -197,6 +230,7 @@ void Coordinator::on_relayed(const Message& message) {
     RelayBundle bundle = RelayBundle::decode(message.payload);
     for (auto& entry : bundle.entries) {
         check_relayed(message.source, entry);
+        heard_from(entry.source);
         const Message inner{entry.source, entry.tag, std::move(entry.payload)};
         if (entry.tag == tag_value(Tag::result))
             on_result(inner);
@@ -249,6 +283,8 @@ Bytes Coordinator::open_journal() {
     _map = ItemMap(missing);
     _items = _map.size();
     _seen.assign(_items, false);
+    if (!_delivered_by.empty())
+        _delivered_by.assign(_items, -1);
     _context.set_items(_items);
     _outcome.report.replayed_items = _replayed;
     return RangeList{missing}.encode();
@@ -288,8 +324,8 @@ void Coordinator::start_run() {
 // rank that lost them (it handed them out), and the engine has them computed again, by another
 // rank when there is one, or aborts the run once the failing item has used its retries.
 void Coordinator::on_failed(const Message& message) {
-    if (_aborting)
-        return;
+    if (_aborting || _over_sent)
+        return;  // after over, every item is in: nothing to compute again
     const ItemFailed failed = ItemFailed::decode(message.payload);
     if (failed.unit.end() > _items)
         throw ProtocolError("rank " + std::to_string(message.source) +
@@ -330,24 +366,70 @@ void Coordinator::on_result(const Message& message, bool retry) {
                             std::to_string(_items));
     }
     for (std::size_t item = range.first; item < range.end(); ++item) {
-        if (_seen[item])
+        if (!_seen[item])
+            continue;
+        if (!_options.reissue)
             throw ProtocolError("item " + std::to_string(item) + " was computed twice");
-        _seen[item] = true;
-    }
-    _delivered += range.count;
-    if (!range.empty() && (_deliver || _journal)) {
-        const Range caller = _map.to_caller(range);
-        if (_deliver)
-            _deliver(caller, piece.results);
-        if (_journal) {
-            _journal->append(caller, piece.results);
-            _journal->flush_if_due();
+        // Another copy came first: these results are dropped before the sink and the journal. The
+        // strategy still hears the note (master_worker's next request rides on it).
+        if (!retry && _role && !piece.note.empty())
+            _role->on_result(_context, _layout.worker_of(message.source), Range{range.first, 0}, piece.note);
+        // Results of a fixed size per item are cut apart, so the items no copy brought are kept;
+        // other encodings cannot be cut here, and those items stay outstanding.
+        const std::size_t per_item = range.count == 0 ? 0 : piece.results.size() / range.count;
+        const bool cuttable = (_fixed_size_results || piece.results.empty()) &&
+                              per_item * range.count == piece.results.size();
+        on_duplicate(message.source, range, /*whole=*/!cuttable);
+        if (!cuttable)
+            return;
+        for (std::size_t first = range.first; first < range.end();) {
+            if (_seen[first]) {
+                ++first;
+                continue;
+            }
+            std::size_t end = first;
+            while (end < range.end() && !_seen[end])
+                ++end;
+            const Range part{first, end - first};
+            deliver_piece(message.source, part,
+                          piece.results.subspan((first - range.first) * per_item, part.count * per_item),
+                          retry);
+            first = end;
         }
+        if (_options.on_progress)
+            report_progress();
+        return;
     }
+    deliver_piece(message.source, range, piece.results, retry);
     if (!retry && _role && (!range.empty() || !piece.note.empty()))
         _role->on_result(_context, _layout.worker_of(message.source), range, piece.note);
     if (_options.on_progress)
         report_progress();
+}
+
+// The first results of `range` to arrive: to the sink and the journal, and the book of copies told.
+void Coordinator::deliver_piece(int source, Range range, std::span<const std::byte> results, bool retry) {
+    std::fill_n(_seen.begin() + static_cast<std::ptrdiff_t>(range.first), range.count, true);
+    if (!_delivered_by.empty())
+        std::fill_n(_delivered_by.begin() + static_cast<std::ptrdiff_t>(range.first), range.count, source);
+    _delivered += range.count;
+    if (!retry && !range.empty() && _idle[static_cast<std::size_t>(source)]) {
+        _idle[static_cast<std::size_t>(source)] = false;  // computing its strategy's work again
+        _waiting.erase(source);
+    }
+    if (_reissue.active() && !range.empty()) {
+        _reissue.delivered(range);
+        send_drops(source, range, retry);
+    }
+    if (!range.empty() && (_deliver || _journal)) {
+        const Range caller = _map.to_caller(range);
+        if (_deliver)
+            _deliver(caller, results);
+        if (_journal) {
+            _journal->append(caller, results);
+            _journal->flush_if_due();
+        }
+    }
 }
 
 // Calls on_progress at most once per interval, and for the last result.
@@ -368,22 +450,32 @@ void Coordinator::on_done(const Message& message) {
         throw ProtocolError("rank " + std::to_string(message.source) + " said done twice");
     _done[source] = true;
     ++_done_count;
+    set_idle(message.source);
     Done done = Done::decode(message.payload);
     _outcome.report.ranks[source] = done.stats;
+    // What a rank's copies compute after this done comes with their reissue_done (record_costs).
     auto& events = _outcome.report.events;
     events.insert(events.end(), done.events.begin(), done.events.end());
-    if (!done.costs.empty())
-        _outcome.report.costs.resize(_items);
-    for (const MeasuredCost& cost : done.costs) {
+    record_costs(message.source, done.costs);
+}
+
+// The items' costs measured by `source`; of an item computed more than once (Options::reissue),
+// the cost of the copy that was delivered.
+void Coordinator::record_costs(int source, const std::vector<MeasuredCost>& costs) {
+    if (costs.empty())
+        return;
+    _outcome.report.costs.resize(_items);
+    for (const MeasuredCost& cost : costs) {
         if (cost.item >= _items)
-            throw ProtocolError("rank " + std::to_string(message.source) +
-                                " sent a cost for an item outside the run");
-        _outcome.report.costs[cost.item] = ItemCost{message.source, cost.seconds};
+            throw ProtocolError("rank " + std::to_string(source) + " sent a cost for an item outside the run");
+        if (!_delivered_by.empty() && _delivered_by[cost.item] != source)
+            continue;
+        _outcome.report.costs[cost.item] = ItemCost{source, cost.seconds};
     }
 }
 
 void Coordinator::on_strategy_message(const Message& message) {
-    if (_aborting)
+    if (_aborting || _over_sent)
         return;  // the strategy is over; its late messages need no answer
     if (!is_strategy_tag(message.tag) || !_role) {
         throw ProtocolError("the coordinator got an unexpected " + tag_name(message.tag) + " from rank " +
@@ -410,7 +502,7 @@ void Coordinator::send_abort(int origin) {
     }
 }
 
-void Coordinator::finish() {
+void Coordinator::finish(const std::vector<int>& left) {
     if (!_aborting && _delivered != _items) {
         _outcome.error_origin = 0;
         _outcome.error_text = "libwq bug: " + std::to_string(_delivered) + " of " + std::to_string(_items) +
@@ -426,11 +518,32 @@ void Coordinator::finish() {
             costs[_map.caller_item(item)] = _outcome.report.costs[item];
         _outcome.report.costs = std::move(costs);
     }
+    const auto ranks = static_cast<std::size_t>(_transport.size());
+    std::vector<bool> left_behind(ranks, false);
+    for (const int rank : left) {
+        left_behind[static_cast<std::size_t>(rank)] = true;
+        _outcome.report.ranks[static_cast<std::size_t>(rank)].rank = rank;  // no done of its own
+        _context.note_sent(rank);
+        _transport.send(rank, Mailbox::worker, tag_value(Tag::left_behind_bye), {});
+    }
+    _outcome.report.left_behind = left;
+    for (std::size_t rank = 0; rank < ranks; ++rank) {
+        _outcome.report.ranks[rank].reissued_items = _reissued[rank];
+        _outcome.report.ranks[rank].duplicate_items = _duplicates[rank];
+    }
     // A rank whose bye comes through its leader may still have messages from us on their way (a
     // retry, an abort): its leader tells it how many we sent it, so that it leaves none behind.
     for (int rank = 0; rank < _transport.size(); ++rank) {
-        if (relay_parent(_options, _layout, rank) != 0)
-            continue;  // its bye comes through its leader
+        if (left_behind[static_cast<std::size_t>(rank)])
+            continue;
+        const int parent = relay_parent(_options, _layout, rank);
+        if (parent != 0) {
+            // Its bye comes through its leader, unless the leader was left behind: then from us,
+            // after everything else we sent it (one sender, in order).
+            if (left_behind[static_cast<std::size_t>(parent)])
+                _transport.send(rank, Mailbox::worker, tag_value(Tag::bye), {});
+            continue;
+        }
         const auto [first, end] = relayed_ranks(_options, _layout, rank);
         Bye bye;
         for (int member = first; member < end; ++member)
@@ -444,6 +557,144 @@ void Coordinator::finish() {
     std::stable_sort(events.begin(), events.end(),
                      [](const TraceEvent& a, const TraceEvent& b) { return a.start_ns < b.start_ns; });
     _phase = Phase::finished;
+}
+
+// ---- Re-issue (Options::reissue) ----------------------------------------------------------------
+//
+// Once the strategy has handed out every item (CoordinatorRole::all_assigned) and a computing rank is
+// idle (it said done, or it said idle from a wait in its strategy), the book (reissue_book.hpp) gives
+// it a copy of outstanding work: `reissue`, computed like a retry, inside the rank's strategy or
+// after its done, answered with retry_result pieces and reissue_done. The first piece of an item to
+// arrive is delivered; a piece with an item already delivered is dropped whole (results of an item
+// cannot be cut out of a piece's bytes), and its other items stay outstanding. When a copy's piece
+// is delivered, the ranks that may still compute those items are told to `drop` them at their next
+// item: the other copy holders, and every rank still at its strategy's work (whoever holds the
+// original; the engine does not know which). When every item is in, `over` goes to every rank still
+// working, which stops at its next item. Ranks that then stay silent for Options::silent_rank_s are
+// left behind: the run ends without their done, and they get left_behind_bye for when they wake.
+
+void Coordinator::heard_from(int rank) { _heard[static_cast<std::size_t>(rank)] = Clock::now(); }
+
+bool Coordinator::holds_work(int rank) const { return !_reissue.held_by(rank).empty(); }
+
+void Coordinator::set_idle(int rank) {
+    if (!_options.reissue || _layout.worker_of(rank) < 0)
+        return;  // a dedicated rank 0 computes nothing
+    _idle[static_cast<std::size_t>(rank)] = true;
+    if (!holds_work(rank))
+        _waiting.insert(rank);
+}
+
+// Counts the items of `range` whose results are dropped: those already delivered, or, when the
+// piece cannot be cut apart (`whole`), all of them.
+void Coordinator::on_duplicate(int source, Range range, bool whole) {
+    std::size_t dropped = range.count;
+    if (!whole) {
+        dropped = 0;
+        for (std::size_t item = range.first; item < range.end(); ++item)
+            dropped += _seen[item] ? 1 : 0;
+    }
+    _duplicates[static_cast<std::size_t>(source)] += dropped;
+    _context.trace(TraceKind::duplicate, range, source, -1);
+}
+
+void Coordinator::send_drops(int source, Range range, bool from_copy) {
+    std::vector<int> to = _reissue.holders_of(range, source);
+    if (from_copy) {
+        for (int rank = 0; rank < _transport.size(); ++rank) {
+            const auto r = static_cast<std::size_t>(rank);
+            if (rank != source && !_done[r] && !_idle[r] && _layout.worker_of(rank) >= 0 &&
+                std::find(to.begin(), to.end(), rank) == to.end())
+                to.push_back(rank);
+        }
+    }
+    if (to.empty())
+        return;
+    const Bytes drop = RangeList{{range}}.encode();
+    for (const int rank : to) {
+        _context.note_sent(rank);
+        _transport.send(rank, Mailbox::worker, tag_value(Tag::drop), drop);
+    }
+}
+
+void Coordinator::on_reissue_done(const Message& message) {
+    const int source = message.source;
+    if (!holds_work(source))
+        throw ProtocolError("rank " + std::to_string(source) + " answered a copy it never got");
+    const RetryDone done = RetryDone::decode(message.payload);
+    RankStats& stats = _outcome.report.ranks[static_cast<std::size_t>(source)];
+    stats.items += done.items_after_done;  // after its done, whose statistics could not hold them
+    stats.busy_s += done.busy_s_after_done;
+    record_costs(source, done.costs);
+    _reissue.answered(source);
+    --_copies_out;
+    set_idle(source);
+}
+
+void Coordinator::reissue_to_idle() {
+    if (!_options.reissue || _phase != Phase::running || _aborting || _over_sent || _waiting.empty() ||
+        _delivered == _items)
+        return;
+    const auto now = Clock::now();
+    if (!_reissue.active()) {
+        if (_role && !_role->all_assigned())
+            return;  // items are still to be handed out: the strategy has work for the idle
+        _reissue.begin(_seen);
+    }
+    // A look that finds nothing to hand out is repeated only every few milliseconds: a copy then
+    // waits for a holder's silence, which time alone can change.
+    if (now - _last_reissue_look < std::chrono::milliseconds(5) && _last_reissue_look != Clock::time_point{})
+        return;
+    bool granted = false;
+    for (auto it = _waiting.begin(); it != _waiting.end();) {
+        const int rank = *it;
+        const auto grant = _reissue.grant(rank, _heard, now);
+        if (!grant) {
+            ++it;
+            continue;
+        }
+        granted = true;
+        _reissued[static_cast<std::size_t>(rank)] += grant->count;
+        _context.note_sent(rank);
+        _transport.send(rank, Mailbox::worker, tag_value(Tag::reissue), RetryAsk{*grant, grant->first}.encode());
+        _context.trace(TraceKind::reissue, *grant, 0, rank);
+        ++_copies_out;
+        it = _waiting.erase(it);
+    }
+    _last_reissue_look = granted ? Clock::time_point{} : now;
+}
+
+void Coordinator::end_if_due() {
+    if (_phase != Phase::running || _delivered != _items || _aborting)
+        return;
+    const auto now = Clock::now();
+    if (!_all_delivered_at) {
+        _all_delivered_at = now;
+        if (_options.reissue) {
+            // Every item is in: whoever still computes stops at its next item.
+            _over_sent = true;
+            for (int rank = 0; rank < _transport.size(); ++rank) {
+                if (_done[static_cast<std::size_t>(rank)] && !holds_work(rank))
+                    continue;
+                _context.note_sent(rank);
+                _transport.send(rank, Mailbox::worker, tag_value(Tag::over), {});
+            }
+        }
+    }
+    const auto silent = std::chrono::duration<double>(_options.silent_rank_s);
+    std::vector<int> left;
+    for (int rank = 0; rank < _transport.size(); ++rank) {
+        const auto r = static_cast<std::size_t>(rank);
+        if (_done[r] && !holds_work(rank))
+            continue;
+        const auto since = std::max(_heard[r], *_all_delivered_at);
+        if (now - since <= silent)
+            return;  // it may still answer
+        left.push_back(rank);
+    }
+    if (left.empty() && (_retries_out == 0 || now - *_all_delivered_at <= silent))
+        return;  // handle_one() finishes a run whose ranks all answered
+    finish(left);
 }
 
 }  // namespace wq::detail

@@ -9,11 +9,13 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
 #include "item_map.hpp"
 #include "journal.hpp"
+#include "reissue_book.hpp"
 #include "run_context.hpp"
 
 namespace wq::detail {
@@ -37,9 +39,10 @@ public:
     /// True once `bye` (or `config_error`) has gone out to every rank.
     [[nodiscard]] bool finished() const noexcept { return _phase == Phase::finished; }
     /// True when the next message is due any moment: during the handshake, and once every result is
-    /// in (only `done`s are missing) or the run is being aborted.
+    /// in (only `done`s are missing) or the run is being aborted; and while copies are handed out
+    /// (Options::reissue), where an idle rank waits for its next one.
     [[nodiscard]] bool answer_due() const noexcept {
-        return _phase == Phase::handshake || _delivered == _items || _aborting;
+        return _phase == Phase::handshake || _delivered == _items || _aborting || _reissue.active();
     }
     /// The outcome; call once, when finished.
     [[nodiscard]] CoordinatorOutcome take_outcome();
@@ -54,6 +57,7 @@ private:
     Bytes open_journal();  // the go message's payload
     bool close_journal();
     void on_result(const Message& message, bool retry = false);
+    void deliver_piece(int source, Range range, std::span<const std::byte> results, bool retry);
     void on_failed(const Message& message);
     void on_done(const Message& message);
     void check_relayed(int relay, const RelayBundle::Entry& entry) const;
@@ -62,7 +66,20 @@ private:
     void report_progress();
     void begin_abort(int origin, std::string text);
     void send_abort(int origin);  // abort, with the outcome's error text, to every rank
-    void finish();
+    /// Sends bye to every rank (left_behind_bye to `left`) and ends the run.
+    void finish(const std::vector<int>& left = {});
+
+    // Re-issue of outstanding work and the end of a run without a silent rank ("Re-issue" in
+    // coordinator.cpp).
+    void heard_from(int rank);
+    void set_idle(int rank);
+    void on_duplicate(int source, Range range, bool whole);
+    void send_drops(int source, Range range, bool from_copy);
+    void on_reissue_done(const Message& message);
+    void record_costs(int source, const std::vector<MeasuredCost>& costs);
+    void reissue_to_idle();
+    void end_if_due();
+    [[nodiscard]] bool holds_work(int rank) const;
 
     Transport& _transport;
     std::size_t _caller_items;  // the caller's items; the run's (_items) are fewer if resumed
@@ -90,6 +107,20 @@ private:
     std::map<std::size_t, int> _attempts;   // failed attempts by run item (Options::retries)
     int _next_retry_offset = 0;             // spreads retries over the other ranks
     int _retries_out = 0;                   // retries handed out and not yet answered (retry_done)
+
+    // Options::reissue, and ending without silent ranks.
+    std::vector<Clock::time_point> _heard;  // by rank: when it was last heard from
+    std::vector<bool> _idle;                // by rank: computing nothing (done, or said idle)
+    std::set<int> _waiting;                 // idle computing ranks without a copy in hand
+    ReissueBook _reissue;
+    std::vector<std::size_t> _reissued;    // by rank: items handed to it as copies
+    std::vector<std::size_t> _duplicates;  // by rank: its items dropped as duplicates
+    std::optional<Clock::time_point> _all_delivered_at;
+    bool _over_sent = false;
+    std::size_t _copies_out = 0;
+    bool _fixed_size_results = false;
+    std::vector<int> _delivered_by;  // by item, with costs and copies: the rank whose results were delivered  // the results' encoding has one size per item: pieces can be cut  // copies handed out and not yet answered (reissue_done)
+    Clock::time_point _last_reissue_look{};
 };
 
 }  // namespace wq::detail

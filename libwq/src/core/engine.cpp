@@ -19,6 +19,7 @@
 #include "coordinator.hpp"
 #include "handshake.hpp"
 #include "run_context.hpp"
+#include "session_transport.hpp"
 
 namespace wq::detail {
 namespace {
@@ -155,7 +156,10 @@ void handshake(Transport& transport, std::size_t items, const Options& options, 
             context.release_deferred();
             return true;
         }
-        if (answer.tag == tag_value(Tag::retry) || answer.tag == tag_value(Tag::abort)) {
+        if (answer.tag == tag_value(Tag::retry) || answer.tag == tag_value(Tag::abort) ||
+            answer.tag == tag_value(Tag::reissue) || answer.tag == tag_value(Tag::drop) ||
+            answer.tag == tag_value(Tag::over) || answer.tag == tag_value(Tag::bye) ||
+            answer.tag == tag_value(Tag::left_behind_bye)) {
             context.defer(std::move(answer));  // straight from rank 0, overtaking our go through our leader
             return false;
         }
@@ -217,7 +221,7 @@ std::string finish(Transport& transport, WorkerContext& context, Clock::time_poi
     Relay& relay = context.relay();
     if (relay.leads()) {  // with our members' dones, once theirs are in (relay.hpp)
         relay.hold_own(Tag::done, std::move(done));
-        relay.flush();
+        relay.flush(/*force_hellos=*/false, /*force_dones=*/context.over());
     } else {
         context.send_up(Tag::done, std::move(done));
     }
@@ -228,7 +232,7 @@ std::string finish(Transport& transport, WorkerContext& context, Clock::time_poi
     for (;;) {
         if (bye_after && context.received_from_rank_0() >= *bye_after)
             break;
-        const Message message = context.next_message(/*soon=*/true);
+        Message message = context.next_message(/*soon=*/true);
         if (message.tag == tag_value(Tag::bye)) {
             relay.pass_down(Tag::bye, message.payload);
             bye_after = 0;
@@ -241,16 +245,34 @@ std::string finish(Transport& transport, WorkerContext& context, Clock::time_poi
             }
             continue;
         }
-        if (message.tag == tag_value(Tag::retry)) {
-            // The coordinator hands out retries until every item is in, done or not; after an abort
-            // they are only answered.
-            const bool drop = !abort_text.empty() || !context.abort_text().empty();
+        if (message.tag == tag_value(Tag::left_behind_bye)) {
+            // The run ended without us (we did not answer for Options::silent_rank_s): what we
+            // still send of it is dropped as stale (session_transport.hpp); rank 0 may wait for
+            // this word that we have left it (wq::wait_for_left_behind()).
+            context.set_left_behind();
+            context.send_to_coordinator(Tag::gone, {});
+            break;
+        }
+        if (message.tag == tag_value(Tag::retry) || message.tag == tag_value(Tag::reissue)) {
+            // The coordinator hands out retries and copies until every item is in, done or not;
+            // after an abort, or once every item is in, they are only answered.
+            const bool drop = !abort_text.empty() || !context.abort_text().empty() || context.over();
             try {
-                context.compute_retry(RetryAsk::decode(message.payload), drop);
+                context.compute_retry(RetryAsk::decode(message.payload), drop,
+                                      message.tag == tag_value(Tag::reissue));
             } catch (const Unwind&) {  // the retry's failure is reported; the abort will follow
             } catch (const std::exception& e) {
                 context.report_error(e.what());
             }
+            continue;
+        }
+        if (message.tag == tag_value(Tag::drop)) {
+            for (const Range& range : RangeList::decode(message.payload).ranges)
+                context.note_dropped(range);
+            continue;
+        }
+        if (message.tag == tag_value(Tag::over)) {
+            context.set_over();
             continue;
         }
         if (message.tag == tag_value(Tag::abort) && abort_text.empty()) {
@@ -258,14 +280,18 @@ std::string finish(Transport& transport, WorkerContext& context, Clock::time_poi
             abort_text = "rank " + std::to_string(failure.origin) + ": " + failure.text;
         }
     }
-    transport.flush();
+    // A rank left behind does not wait for its sends: rank 0 may no longer be receiving them (it
+    // drops them when it does: they are of an old session). The transport keeps them meanwhile.
+    if (!context.left_behind())
+        transport.flush();
     return abort_text;
 }
 
 }  // namespace
 
-RunReport run_erased(Transport& transport, std::size_t items, const ComputeFn& compute,
+RunReport run_erased(Transport& caller_transport, std::size_t items, const ComputeFn& compute,
                      const DeliverFn& deliver, const Options& options, std::string_view result_encoding) {
+    SessionTransport transport(caller_transport);  // this run's session (session_transport.hpp)
     const int rank = transport.rank();
     const CoordinatorMode mode = resolve(options.coordinator, transport);
     const WorkerLayout layout{mode == CoordinatorMode::dedicated ? 1 : 0, transport.size()};
@@ -299,6 +325,8 @@ RunReport run_erased(Transport& transport, std::size_t items, const ComputeFn& c
         report.ranks.push_back(context.stats());
         report.wall_s = context.stats().wall_s;
         report.coordinator = mode;
+        if (context.left_behind())
+            report.left_behind.push_back(rank);
         return report;
     }
     coordinator_thread.join();

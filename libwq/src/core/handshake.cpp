@@ -22,7 +22,8 @@ std::vector<Setting> settings_of(std::size_t items, const Options& options) {
                         : options.resume        ? "resumed"
                                                 : "new"},
             {"retries", std::to_string(options.retries)},
-            {"group size", std::to_string(options.group_size)}};
+            {"group size", std::to_string(options.group_size)},
+            {"reissue", options.reissue ? "on" : "off"}};
 }
 
 std::string validate(const Options& options, const Transport& transport) {
@@ -72,6 +73,8 @@ std::string validate(const Options& options, const Transport& transport) {
         return "retries must be from 0 to 1000, not " + std::to_string(options.retries);
     if (!(options.journal_flush_s > 0.0))
         return "the journal's flush interval must be more than 0 seconds";
+    if (!(options.silent_rank_s > 0.0) || options.silent_rank_s > 1e6)
+        return "the silent-rank bound must be more than 0 seconds (and at most 1e6)";
     if (options.resume && options.journal.empty())
         return "resume needs a journal to resume from (Options::journal is empty)";
     return "";

@@ -80,6 +80,20 @@ std::string tag_name(int tag) {
             return "retry_done";
         case Tag::relayed:
             return "relayed";
+        case Tag::idle:
+            return "idle";
+        case Tag::reissue:
+            return "reissue";
+        case Tag::reissue_done:
+            return "reissue_done";
+        case Tag::drop:
+            return "drop";
+        case Tag::over:
+            return "over";
+        case Tag::left_behind_bye:
+            return "left_behind_bye";
+        case Tag::gone:
+            return "gone";
         case Tag::shared:
             return "shared";
         case Tag::shared_failure:
@@ -221,7 +235,7 @@ Done Done::decode(std::span<const std::byte> payload) {
     // The events came as raw bytes: a kind beyond the enumeration would be written to the trace
     // as whatever trace_kind_name() makes of it, and a range that wraps as no range at all.
     for (const TraceEvent& event : done.events) {
-        if (event.kind > TraceKind::reassign)
+        if (event.kind > TraceKind::duplicate)
             throw ProtocolError("a done message holds a trace event of unknown kind " +
                                 std::to_string(static_cast<int>(event.kind)));
         if (event.count > std::numeric_limits<std::uint64_t>::max() - event.first)
@@ -275,6 +289,7 @@ ItemFailed ItemFailed::decode(std::span<const std::byte> payload) {
 Bytes RetryDone::encode() const {
     Writer writer;
     writer.put<std::uint64_t>(items_after_done).put(busy_s_after_done);
+    put_array(writer, costs);
     return std::move(writer).take();
 }
 
@@ -283,6 +298,11 @@ RetryDone RetryDone::decode(std::span<const std::byte> payload) {
     RetryDone done;
     done.items_after_done = reader.get<std::uint64_t>();
     done.busy_s_after_done = reader.get<double>();
+    done.costs = get_array<MeasuredCost>(reader);
+    for (const MeasuredCost& cost : done.costs) {
+        if (!(cost.seconds >= 0.0))
+            throw ProtocolError("a retry's answer holds a negative or undefined cost");
+    }
     reader.expect_end();
     return done;
 }

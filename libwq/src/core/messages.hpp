@@ -3,6 +3,9 @@
 // strategy is a struct here with its encode() and decode(), and every tag is in the one registry
 // below, so that a reviewer sees the protocol at once.
 //
+// Every message travels in a session (session_transport.hpp): a message of an earlier run that
+// arrives late is dropped unread.
+//
 // The order of an engine run, whatever the strategy:
 //   1. every rank's worker sends `hello` (its configuration) to the coordinator on rank 0, which
 //      answers every rank with `go`, or with `config_error` if the configurations disagree or one is
@@ -54,6 +57,14 @@ enum class Tag : int {
     retry_done = 12,    ///< worker -> coordinator: RetryDone; a retry is answered (after its results).
     relayed = 13,       ///< group leader -> coordinator: RelayBundle, other ranks' hello, result or
                         ///< done (relay.hpp); their go and bye come back through the leader.
+    // Re-issue of outstanding work (Options::reissue; coordinator.cpp, "Re-issue").
+    idle = 14,             ///< worker -> coordinator: empty; waiting, with nothing to compute.
+    reissue = 15,          ///< coordinator -> worker: RetryAsk; compute a copy of these items.
+    reissue_done = 16,     ///< worker -> coordinator: RetryDone; a reissue is answered.
+    drop = 17,             ///< coordinator -> worker: RangeList; delivered from another copy, skip.
+    over = 18,             ///< coordinator -> worker: empty; every item is delivered, stop.
+    left_behind_bye = 19,  ///< coordinator -> worker: empty; the run ended without this rank.
+    gone = 22,             ///< worker -> coordinator: empty; a rank left behind has left the run.
 
     // Between runs (broadcast.cpp): rank 0's bytes for every rank, such as wq::expand()'s next
     // generation of tasks; no run is in progress, so nothing else is in the worker mailbox.
@@ -199,6 +210,7 @@ struct ItemFailed {
 struct RetryDone {
     std::size_t items_after_done = 0;
     double busy_s_after_done = 0.0;
+    std::vector<MeasuredCost> costs;  ///< Options::record_costs: the items' costs, after done only.
 
     [[nodiscard]] Bytes encode() const;
     [[nodiscard]] static RetryDone decode(std::span<const std::byte> payload);

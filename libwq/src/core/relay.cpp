@@ -70,13 +70,14 @@ void Relay::hold_own(Tag tag, Bytes payload) {
     held.entries.push_back(RelayBundle::Entry{_transport.rank(), tag_value(tag), std::move(payload)});
 }
 
-void Relay::flush(bool force_hellos) {
+void Relay::flush(bool force_hellos, bool force_dones) {
     // Results first: a member's pieces reach the coordinator before its done.
     send(_results.entries);
     for (Held* held : {&_hellos, &_dones}) {
         if (held->entries.empty())
             continue;
-        const bool due = !leads() || held->sent || complete(*held) || (held == &_hellos && force_hellos);
+        const bool due = !leads() || held->sent || complete(*held) || (held == &_hellos && force_hellos) ||
+                         (held == &_dones && force_dones && held->own);
         if (!due)
             continue;
         if (held == &_hellos && !held->sent && leads())

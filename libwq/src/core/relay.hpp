@@ -75,8 +75,10 @@ public:
     /// Holds this rank's own hello or done (a leader's), to go with its members'.
     void hold_own(Tag tag, Bytes payload);
     /// Sends on what is due: the result pieces held, the hellos once all are in (or `force_hellos`),
-    /// the dones once all are in. After a leader's hellos or dones went, late ones go at once.
-    void flush(bool force_hellos = false);
+    /// the dones once all are in (or `force_dones`, once its own is: the run is over, and a member
+    /// that does not answer must not hold its leader's done). After a leader's hellos or dones went,
+    /// late ones go at once.
+    void flush(bool force_hellos = false, bool force_dones = false);
     [[nodiscard]] bool hellos_sent() const noexcept { return _hellos.sent; }
     /// Sends `tag` (go or bye) to every member: go's payload as it is; of bye's (a Bye), each member
     /// its own count. Nothing unless this rank leads.

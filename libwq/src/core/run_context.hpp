@@ -7,9 +7,11 @@
 // rank 0 only coordinates (CoordinatorMode::dedicated) and 0 otherwise. The contexts translate, so
 // a strategy's code is the same either way.
 
+#include <chrono>
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -18,6 +20,7 @@
 #include <vector>
 
 #include <wq/chunk_policy.hpp>
+#include <wq/detail/clock.hpp>
 #include <wq/detail/engine.hpp>
 #include <wq/error.hpp>
 
@@ -73,16 +76,36 @@ public:
 
     /// Computes the items of a retry (Options::retries) and sends their results as retry_result, or
     /// reports them failed again, then retry_done; with `drop` (the run is being aborted) only
-    /// retry_done. Called for a retry message, during the strategy or after done.
-    void compute_retry(const RetryAsk& ask, bool drop = false);
+    /// retry_done. Called for a retry message, during the strategy or after done. With `copy`, the
+    /// same for a copy of outstanding work (Options::reissue), answered with reissue_done.
+    void compute_retry(const RetryAsk& ask, bool drop = false, bool copy = false);
     /// Engine side: this rank's `done` has gone out.
-    void done_sent() { _done_sent = true; }
+    void done_sent() {
+        _done_sent = true;
+        _costs.clear();  // they went with done; a copy computed after it sends its own
+    }
 
     /// The next strategy message in this worker's mailbox, if any; its source is a worker number
     /// (-1: the coordinator's rank, when it computes nothing). Throws Unwind on `abort`.
     [[nodiscard]] std::optional<Message> poll();
-    /// The next strategy message, waiting for it without spinning. Throws Unwind on `abort`.
+    /// The next strategy message, waiting for it without spinning. Throws Unwind on `abort`, and
+    /// on `over` (Options::reissue: every item was delivered). With Options::reissue, a wait longer
+    /// than patience() tells the coordinator that this rank is idle, so that it may get a copy of
+    /// outstanding work (computed inside the wait, like a retry).
     [[nodiscard]] Message wait();
+    /// The next strategy message if one comes before `deadline` (control messages handled as in
+    /// wait(), without its idle notice).
+    [[nodiscard]] std::optional<Message> wait_until(Clock::time_point deadline);
+    /// How long a wait for a peer's answer may last before the peer counts as not answering: three
+    /// times the longest item time this rank has measured, and at least kLeastPatience. A live peer
+    /// answers between its items, and items of one loop take alike on every rank (a slow rank makes
+    /// a thief ask another victim sooner; nothing is lost, work_stealing.cpp).
+    [[nodiscard]] Clock::duration patience() const;
+    /// True once `over` has come (Options::reissue): every item was delivered.
+    [[nodiscard]] bool over() const noexcept { return _over; }
+    /// Items delivered from another copy (Options::reissue): the `drop`s received so far, and this
+    /// rank's own copies; compute() skips them.
+    [[nodiscard]] bool dropped(std::size_t item) const;
 
     void send_to_coordinator(Tag tag, Bytes payload) {
         _transport.send(0, Mailbox::coordinator, tag_value(tag), std::move(payload));
@@ -151,13 +174,38 @@ public:
     /// The next message of any kind in the worker mailbox, waiting without spinning while an inline
     /// coordinator works; `soon`: it is due any moment (go, bye), so look more often.
     Message next_message(bool soon = false);
+    /// The same, waiting at most until `deadline`.
+    std::optional<Message> next_message_until(Clock::time_point deadline, bool soon = false);
+    /// Notes items delivered from another copy.
+    void note_dropped(Range range);
+    /// True once this rank was told the run ended without it (left_behind_bye).
+    [[nodiscard]] bool left_behind() const noexcept { return _left_behind; }
+    void set_left_behind() { _left_behind = true; }
+    /// After done: `over` came; copies still asked for are only answered.
+    void set_over() { _over = true; }
+
+    /// The least patience(): waits for a peer's answer shorter than this are never given up on.
+    static constexpr std::chrono::milliseconds kLeastPatience{20};
 
 private:
     class ResultSender;
     /// Runs the compute function over `range`. If the body throws: with retries on, reports the
     /// items from the failing one on to the coordinator (ItemFailed) and returns how many they are;
     /// otherwise reports the error and throws Unwind. 0 if all went well.
-    std::size_t run_body(Range range, RangeTiming& timing, ResultSender& sender, bool from_retry);
+    std::size_t run_body(Range range, RangeTiming& timing, ResultSender& sender, bool from_retry,
+                         std::size_t unit_end);
+    /// Computes the items of `unit` that were not delivered from another copy, in runs, stopping
+    /// at the next item when a drop or `over` arrives. Returns the items computed; `lost` gets the
+    /// items reported failed (Options::retries).
+    std::size_t compute_kept(Range unit, RangeTiming& timing, ResultSender& sender, bool from_retry,
+                             std::size_t& lost);
+    /// Between two items: looks at the mailbox now and then for a drop or `over` (others are set
+    /// aside for the next poll), and says whether items of [next, end) are no longer needed.
+    bool stop_before(std::size_t next, std::size_t end);
+    /// The first item at or after `item`, below `end`, not dropped (end if none).
+    [[nodiscard]] std::size_t next_kept(std::size_t item, std::size_t end) const;
+    /// The first dropped item at or after `item`, below `end` (end if none).
+    [[nodiscard]] std::size_t next_dropped(std::size_t item, std::size_t end) const;
     /// Moves the per-item times of `range` just measured into the costs.
     void take_costs(Range range);
 
@@ -181,6 +229,13 @@ private:
     bool _error_reported = false;
     bool _done_sent = false;
     std::string _abort_text;
+    // Options::reissue.
+    std::map<std::size_t, std::size_t> _dropped;  // first -> end: items delivered from another copy
+    bool _over = false;
+    bool _left_behind = false;
+    bool _idle_sent = false;          // since this rank last computed its strategy's work
+    double _longest_item_s = 0.0;     // the longest per-item time measured (a range's mean if timed whole)
+    Clock::time_point _last_look{};   // the last look for drops between items
 };
 
 class CoordinatorContext {
@@ -241,6 +296,10 @@ public:
     /// worker attached to the piece (empty if nothing).
     virtual void on_result(CoordinatorContext& /*context*/, int /*source*/, Range /*range*/,
                            std::span<const std::byte> /*note*/) {}
+    /// True once every item has been handed to some worker (Options::reissue copies only what is
+    /// out, never what the strategy still has to hand out). Strategies that place every item at
+    /// the start (static, work_stealing, adaptive) keep the default.
+    [[nodiscard]] virtual bool all_assigned() const { return true; }
 };
 
 /// A scheduling strategy. One object per rank; on rank 0 its coordinator role is a separate object

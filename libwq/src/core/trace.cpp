@@ -68,6 +68,14 @@ void write_args(std::ostream& out, const TraceEvent& e) {
             out << R"("from":)" << e.from << R"(,"to":)" << e.to << ',';
             range();
             break;
+        case TraceKind::reissue:
+            out << R"("worker":)" << e.to << ',';
+            range();
+            break;
+        case TraceKind::duplicate:
+            out << R"("worker":)" << e.from << ',';
+            range();
+            break;
     }
     out << '}';
 }
@@ -86,6 +94,10 @@ std::string_view trace_kind_name(TraceKind kind) noexcept {
             return "steal";
         case TraceKind::reassign:
             return "reassign";
+        case TraceKind::reissue:
+            return "reissue";
+        case TraceKind::duplicate:
+            return "duplicate";
     }
     return "unknown";
 }

@@ -39,10 +39,20 @@ public:
 
     /// The end of the pieces sent (or held) so far: the items before it are computed.
     [[nodiscard]] std::size_t sent_end() const noexcept { return _sent_end; }
+    /// The next call of the body computes `part` (a run of the unit's items not delivered
+    /// elsewhere; compute_kept()).
+    void begin_part(Range part) {
+        _sent_end = std::max(_sent_end, part.first);
+        _part_end = part.end();
+    }
 
     [[nodiscard]] std::size_t max_bytes() const override { return _context._options.max_message_bytes; }
 
     void piece(Range range, Bytes bytes, bool last) override {
+        if (_last) {  // the end of an earlier part of the unit: not the unit's last piece after all
+            send(_last->range, std::move(_last->bytes), {});
+            _last.reset();
+        }
         if (!range.empty())
             _sent_end = std::max(_sent_end, range.end());
         if (!last || !_note) {
@@ -64,11 +74,13 @@ public:
                    : PieceSink::max_items_per_call();
     }
 
-    // Sends the last piece with the note made from the chunk's `timing`; after a failure (no last
-    // piece), the note alone.
+    bool stop_requested() override { return _context.stop_before(_sent_end, _part_end); }
+
+    // Sends the last piece with the note made from the chunk's `timing`; without a last piece (after
+    // a failure, or when the unit's last items were delivered from another copy), the note alone.
     void finish(const ChunkTiming& timing) {
         if (!_last) {
-            if (_note && _failed)
+            if (_note)
                 send(Range{_sent_end, 0}, {}, _note(timing));
             return;
         }
@@ -109,6 +121,7 @@ private:
     const NoteFn& _note;
     std::optional<Held> _last;  // the last piece, held until the chunk's timing is known (only with a note)
     std::size_t _sent_end;
+    std::size_t _part_end = 0;
     bool _retry;
     bool _failed = false;
 };
@@ -125,6 +138,7 @@ public:
     }
     void between_items() override { _sender.between_items(); }
     [[nodiscard]] std::size_t max_items_per_call() const override { return _sender.max_items_per_call(); }
+    bool stop_requested() override { return _sender.stop_requested(); }
 
 private:
     PieceSink& _sender;
@@ -152,29 +166,56 @@ ChunkTiming WorkerContext::compute(Range range, const NoteFn& note) {
         _item_s.clear();
         timing.item_s = &_item_s;
     }
+    _idle_sent = false;  // busy with the strategy's work: a later wait is a new idle spell
     ResultSender sender(*this, note, range);
-    const std::size_t lost = run_body(range, timing, sender, /*from_retry=*/false);
+    std::size_t lost = 0;
+    const std::size_t computed = compute_kept(range, timing, sender, /*from_retry=*/false, lost);
     // Only the items computed: the adaptive policies learn the cost per item from it.
-    ChunkTiming chunk{range.count - lost, std::chrono::duration<double>(Clock::now() - start).count(), 0.0};
+    ChunkTiming chunk{computed, std::chrono::duration<double>(Clock::now() - start).count(), 0.0};
     // Range bodies timed as a whole: assume equal items, the least variance the total allows.
     chunk.sum_sq_item_s =
         timing.sum_sq_item_s >= 0.0
             ? timing.sum_sq_item_s
-            : static_cast<double>(range.count) *
-                  std::pow(chunk.busy_s / static_cast<double>(std::max<std::size_t>(range.count, 1)), 2);
+            : static_cast<double>(computed) *
+                  std::pow(chunk.busy_s / static_cast<double>(std::max<std::size_t>(computed, 1)), 2);
     sender.finish(chunk);
+    if (computed > 0)
+        _longest_item_s = std::max(_longest_item_s, chunk.busy_s / static_cast<double>(computed));
 
     const auto end = Clock::now();
     _trace.record(TraceKind::chunk, start, end, range, -1, -1);
     take_costs(range);
-    _stats.items += range.count - lost;
+    _stats.items += computed;
     _stats.chunks += 1;
     _stats.busy_s += chunk.busy_s;
     pump_coordinator();
     return chunk;
 }
 
-std::size_t WorkerContext::run_body(Range range, RangeTiming& timing, ResultSender& sender, bool from_retry) {
+std::size_t WorkerContext::compute_kept(Range unit, RangeTiming& timing, ResultSender& sender,
+                                        bool from_retry, std::size_t& lost) {
+    std::size_t computed = 0;
+    std::size_t next = unit.first;
+    while (next < unit.end() && !_over) {
+        next = next_kept(next, unit.end());
+        if (next == unit.end())
+            break;
+        const Range part{next, next_dropped(next, unit.end()) - next};
+        sender.begin_part(part);
+        lost = run_body(part, timing, sender, from_retry, unit.end());
+        const std::size_t reached = std::max(sender.sent_end(), part.first);
+        computed += reached - part.first;
+        if (timing.item_s)
+            take_costs(Range{part.first, reached - part.first});
+        if (lost > 0)
+            break;  // the items from the failing one to the unit's end were reported failed
+        next = reached;
+    }
+    return computed;
+}
+
+std::size_t WorkerContext::run_body(Range range, RangeTiming& timing, ResultSender& sender, bool from_retry,
+                                    std::size_t unit_end) {
     try {
         if (!_map.remapped()) {
             _compute(range, timing, sender);
@@ -192,7 +233,7 @@ std::size_t WorkerContext::run_body(Range range, RangeTiming& timing, ResultSend
         }
         // The items from the failing one on go back to the coordinator, which has them retried.
         const std::size_t item = _map.remapped() ? _map.to_run(Range{failure.item, 1}).first : failure.item;
-        const std::size_t lost = range.end() - sender.sent_end();
+        const std::size_t lost = unit_end - sender.sent_end();
         send_to_coordinator(
             Tag::failed,
             ItemFailed{Range{sender.sent_end(), lost}, item, from_retry, failure.what()}.encode());
@@ -214,20 +255,21 @@ void WorkerContext::take_costs(Range range) {
     _item_s.clear();
 }
 
-void WorkerContext::compute_retry(const RetryAsk& ask, bool drop) {
+void WorkerContext::compute_retry(const RetryAsk& ask, bool drop, bool copy) {
     // Whatever happens, the coordinator hears that this retry is answered: it ends the run only
     // when every retry it handed out is, so that no retry's message is left behind.
     RetryDone answer;
     struct Answer {
         WorkerContext& context;
         RetryDone& done;
+        Tag tag;
         ~Answer() {
             try {
-                context.send_to_coordinator(Tag::retry_done, done.encode());
+                context.send_to_coordinator(tag, done.encode());
             } catch (...) {  // a transport failure while unwinding: the run fails on its own
             }
         }
-    } answer_when_done{*this, answer};
+    } answer_when_done{*this, answer, copy ? Tag::reissue_done : Tag::retry_done};
     if (drop)
         return;
     if (ask.unit.end() > _items)
@@ -252,26 +294,126 @@ void WorkerContext::compute_retry(const RetryAsk& ask, bool drop) {
     }
     const NoteFn no_note;
     ResultSender sender(*this, no_note, ask.unit, /*retry=*/true);
-    const std::size_t lost = run_body(ask.unit, timing, sender, /*from_retry=*/true);
+    std::size_t lost = 0;
+    const std::size_t computed = compute_kept(ask.unit, timing, sender, /*from_retry=*/true, lost);
     sender.finish(ChunkTiming{});
+    if (copy)  // delivered now, or after another copy: either way not to be computed again here
+        note_dropped(Range{ask.unit.first, std::max(sender.sent_end(), ask.unit.first) - ask.unit.first});
     const auto end = Clock::now();
     const double busy_s = std::chrono::duration<double>(end - start).count();
-    if (_done_sent) {  // too late for this rank's statistics and costs: the coordinator adds the counts
-        answer.items_after_done = ask.unit.count - lost;
+    if (_done_sent) {  // too late for this rank's done: the answer carries the counts and costs
+        answer.items_after_done = computed;
         answer.busy_s_after_done = busy_s;
+        answer.costs = std::move(_costs);
+        _costs.clear();
         _item_s.clear();
         return;
     }
     _trace.record(TraceKind::chunk, start, end, ask.unit, -1, -1);
     take_costs(ask.unit);
-    _stats.items += ask.unit.count - lost;
+    _stats.items += computed;
     _stats.busy_s += busy_s;
+}
+
+// ---- Options::reissue: skipping what another copy delivered ---------------------------------------
+
+void WorkerContext::note_dropped(Range range) {
+    if (range.empty())
+        return;
+    std::size_t first = range.first;
+    std::size_t end = range.end();
+    // Merge with the runs it touches, so that the map stays a list of disjoint runs.
+    auto it = _dropped.upper_bound(first);
+    if (it != _dropped.begin()) {
+        auto before = std::prev(it);
+        if (before->second >= first) {
+            first = before->first;
+            end = std::max(end, before->second);
+            it = _dropped.erase(before);
+        }
+    }
+    while (it != _dropped.end() && it->first <= end) {
+        end = std::max(end, it->second);
+        it = _dropped.erase(it);
+    }
+    _dropped.emplace(first, end);
+}
+
+bool WorkerContext::dropped(std::size_t item) const {
+    auto it = _dropped.upper_bound(item);
+    if (it == _dropped.begin())
+        return false;
+    return std::prev(it)->second > item;
+}
+
+std::size_t WorkerContext::next_kept(std::size_t item, std::size_t end) const {
+    auto it = _dropped.upper_bound(item);
+    if (it != _dropped.begin() && std::prev(it)->second > item)
+        item = std::prev(it)->second;  // inside a dropped run: its end
+    return std::min(item, end);
+}
+
+std::size_t WorkerContext::next_dropped(std::size_t item, std::size_t end) const {
+    if (dropped(item))
+        return item;
+    auto it = _dropped.upper_bound(item);
+    return it == _dropped.end() ? end : std::min(it->first, end);
+}
+
+bool WorkerContext::stop_before(std::size_t next, std::size_t end) {
+    if (!_options.reissue)
+        return false;
+    // A group leader's between-items hook looks at the mailbox after every item anyway
+    // (poll_strategy() takes drops and over on the way); others look at most once a millisecond.
+    if (!_between_items) {
+        const auto now = Clock::now();
+        if (now - _last_look >= std::chrono::milliseconds(1)) {
+            _last_look = now;
+            while (auto message = receive_now()) {
+                if (message->tag == tag_value(Tag::drop)) {
+                    for (const Range& range : RangeList::decode(message->payload).ranges)
+                        note_dropped(range);
+                    continue;
+                }
+                if (message->tag == tag_value(Tag::over))
+                    _over = true;
+                _set_aside.push_back(std::move(*message));  // for the next poll(), in order
+            }
+        }
+    }
+    return _over || next_dropped(next, end) < end;
+}
+
+Clock::duration WorkerContext::patience() const {
+    const auto measured = std::chrono::duration_cast<Clock::duration>(
+        std::chrono::duration<double>(3.0 * _longest_item_s));
+    return std::max<Clock::duration>(measured, kLeastPatience);
 }
 
 std::optional<Message> WorkerContext::filter(Message message) {
     if (message.tag == tag_value(Tag::retry)) {
         compute_retry(RetryAsk::decode(message.payload));
         return std::nullopt;
+    }
+    if (message.tag == tag_value(Tag::reissue)) {
+        compute_retry(RetryAsk::decode(message.payload), /*drop=*/_over, /*copy=*/true);
+        return std::nullopt;
+    }
+    if (message.tag == tag_value(Tag::drop)) {
+        for (const Range& range : RangeList::decode(message.payload).ranges)
+            note_dropped(range);
+        return std::nullopt;
+    }
+    if (message.tag == tag_value(Tag::over)) {
+        _over = true;
+        throw Unwind{};  // the strategy's work is done: every item was delivered
+    }
+    if (message.tag == tag_value(Tag::bye) || message.tag == tag_value(Tag::left_behind_bye)) {
+        // The run ended while this rank was still at its strategy's work (it had not answered, or
+        // its leader had not): the end of the run takes it from here.
+        _over = true;
+        _set_aside.push_front(std::move(message));
+        throw Unwind{};
     }
     if (message.tag == tag_value(Tag::abort)) {
         if (!_abort_seen) {
@@ -325,18 +467,34 @@ std::optional<Message> WorkerContext::poll_strategy() {
     // behind it.
     if (!_set_aside.empty())
         return std::nullopt;
-    auto message = receive_now();
-    if (!message)
-        return std::nullopt;
-    if (!is_strategy_tag(message->tag)) {
-        _set_aside.push_back(std::move(*message));
-        return std::nullopt;
+    for (;;) {
+        auto message = receive_now();
+        if (!message)
+            return std::nullopt;
+        if (message->tag == tag_value(Tag::drop)) {  // acted on at once: the next item may be one
+            for (const Range& range : RangeList::decode(message->payload).ranges)
+                note_dropped(range);
+            continue;
+        }
+        if (!is_strategy_tag(message->tag)) {
+            if (message->tag == tag_value(Tag::over))
+                _over = true;
+            _set_aside.push_back(std::move(*message));
+            return std::nullopt;
+        }
+        message->source = _layout.worker_of(message->source);
+        return message;
     }
-    message->source = _layout.worker_of(message->source);
-    return message;
 }
 
 Message WorkerContext::next_message(bool soon) {
+    for (;;) {
+        if (auto message = next_message_until(Clock::time_point::max(), soon))
+            return std::move(*message);
+    }
+}
+
+std::optional<Message> WorkerContext::next_message_until(Clock::time_point deadline, bool soon) {
     if (!_set_aside.empty()) {
         Message message = std::move(_set_aside.front());
         _set_aside.pop_front();
@@ -346,13 +504,29 @@ Message WorkerContext::next_message(bool soon) {
         // Nothing is held for the coordinator while this rank waits: receive_now() sends it on.
         for (;;) {
             if (auto message = receive_now())
-                return std::move(*message);
-            Message message = soon ? receive_with(_transport, Mailbox::worker, kSoonMaxSleep)
-                                   : _transport.receive(Mailbox::worker);
-            if (message.source == 0 && _transport.rank() != 0)
+                return message;
+            const auto now = Clock::now();
+            if (now >= deadline)
+                return std::nullopt;
+            const auto wait_for = deadline == Clock::time_point::max()
+                                      ? std::chrono::microseconds(std::chrono::seconds(1))
+                                      : std::chrono::duration_cast<std::chrono::microseconds>(deadline - now) +
+                                            std::chrono::microseconds(1);
+            std::optional<Message> message;
+            if (soon) {
+                Backoff backoff(kSoonMaxSleep);
+                while (!(message = _transport.try_receive(Mailbox::worker)) && Clock::now() < deadline &&
+                       Clock::now() - backoff.start() < wait_for)
+                    backoff.pause();
+            } else {
+                message = _transport.receive_for(Mailbox::worker, wait_for);
+            }
+            if (!message)
+                continue;
+            if (message->source == 0 && _transport.rank() != 0)
                 ++_from_rank_0;
-            if (!_relay.take(message)) {
-                if (!is_strategy_tag(message.tag))
+            if (!_relay.take(*message)) {
+                if (!is_strategy_tag(message->tag))
                     _relay.flush();
                 return message;
             }
@@ -363,15 +537,40 @@ Message WorkerContext::next_message(bool soon) {
         if (_pump->pump())
             backoff.reset();
         if (auto message = receive_now())
-            return std::move(*message);
+            return message;
+        if (Clock::now() >= deadline)
+            return std::nullopt;
         backoff.pause();
+    }
+}
+
+std::optional<Message> WorkerContext::wait_until(Clock::time_point deadline) {
+    for (;;) {
+        auto message = next_message_until(deadline);
+        if (!message)
+            return std::nullopt;
+        if (auto strategy_message = filter(std::move(*message)))
+            return strategy_message;
     }
 }
 
 Message WorkerContext::wait() {
     for (;;) {
-        if (auto message = filter(next_message()))
-            return std::move(*message);
+        std::optional<Message> message;
+        if (_options.reissue && !_idle_sent && !_done_sent && _layout.worker_of(_transport.rank()) >= 0) {
+            // A wait longer than a peer's answer takes: say so, so that the coordinator may hand
+            // this rank a copy of outstanding work (computed in filter() below, inside the wait).
+            message = next_message_until(Clock::now() + patience());
+            if (!message) {
+                _idle_sent = true;
+                send_to_coordinator(Tag::idle, {});
+                continue;
+            }
+        } else {
+            message = next_message();
+        }
+        if (auto strategy_message = filter(std::move(*message)))
+            return std::move(*strategy_message);
     }
 }
 

@@ -53,6 +53,7 @@
 #include <cmath>
 #include <deque>
 #include <numeric>
+#include <limits>
 #include <optional>
 #include <string>
 
@@ -90,6 +91,7 @@ struct RankState {
     Clock::time_point rate_clock;                // the last result, or when work reached the idle rank
     std::optional<Clock::time_point> last_move;  // when the rank last gave or got items
     Clock::time_point request_sent;              // when the release request in flight was sent
+    int given_up = 0;  // Options::reissue: release requests it did not answer in time, still due
 
     [[nodiscard]] std::size_t remaining() const { return owned - done; }
     // What it will hold once its release request is answered in full.
@@ -140,12 +142,17 @@ public:
         if (message.tag != tag_value(Tag::ad_released))
             unexpected_message("the adaptive coordinator", message);
         RankState& rank = _ranks[static_cast<std::size_t>(message.source)];
-        if (!rank.releasing) {
+        const auto now = _clock();
+        if (!rank.releasing && rank.given_up > 0) {
+            // The late answer to a request given up on: what it released is handed out as usual.
+            --rank.given_up;
+            rank.requested = std::numeric_limits<std::size_t>::max();
+        } else if (!rank.releasing) {
             throw ProtocolError("adaptive: worker " + std::to_string(message.source) +
                                 " released items unasked");
+        } else {
+            _latency_s = blend(_latency_s, seconds(now - rank.request_sent));
         }
-        const auto now = _clock();
-        _latency_s = blend(_latency_s, seconds(now - rank.request_sent));
 
         const std::vector<Range> released = RangeList::decode(message.payload).ranges;
         std::size_t count = 0;
@@ -164,6 +171,23 @@ public:
     }
 
 private:
+    // Options::reissue: a release request unanswered for three of the rank's item times (at least
+    // WorkerContext::kLeastPatience, as a thief waits for a victim) is given up on, so that one
+    // silent rank does not keep the others from being rebalanced: a live rank answers between its
+    // items. Its items are then the engine's to copy once the others are idle (coordinator.cpp).
+    void give_up_on_silent(Clock::time_point now) {
+        for (RankState& rank : _ranks) {
+            if (!rank.releasing)
+                continue;
+            const double patience_s = std::max(3.0 * rank.item_s, 0.020);
+            if (seconds(now - rank.request_sent) <= patience_s)
+                continue;
+            rank.releasing = false;
+            rank.requested = 0;
+            ++rank.given_up;
+        }
+    }
+
     void stop(CoordinatorContext& context) {
         _stopped = true;
         for (int r = 0; r < context.size(); ++r)
@@ -199,6 +223,8 @@ private:
     void rebalance(CoordinatorContext& context, Clock::time_point now) {
         if (_stopped || _ranks.size() < 2 || !estimate(now))
             return;
+        if (context.options().reissue)
+            give_up_on_silent(now);
         double total_remaining = 0.0;
         double total_rate = 0.0;
         double min_finish_s = HUGE_VAL;
@@ -216,8 +242,9 @@ private:
                 ++idle;
             if (rank.releasing)
                 ++releasing;
-            // One item may be in progress; a source must hold at least one more.
-            if (!rank.releasing && rank.remaining() >= 2 && finish_s > source_finish_s) {
+            // One item may be in progress; a source must hold at least one more. A rank that has
+            // not answered an earlier request is not asked again.
+            if (!rank.releasing && rank.given_up == 0 && rank.remaining() >= 2 && finish_s > source_finish_s) {
                 source = r;
                 source_finish_s = finish_s;
             }
@@ -415,7 +442,7 @@ void Adaptive::work(WorkerContext& context) {
             vector.pop_front();
         context.compute(Range{item, 1});
     }
-    if (!vector.empty())
+    if (!vector.empty() && !context.options().reissue)  // with copies, stop may follow theirs
         throw ProtocolError("adaptive: told to stop with items left");
 }
 

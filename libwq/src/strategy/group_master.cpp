@@ -94,7 +94,10 @@ public:
         _groups = Groups{context.options().group_size, context.size()};
         _policy = context.options().chunk.make(context.size());
         _started.assign(static_cast<std::size_t>(_groups.group_of(context.size() - 1) + 1), false);
+        _items = context.items();
     }
+
+    [[nodiscard]] bool all_assigned() const override { return _policy && _next == _items; }
 
     void handle(CoordinatorContext& context, const Message& message) override {
         if (message.tag != tag_value(Tag::mw_batch_ask))
@@ -139,6 +142,7 @@ private:
     Groups _groups;
     std::unique_ptr<ChunkPolicy> _policy;
     std::size_t _next = 0;       // first item not yet handed out
+    std::size_t _items = 0;
     std::vector<bool> _started;  // by group: its members were told to start
 };
 

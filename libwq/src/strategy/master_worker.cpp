@@ -43,6 +43,7 @@ public:
     void start(CoordinatorContext& context) override {
         _policy = context.options().chunk.make(context.size());
         _in_hand.resize(static_cast<std::size_t>(context.size()));
+        _items = context.items();
     }
 
     void handle(CoordinatorContext& context, const Message& message) override {
@@ -50,6 +51,8 @@ public:
             unexpected_message("the master", message);
         answer(context, message.source, ChunkAsk::decode(message.payload));
     }
+
+    [[nodiscard]] bool all_assigned() const override { return _policy && _next == _items; }
 
     void on_result(CoordinatorContext& context, int source, Range /*range*/,
                    std::span<const std::byte> note) override {
@@ -89,6 +92,7 @@ private:
 
     std::unique_ptr<ChunkPolicy> _policy;
     std::size_t _next = 0;  // first item not yet handed out
+    std::size_t _items = 0;
     std::vector<std::deque<bool>>
         _in_hand;  // by worker: its chunks not yet finished, true if sized by the policy
 };
@@ -111,6 +115,7 @@ public:
                    std::span<const std::byte> note) override {
         _role->on_result(context, source, range, note);
     }
+    [[nodiscard]] bool all_assigned() const override { return _role && _role->all_assigned(); }
 
 private:
     std::unique_ptr<CoordinatorRole> _role;

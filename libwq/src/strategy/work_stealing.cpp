@@ -37,11 +37,25 @@
 //    start still reaches it before release, both from the coordinator, in order;
 //  - terminate while work is left: impossible, every item is delivered before terminate is sent, so
 //    a rank that gets terminate with items in hand is a protocol bug and is reported as one.
+//
+// A victim that does not answer (Options::reissue; a stopped or swapping rank, docs/DESIGN.md): a
+// live victim answers between its items, so a thief waits for a reply at most WorkerContext::
+// patience(), three times the longest item it has measured itself. Then it counts the victim as
+// silent, asks the others instead, and asks the silent one again only once it has heard from it.
+// The reply still comes if the victim wakes: its items join the thief's own after those it has
+// (a thief has one range it can be robbed of, so these stay its own). When every other rank is
+// silent or has nothing, the thief waits, which the engine reports as idle, and the coordinator
+// hands it copies of the outstanding items (coordinator.cpp, "Re-issue"): the silent victim's
+// items are computed all the same, and `over` ends the run once every item is in, without the
+// terminate, quiet and release rounds, which a silent rank could not complete.
 
 #include "work_stealing.hpp"
 
 #include <algorithm>
 #include <chrono>
+#include <deque>
+#include <map>
+#include <set>
 
 #include <wq/detail/clock.hpp>
 
@@ -121,6 +135,10 @@ public:
         // Compute, steal and answer until terminate.
         for (;;) {
             serve();
+            if (_own.empty() && !_late.empty()) {  // items of a late reply (see above)
+                _own = _late.front();
+                _late.pop_front();
+            }
             if (_own.empty()) {
                 if (_terminated) {
                     break;
@@ -169,19 +187,55 @@ private:
                 }
             }
         }
-        _context.send_to_worker(_victims.next(), Tag::ws_steal_request, {});
+        int victim = _victims.next();
+        for (int tries = 1; _silent.count(victim) > 0 && tries < _context.size(); ++tries)
+            victim = _victims.next();
+        if (_silent.count(victim) > 0) {
+            handle(_context.wait());  // every other rank is silent: wait (and so say idle)
+            return;
+        }
+        _context.send_to_worker(victim, Tag::ws_steal_request, {});
         _awaiting_reply = true;
+        _asked = victim;
+        if (!_context.options().reissue) {
+            while (_awaiting_reply) {
+                handle(_context.wait());
+            }
+            return;
+        }
+        const auto deadline = Clock::now() + _context.patience();
         while (_awaiting_reply) {
-            handle(_context.wait());
+            auto message = _context.wait_until(deadline);
+            if (!message) {
+                // No answer in time: the victim is silent until it speaks; its reply may still come.
+                _silent.insert(victim);
+                ++_replies_due[victim];
+                _awaiting_reply = false;
+                return;
+            }
+            handle(*message);
         }
     }
 
     void handle(const Message& message) {
+        _silent.erase(message.source);  // it speaks
         switch (static_cast<Tag>(message.tag)) {
             case Tag::ws_steal_request:
                 answer(message.source);
                 return;
             case Tag::ws_steal_reply: {
+                if (auto due = _replies_due.find(message.source);
+                    due != _replies_due.end() && (!_awaiting_reply || message.source != _asked)) {
+                    // The late reply of a victim this thief stopped waiting for.
+                    if (--due->second == 0)
+                        _replies_due.erase(due);
+                    const Range stolen = StealReply::decode(message.payload).stolen;
+                    if (stolen.end() > _context.items() || stolen.end() < stolen.first)
+                        protocol_bug("a stolen range outside the items");
+                    if (!stolen.empty())
+                        _late.push_back(stolen);
+                    return;
+                }
                 if (!_awaiting_reply || !_own.empty()) {
                     protocol_bug("an unexpected steal reply");
                 }
@@ -201,7 +255,7 @@ private:
                 return;
             }
             case Tag::ws_terminate:
-                if (!_own.empty()) {
+                if (!_own.empty() || !_late.empty()) {
                     protocol_bug("terminate while items were left");
                 }
                 _terminated = true;
@@ -246,6 +300,11 @@ private:
     bool _terminated = false;
     bool _quiet_sent = false;
     bool _released = false;
+    // Options::reissue: victims that did not answer in time, and the replies still due from them.
+    int _asked = -1;                       // the victim of the request awaited
+    std::set<int> _silent;                 // not to be asked until heard from
+    std::map<int, int> _replies_due;       // by victim: requests given up on, still to be answered
+    std::deque<Range> _late;               // items of late replies, computed after _own
 };
 
 }  // namespace

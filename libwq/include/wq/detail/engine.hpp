@@ -62,6 +62,10 @@ public:
     /// The most items one call of a range body may take: 1 on rank 0 when its coordinator runs
     /// inline (so that it answers other ranks after every item), unlimited elsewhere.
     [[nodiscard]] virtual std::size_t max_items_per_call() const { return static_cast<std::size_t>(-1); }
+    /// Asked between two calls of the body: true to end the range there (Options::reissue: the
+    /// rest was delivered from another copy). The compute function then hands over what it has as
+    /// the last piece and returns; the items after it are not computed.
+    [[nodiscard]] virtual bool stop_requested() { return false; }
 };
 
 /// Computes the items of a range and hands their encoded results to the sink.
