@@ -60,7 +60,8 @@ std::string policy_for(const std::string& chunk, int workers) {
     return spec;
 }
 
-// Runs the setup and checks that every item was computed once, delivered to its slot and counted.
+// Runs the setup and checks that every item was delivered once to its slot and counted once. With
+// Options::reissue (on, the default) an item may be computed twice, the second copy dropped.
 void check_exactly_once(const GroupRun& s) {
     if (s.mode == wq::CoordinatorMode::dedicated && s.ranks < 2)
         return;
@@ -117,12 +118,12 @@ void check_exactly_once(const GroupRun& s) {
         s.threads);
     ASSERT_EQ(results.size(), s.items) << where;
     for (std::size_t item = 0; item < s.items; ++item) {
-        ASSERT_EQ(computed[item].load(), 1) << where << " item " << item;
+        ASSERT_GE(computed[item].load(), 1) << where << " item " << item;
         ASSERT_EQ(results[item], value_of(item)) << where << " item " << item;
     }
     std::size_t total = 0;
     for (const auto& rank : report.ranks)
-        total += rank.items;
+        total += rank.items - rank.duplicate_items;
     EXPECT_EQ(total, s.items) << where;
     if (s.mode == wq::CoordinatorMode::dedicated) {
         EXPECT_EQ(report.ranks[0].items, 0U) << where << ": a dedicated coordinator computes nothing";
@@ -418,7 +419,10 @@ TEST(GroupMasterJournal, a_run_aborted_by_a_body_resumes_with_groups) {
     for (std::size_t item = 0; item < kItems; ++item)
         ASSERT_EQ(results[item], value_of(item)) << "item " << item;
     EXPECT_GT(report.replayed_items, 0U);
-    EXPECT_EQ(computed + report.replayed_items, kItems);
+    std::size_t copies = 0;  // Options::reissue: items computed twice, dropped once
+    for (const auto& rank : report.ranks)
+        copies += rank.duplicate_items;
+    EXPECT_EQ(computed - copies + report.replayed_items, kItems) << "only the missing items, once each";
     std::remove(path.c_str());
 }
 
