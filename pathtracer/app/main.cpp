@@ -5,7 +5,9 @@
 // Exit status, the same on every rank: 0 on success, 2 for bad input (one sentence on stderr from
 // rank 0, nothing written), 1 for any other failure.
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
@@ -36,6 +38,7 @@
 
 #include <wq/chunk_policy.hpp>
 #include <wq/error.hpp>
+#include <wq/left_behind.hpp>
 #include <wq/mpi_threading.hpp>
 #include <wq/mpi_transport.hpp>
 #include <wq/options.hpp>
@@ -54,6 +57,9 @@ namespace {
 
 constexpr int kExitFailure = 1;
 constexpr int kExitUsage = 2;
+/// The image was written, but a rank the render ended without (--silent-rank) did not come back
+/// within --left-behind-wait: the job is ended without it (README, "Stalled, slow and dead ranks").
+constexpr int kExitLeftBehind = 3;
 /// Seconds between progress lines when stderr is not a terminal.
 constexpr double kProgressLineSeconds = 2.0;
 
@@ -125,6 +131,8 @@ wq::Options wq_options(const pt::app::Options& options, int ranks) {
     wq.coordinator = wq::parse_coordinator_mode(options.coordinator);
     wq.trace = options.trace.has_value();
     wq.record_costs = options.costs.has_value();
+    wq.reissue = options.reissue;  // rows are pure functions of the scene and the pixel
+    wq.silent_rank_s = options.silent_rank_s;
     if (options.checkpoint) {
         wq.journal = options.checkpoint->string();
         wq.resume = options.resume;
@@ -250,6 +258,45 @@ void emit_outputs(const pt::app::Options& options, const pt::Framebuffer& image,
     }
 }
 
+/// "rank 1", "ranks 1 and 3", "ranks 1, 2 and 5".
+std::string rank_list(const std::vector<int>& ranks) {
+    std::string text = ranks.size() == 1 ? "rank " : "ranks ";
+    for (std::size_t i = 0; i < ranks.size(); ++i) {
+        if (i > 0)
+            text += i + 1 == ranks.size() ? " and " : ", ";
+        text += std::to_string(ranks[i]);
+    }
+    return text;
+}
+
+/// After the outputs are written, on rank 0, when the render ended without some ranks: waits for
+/// them to come back (so that MPI_Finalize, which waits for every rank, can end the job), up to
+/// --left-behind-wait; then ends the job without them, exit status kExitLeftBehind.
+int end_without_left_behind(const boost::mpi::communicator& world, wq::MpiTransport& transport,
+                            const wq::RunReport& report, const pt::app::Options& options) {
+    const auto start = std::chrono::steady_clock::now();
+    const std::vector<int> missing = wq::wait_for_left_behind(
+        transport, report, std::chrono::duration<double>(options.left_behind_wait_s));
+    const double waited_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (missing.empty()) {
+        if (!options.quiet) {
+            std::cerr << "pathtracer: note: " << rank_list(report.left_behind)
+                      << " did not answer for " << options.silent_rank_s
+                      << " s once every row was in; the image was written without waiting for "
+                      << (report.left_behind.size() == 1 ? "it" : "them") << ", which came back "
+                      << std::lround(waited_s) << " s later.\n";
+        }
+        return 0;
+    }
+    std::cerr << "pathtracer: " << rank_list(missing) << " did not answer for " << options.silent_rank_s
+              << " s once every row was in, nor in the " << options.left_behind_wait_s
+              << " s after the image was written; the image is complete; ending the job without "
+              << (missing.size() == 1 ? "it" : "them") << " (exit status " << kExitLeftBehind << ").\n";
+    std::cerr.flush();
+    world.abort(kExitLeftBehind);  // MPI_Finalize would wait for the missing ranks for ever
+    return kExitLeftBehind;
+}
+
 int run(const boost::mpi::communicator& world, int argc, char** argv) {
     // Bad input: every rank parses the same command line, and all agree before anything runs.
     std::optional<pt::app::Options> parsed;
@@ -317,6 +364,7 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
                                               : std::max(1, omp_get_num_procs() / ranks_on_this_node(world));
 
     std::optional<pt::Framebuffer> image;
+    std::optional<wq::MpiTransport> transport;  // kept after the render for ranks left behind
     wq::RunReport report;
     pt::RenderCounts counts;  // this rank's
     if (options.strategy == "serial") {
@@ -366,15 +414,15 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
             wq.progress_interval_s = progress->update_interval_s();
         }
         try {
-            wq::MpiTransport transport(world);
+            transport.emplace(world);
             if (options.animated()) {
                 pt::app::render_frames_distributed(
-                    transport, scene, options.render, *options.frames, wq, heterogeneity, threads, report,
+                    *transport, scene, options.render, *options.frames, wq, heterogeneity, threads, report,
                     counts, [frames](std::size_t item, std::vector<pt::Vec3>&& pixels) {
                         frames->add_row(item, pixels);
                     });
             } else {
-                image = pt::app::render_distributed(transport, scene, options.render, wq, heterogeneity,
+                image = pt::app::render_distributed(*transport, scene, options.render, wq, heterogeneity,
                                                     threads, report, counts);
             }
             if (progress)
@@ -398,11 +446,24 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
     if (options.strategy == "serial") {
         all_counts.push_back(counts);
     } else if (options.stats) {
+        // Point to point rather than a gather: a rank the render ended without (--silent-rank) may
+        // be stopped, and a collective would wait for it. Its counts are left at zero.
+        constexpr int kCountsTag = 7301;
         const std::array<std::uint64_t, 2> mine{counts.samples, counts.rays};
-        std::vector<std::uint64_t> gathered;
-        boost::mpi::gather(world, mine.data(), static_cast<int>(mine.size()), gathered, 0);
-        for (std::size_t i = 0; i + 1 < gathered.size(); i += 2)
-            all_counts.push_back({gathered[i], gathered[i + 1]});
+        if (world.rank() != 0) {
+            world.send(0, kCountsTag, mine.data(), static_cast<int>(mine.size()));  // small: eager
+        } else {
+            all_counts.assign(static_cast<std::size_t>(world.size()), pt::RenderCounts{});
+            all_counts[0] = counts;
+            const auto& left = report.left_behind;
+            for (int rank = 1; rank < world.size(); ++rank) {
+                if (std::find(left.begin(), left.end(), rank) != left.end())
+                    continue;
+                std::array<std::uint64_t, 2> theirs{};
+                world.recv(rank, kCountsTag, theirs.data(), static_cast<int>(theirs.size()));
+                all_counts[static_cast<std::size_t>(rank)] = {theirs[0], theirs[1]};
+            }
+        }
     }
     if (world.rank() == 0) {
         try {
@@ -414,6 +475,8 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
             print_error(e.what());
             return kExitFailure;
         }
+        if (!report.left_behind.empty())
+            return end_without_left_behind(world, *transport, report, options);
     }
     return 0;
 }

@@ -86,7 +86,9 @@ po::options_description describe() {
         "the MPI threading level to ask for: multiple (default), serialized, funneled or single");
     add("stats", po::value<std::string>()->value_name("FILE.json"),
         "write one JSON object per rank: rank, items, chunks, busy_s, idle_s, messages, peak_rss_bytes, "
-        "wall_s, samples, rays; rank 0's also replayed_items (rows taken from --checkpoint)");
+        "wall_s, samples, rays, reissued_items (copies of other ranks' rows it was given), duplicate_items "
+        "(its rows that arrived after another copy and were dropped); rank 0's also replayed_items (rows "
+        "taken from --checkpoint) and left_behind (ranks the render ended without, see --silent-rank)");
     add("slowdown", po::value<std::string>()->value_name("R=F,..."),
         "for experiments: rank R takes F times as long per row (e.g. 1=3)");
     add("random-delay", po::value<double>()->value_name("SECONDS"),
@@ -104,6 +106,16 @@ po::options_description describe() {
     add("resume",
         "continue the render in --checkpoint FILE: its rows are taken as they are and only the missing "
         "ones are rendered (with any strategy and rank count; the other options must be the same)");
+    add("reissue", po::value<std::string>()->value_name("on|off"),
+        "on (default): once every row is handed out, idle ranks render copies of rows other ranks still "
+        "hold, and the first copy to reach rank 0 is kept, so a stopped, slow or dead rank costs only "
+        "its own rows (the image's bits do not change); off: every row is rendered exactly once");
+    add("silent-rank", po::value<double>()->value_name("SECONDS"),
+        "once every row is in, rank 0 writes the image without waiting for a rank that has said nothing "
+        "for SECONDS (default 1; more than 0, at most 86400)");
+    add("left-behind-wait", po::value<double>()->value_name("SECONDS"),
+        "after writing the image, how long rank 0 waits for ranks the render ended without (see "
+        "--silent-rank) before it ends the whole job with exit status 3 (default 20; 0 to 86400)");
     add("frames", po::value<int>()->value_name("N"),
         "render an animation of N frames (1 to 100000) as one run of N x height rows, which the strategy "
         "balances across frames; the scene's moving spheres say where things are at each frame "
@@ -361,6 +373,22 @@ Options parse_options(int argc, const char* const* argv) {
         if (!(*options.progress_interval_s >= 0.0 && *options.progress_interval_s <= 3600.0)) {
             throw UsageError("--progress-interval must be between 0 and 3600 seconds.");
         }
+    }
+    if (vm.count("reissue") != 0) {
+        const std::string value = vm["reissue"].as<std::string>();
+        if (value != "on" && value != "off")
+            throw UsageError("--reissue takes on or off, not '" + value + "'.");
+        options.reissue = value == "on";
+    }
+    if (vm.count("silent-rank") != 0) {
+        options.silent_rank_s = vm["silent-rank"].as<double>();
+        if (!(options.silent_rank_s > 0.0 && options.silent_rank_s <= 86400.0))
+            throw UsageError("--silent-rank must be more than 0 and at most 86400 seconds.");
+    }
+    if (vm.count("left-behind-wait") != 0) {
+        options.left_behind_wait_s = vm["left-behind-wait"].as<double>();
+        if (!(options.left_behind_wait_s >= 0.0 && options.left_behind_wait_s <= 86400.0))
+            throw UsageError("--left-behind-wait must be from 0 to 86400 seconds.");
     }
     options.checksum = vm.count("checksum") != 0;
     options.quiet = vm.count("quiet") != 0;

@@ -52,6 +52,11 @@ struct Options {
     std::optional<std::filesystem::path> checkpoint;  ///< Journal of delivered rows; none = no journal.
     bool resume = false;                              ///< Continue the render --checkpoint holds.
     double checkpoint_interval_s = 1.0;  ///< Hidden --checkpoint-interval: flush at most this late.
+
+    // Stalled, slow and dead ranks (libwq's Options::reissue, Options::silent_rank_s).
+    bool reissue = true;         ///< --reissue on|off: idle ranks render copies of rows others hold.
+    double silent_rank_s = 1.0;  ///< --silent-rank SECONDS: end the render without a rank this silent.
+    double left_behind_wait_s = 20.0;  ///< --left-behind-wait SECONDS: then end the job without it.
     /// Hidden --progress-interval: progress on stderr as plain lines at most this often, even when
     /// stderr is not a terminal or the render is short (for tests). None: a bar on a terminal, else a
     /// line every 2 s.

@@ -22,7 +22,9 @@ std::string stats_json(const wq::RunReport& report, const std::vector<RenderCoun
                          {"wall_s", r.wall_s},
                          {"cpu_s", r.cpu_s},
                          {"samples", c.samples},
-                         {"rays", c.rays}});
+                         {"rays", c.rays},
+                         {"reissued_items", r.reissued_items},
+                         {"duplicate_items", r.duplicate_items}});
     }
     // Where rank 0's coordinator ran, and what it cost, with rank 0's entry.
     if (!ranks.empty()) {
@@ -30,6 +32,7 @@ std::string stats_json(const wq::RunReport& report, const std::vector<RenderCoun
         ranks[0]["coordinator_cpu_s"] = report.coordinator_cpu_s;
         ranks[0]["coordinator_thread_cpu_s"] = report.coordinator_thread_cpu_s;
         ranks[0]["replayed_items"] = report.replayed_items;  // rows taken from --checkpoint (--resume)
+        ranks[0]["left_behind"] = report.left_behind;        // ranks the render ended without
         if (frames) {
             ranks[0]["frames"] = frames->frames;
             ranks[0]["frames_in_flight_max"] = frames->frames_in_flight_max;

@@ -89,6 +89,12 @@ add_executable(retry_test retry_test.cpp)
 target_link_libraries(retry_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
 gtest_discover_tests(retry_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS inprocess)
 
+# Re-issue of outstanding work and runs that end without a stopped rank (Options::reissue,
+# Options::silent_rank_s): every strategy, the stop forced by a flag in the body.
+add_executable(reissue_test reissue_test.cpp)
+target_link_libraries(reissue_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
+gtest_discover_tests(reissue_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS inprocess)
+
 # The soak (soak.cpp): seeded in-process runs of random strategies, policies, placements, sizes and
 # delays, each item exactly once in its slot, no hang. ctest runs WQ_SOAK_RUNS of them (400; the
 # sanitizer passes 100, instrumented runs being 5-10 times slower); `wq_soak --runs 10000` is the

@@ -136,6 +136,15 @@ set_tests_properties(pt.same_bits_at_baseline_x86_64 PROPERTIES TIMEOUT 600 PROC
                                                                 LABELS "pathtracer;unsanitized_only"
                                                                 SKIP_RETURN_CODE 77)
 
+# A stopped rank (SIGSTOP) costs only its rows: continued, or never (the job ends by itself with
+# status 3), for four strategies at 2 ranks, always the serial checksum (stalled_rank.sh).
+add_test(NAME pt.stalled_rank.np2
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/stalled_rank.sh $<TARGET_FILE:pathtracer>
+                 -- ${MPIEXEC_EXECUTABLE} ${MPIEXEC_PREFLAGS} ${WQ_MPIEXEC_FLAGS})
+# One processor: the renders sleep most of the time (--random-delay), and rank 1 is stopped.
+set_tests_properties(pt.stalled_rank.np2 PROPERTIES TIMEOUT 600 PROCESSORS 1 COST 30
+                     LABELS "pathtracer;mpi;np2" ENVIRONMENT "${WQ_MPI_TEST_ENVIRONMENT}")
+
 # Resume after a killed render: every strategy killed twice with SIGKILL (mpirun, then one rank),
 # resumed to the serial checksum, at 1, 2 and 3 ranks; damaged checkpoints (kill_and_resume.sh).
 foreach(ranks 1 2 3)

@@ -101,6 +101,15 @@ public:
     /// answers between its items, and items of one loop take alike on every rank (a slow rank makes
     /// a thief ask another victim sooner; nothing is lost, work_stealing.cpp).
     [[nodiscard]] Clock::duration patience() const;
+    /// Options::reissue: tells the coordinator that this rank has nothing to compute (once until it
+    /// computes its strategy's work again), so that it may be handed copies of outstanding work. A
+    /// strategy whose idle ranks do not simply wait (work_stealing's thieves) says so itself.
+    void say_idle() {
+        if (!_options.reissue || _idle_sent || _done_sent)
+            return;
+        _idle_sent = true;
+        send_to_coordinator(Tag::idle, {});
+    }
     /// True once `over` has come (Options::reissue): every item was delivered.
     [[nodiscard]] bool over() const noexcept { return _over; }
     /// Items delivered from another copy (Options::reissue): the `drop`s received so far, and this

@@ -176,6 +176,9 @@ private:
 
     // Asks one victim for work and waits for its answer, after the back-off pause if one is due.
     void steal() {
+        // Every other rank asked in vain (or silent): the engine may have copies for us (see above).
+        if (_victims.failures() + 1 >= static_cast<std::size_t>(_context.size()))
+            _context.say_idle();
         const auto pause = _victims.pause();
         if (pause.count() > 0) {
             const auto until = Clock::now() + pause;
