@@ -50,7 +50,10 @@ Outcome map_and_check(int ranks, std::size_t items, const wq::Options& options,
                               std::to_string(items) + " items";
     EXPECT_EQ(results.size(), items) << where;
     for (std::size_t item = 0; item < items; ++item) {
-        EXPECT_EQ(calls[item].load(), 1) << where << ": item " << item;
+        if (options.reissue)  // a copy may compute an item twice; it is delivered once
+            EXPECT_GE(calls[item].load(), 1) << where << ": item " << item;
+        else
+            EXPECT_EQ(calls[item].load(), 1) << where << ": item " << item;
         if (item < results.size()) {
             EXPECT_EQ(results[item], value_of(item)) << where << ": item " << item;
         }
@@ -61,8 +64,11 @@ Outcome map_and_check(int ranks, std::size_t items, const wq::Options& options,
     return outcome;
 }
 
+// Re-issue off: these tests compare simulated runs with hand-computed makespans and count each item's
+// calls; copies of outstanding work (Options::reissue) would add calls and shorten some tails.
 wq::Options options_of(const std::string& strategy, const std::string& chunk = "fac2") {
     wq::Options options;
+    options.reissue = false;
     options.strategy = strategy;
     options.chunk = chunk;
     return options;

@@ -99,7 +99,7 @@ for k in "${!strategies[@]}"; do
     read -r replayed rendered < <(/usr/bin/python3 -c '
 import json, sys
 ranks = json.load(open(sys.argv[1]))
-print(ranks[0]["replayed_items"], sum(r["items"] for r in ranks))' "$stats")
+print(ranks[0]["replayed_items"], sum(r["items"] - r.get("duplicate_items", 0) for r in ranks))' "$stats")
     (( replayed + rendered == height )) ||
         fail "$strategy: the last resume rendered $rendered rows and replayed $replayed, not $height in all"
     echo "kill_and_resume: $strategy at $ranks ranks: killed, resumed, last run replayed $replayed rows and rendered $rendered; checksum right"

@@ -66,7 +66,7 @@ void expect_serial_bits(const wq::Options& options, int threads, const std::stri
         EXPECT_EQ(pt::to_hex(pt::checksum(*image)), pt::to_hex(serial_checksum(settings))) << where;
         std::size_t rows = 0;
         for (const auto& rank : report.ranks)
-            rows += rank.items;
+            rows += rank.items - rank.duplicate_items;  // a row copied (Options::reissue) counts once
         EXPECT_EQ(rows, static_cast<std::size_t>(settings.height)) << where;
     } else {
         EXPECT_FALSE(image.has_value()) << "only rank 0 holds the image: " << where;

@@ -100,8 +100,10 @@ TEST_P(TraceAndCosts, cover_every_row_exactly_once) {
     const auto start = std::chrono::steady_clock::now();
     const pt_test::Outcome outcome =
         mpirun(c.ranks,
+               // --reissue off: the trace must hold every row in exactly one chunk, which copies of
+               // a slow rank's rows would break (reissue_test.cpp covers them).
                render_args({"--strategy", c.strategy, "--slowdown", "1=3", "--checksum", "--trace",
-                            "run.json", "--costs", "costs.csv"}),
+                            "run.json", "--costs", "costs.csv", "--reissue", "off"}),
                dir.path());
     const double outer_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     ASSERT_EQ(outcome.status, 0) << outcome.err;

@@ -26,7 +26,9 @@ Coordinator::Coordinator(Transport& transport, std::size_t items, const Options&
       _reissue(transport.size(), std::chrono::duration_cast<Clock::duration>(
                                      std::chrono::duration<double>(options.silent_rank_s))),
       _reissued(static_cast<std::size_t>(transport.size()), 0),
-      _duplicates(static_cast<std::size_t>(transport.size()), 0) {
+      _duplicates(static_cast<std::size_t>(transport.size()), 0),
+      _after_done_items(static_cast<std::size_t>(transport.size()), 0),
+      _after_done_busy_s(static_cast<std::size_t>(transport.size()), 0.0) {
     _fixed_size_results = _result_encoding.rfind("raw of ", 0) == 0;
     if (options.record_costs && options.reissue)
         _delivered_by.assign(items, -1);
@@ -116,10 +118,7 @@ void Coordinator::handle_one(Message& message) {
                                         " answered a retry it never got");
                 --_retries_out;
                 const RetryDone done = RetryDone::decode(message.payload);
-                RankStats& stats = _outcome.report.ranks[static_cast<std::size_t>(message.source)];
-                stats.items += done.items_after_done;
-                stats.busy_s += done.busy_s_after_done;
-                record_costs(message.source, done.costs);
+                add_after_done(message.source, done);
                 break;
             }
             case Tag::done:
@@ -459,6 +458,14 @@ void Coordinator::on_done(const Message& message) {
     record_costs(message.source, done.costs);
 }
 
+// What `rank` computed for a retry or a copy after its done, whose statistics could not hold it. Kept
+// apart until the end: a relayed done may come after the answer, which came straight to us.
+void Coordinator::add_after_done(int rank, const RetryDone& done) {
+    _after_done_items[static_cast<std::size_t>(rank)] += done.items_after_done;
+    _after_done_busy_s[static_cast<std::size_t>(rank)] += done.busy_s_after_done;
+    record_costs(rank, done.costs);
+}
+
 // The items' costs measured by `source`; of an item computed more than once (Options::reissue),
 // the cost of the copy that was delivered.
 void Coordinator::record_costs(int source, const std::vector<MeasuredCost>& costs) {
@@ -528,8 +535,11 @@ void Coordinator::finish(const std::vector<int>& left) {
     }
     _outcome.report.left_behind = left;
     for (std::size_t rank = 0; rank < ranks; ++rank) {
-        _outcome.report.ranks[rank].reissued_items = _reissued[rank];
-        _outcome.report.ranks[rank].duplicate_items = _duplicates[rank];
+        RankStats& stats = _outcome.report.ranks[rank];
+        stats.items += _after_done_items[rank];
+        stats.busy_s += _after_done_busy_s[rank];
+        stats.reissued_items = _reissued[rank];
+        stats.duplicate_items = _duplicates[rank];
     }
     // A rank whose bye comes through its leader may still have messages from us on their way (a
     // retry, an abort): its leader tells it how many we sent it, so that it leaves none behind.
@@ -621,11 +631,7 @@ void Coordinator::on_reissue_done(const Message& message) {
     const int source = message.source;
     if (!holds_work(source))
         throw ProtocolError("rank " + std::to_string(source) + " answered a copy it never got");
-    const RetryDone done = RetryDone::decode(message.payload);
-    RankStats& stats = _outcome.report.ranks[static_cast<std::size_t>(source)];
-    stats.items += done.items_after_done;  // after its done, whose statistics could not hold them
-    stats.busy_s += done.busy_s_after_done;
-    record_costs(source, done.costs);
+    add_after_done(source, RetryDone::decode(message.payload));
     _reissue.answered(source);
     --_copies_out;
     set_idle(source);

@@ -77,6 +77,7 @@ private:
     void send_drops(int source, Range range, bool from_copy);
     void on_reissue_done(const Message& message);
     void record_costs(int source, const std::vector<MeasuredCost>& costs);
+    void add_after_done(int rank, const RetryDone& done);
     void reissue_to_idle();
     void end_if_due();
     [[nodiscard]] bool holds_work(int rank) const;
@@ -115,6 +116,8 @@ private:
     ReissueBook _reissue;
     std::vector<std::size_t> _reissued;    // by rank: items handed to it as copies
     std::vector<std::size_t> _duplicates;  // by rank: its items dropped as duplicates
+    std::vector<std::size_t> _after_done_items;  // by rank: retries and copies computed after its done
+    std::vector<double> _after_done_busy_s;
     std::optional<Clock::time_point> _all_delivered_at;
     bool _over_sent = false;
     std::size_t _copies_out = 0;
