@@ -31,5 +31,14 @@ if(WQ_BUILD_TESTS)
                      ${MPIEXEC_EXECUTABLE} ${MPIEXEC_PREFLAGS} ${WQ_MPIEXEC_FLAGS})
     set_tests_properties(example_slurm_scripts PROPERTIES TIMEOUT 300 PROCESSORS 2 LABELS "mpi;np3"
                          ENVIRONMENT "${WQ_MPI_TEST_ENVIRONMENT}")
+    # wq-run --restarts: kill -9 of a rank mid-render under mpirun and a faked srun ends in the serial
+    # checksum (kill); stand-in programs for what is retried and what is not (failing); bad options (usage).
+    foreach(part usage failing kill)
+      add_test(NAME example_slurm_restarts.${part}
+               COMMAND bash ${PROJECT_SOURCE_DIR}/tests/support/wq_run_restarts.sh ${part} ${PROJECT_SOURCE_DIR}
+                       ${CMAKE_BINARY_DIR} ${MPIEXEC_EXECUTABLE} ${MPIEXEC_PREFLAGS} ${WQ_MPIEXEC_FLAGS})
+      set_tests_properties(example_slurm_restarts.${part} PROPERTIES TIMEOUT 120 PROCESSORS 2 LABELS "mpi;np2"
+                           ENVIRONMENT "${WQ_MPI_TEST_ENVIRONMENT}")
+    endforeach()
   endif()
 endif()
