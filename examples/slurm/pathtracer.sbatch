@@ -7,6 +7,10 @@
 #   WQ_LAUNCHER=mpirun sbatch examples/slurm/pathtracer.sbatch ...    # Open MPI's mpirun, not srun
 #   WQ_SRUN_MPI=pmix sbatch examples/slurm/pathtracer.sbatch ...      # srun --mpi=pmix
 #
+#   WQ_RESTARTS=2 sbatch examples/slurm/pathtracer.sbatch --checkpoint big.ckpt --output big.png ...
+#       # a rank killed (kill -9, the OOM killer, a crash): the render continues from big.ckpt with
+#       # --resume, twice at most (wq-run --restarts; give --time room for the restarts)
+#
 # Without SLURM, `bash examples/slurm/pathtracer.sbatch ...` runs the same on this machine
 # (WQ_RANKS ranks of WQ_THREADS threads; 2 and 1 by default). Only rank 0 writes the image.
 #SBATCH --job-name=pathtracer
@@ -23,4 +27,6 @@ program=${WQ_PATHTRACER:-$root/build/pathtracer/pathtracer}
 [[ -x $program ]] || { echo "pathtracer.sbatch: no $program: build first (scripts/build), or set WQ_PATHTRACER" >&2; exit 2; }
 # --threads comes from --cpus-per-task: do not give it again. The progress line goes to the job's
 # output file every 2 s (no terminal there, so no bar).
-exec "$root/examples/slurm/wq-run" --threads-flag --threads "$program" "$@"
+restarts=()
+[[ -n ${WQ_RESTARTS:-} ]] && restarts=(--restarts "$WQ_RESTARTS")
+exec "$root/examples/slurm/wq-run" --threads-flag --threads ${restarts[@]+"${restarts[@]}"} "$program" "$@"

@@ -11,7 +11,7 @@
 #  kill     the path tracer on 2 ranks: kill -9 of rank 1 at about 40 % of the render (by the
 #           checkpoint's size) under wq-run --restarts 1 ends in the serial checksum, and the
 #           restarted run rendered only the rows the checkpoint lacked; the same with rank 0 killed
-#           under a faked srun.
+#           under a faked srun, through pathtracer.sbatch with WQ_RESTARTS=1.
 # Every process killed here is one of this test's jobs, found from the pids it started.
 #
 #   wq_run_restarts.sh usage|failing|kill SOURCE_DIR BUILD_DIR MPIEXEC [MPIEXEC_FLAGS...]
@@ -258,9 +258,9 @@ failing_part() {
 # ---- kill --------------------------------------------------------------------------------------------
 kill_part() {
     local pathtracer=$build_dir/pathtracer/pathtracer height=32
-    local size=(--width 48 --height $height --spp 4 --checksum --quiet)
-    # --random-delay makes the render last (~1.6 s at 2 ranks); it is part of the checkpoint's identity.
-    local render=("${size[@]}" --random-delay 0.2 --checkpoint-interval 0.05)
+    local size=(--width 48 --height "$height" --spp 4 --checksum --quiet)
+    # --random-delay makes the render last (~1 s at 2 ranks); it is part of the checkpoint's identity.
+    local render=("${size[@]}" --random-delay 0.12 --checkpoint-interval 0.05)
     serial=$("$pathtracer" --strategy serial "${size[@]}") || fail "the serial render failed"
     echo "serial: $serial"
 
@@ -271,25 +271,35 @@ kill_part() {
     ! grep -q "^wq-run: restart" "$work/err" || { cat "$work/err"; fail "an undisturbed job was restarted"; }
     whole=$(stat -c %s "$work/whole.ckpt")
 
-    # kill -9 of RANK once the checkpoint has 40 % of the whole's bytes, under wq-run --restarts 1.
+    # kill -9 of RANK once the checkpoint has 40 % of the whole's bytes, under COMMAND (which ends in
+    # wq-run --restarts 1 and the path tracer, or pathtracer.sbatch), given the render's options.
     killed_render() {
         local rank=$1 name=$2
         shift 2
         local ck=$work/$name.ckpt stats=$work/$name.json
-        "$@" "$wq_run" --restarts 1 "$pathtracer" "${render[@]}" --checkpoint "$ck" --stats "$stats" >"$work/out" 2>"$work/err" &
-        local pid=$! victim= grown=0
+        "$@" "${render[@]}" --checkpoint "$ck" --stats "$stats" >"$work/out" 2>"$work/err" &
+        local pid=$! victim='' grown=0
         started+=("$pid")
-        for _ in $(seq 800); do
+        # The victim first (looking through the job's processes takes a while on a busy machine), then
+        # the kill as soon as the checkpoint has grown enough.
+        for _ in $(seq 400); do
+            for p in $(descendants "$pid"); do
+                tr '\0' '\n' <"/proc/$p/environ" 2>/dev/null | grep -qx "OMPI_COMM_WORLD_RANK=$rank" && victim=$p && break
+            done
+            [[ -n $victim ]] && break
+            kill -0 "$pid" 2>/dev/null || break
+            sleep 0.02
+        done
+        [[ -n $victim ]] || { cat "$work/err"; fail "$name: rank $rank was never found"; }
+        for _ in $(seq 2000); do
             grown=$(stat -c %s "$ck" 2>/dev/null || echo 0)
             ((grown * 10 >= whole * 4)) && break
-            kill -0 "$pid" 2>/dev/null || break
-            sleep 0.01
+            kill -0 "$victim" 2>/dev/null || break
+            sleep 0.005
         done
-        for p in $(descendants "$pid"); do
-            tr '\0' '\n' <"/proc/$p/environ" 2>/dev/null | grep -qx "OMPI_COMM_WORLD_RANK=$rank" && victim=$p && break
-        done
-        [[ -n $victim ]] || { cat "$work/err"; fail "$name: no rank $rank to kill (the render had ended)"; }
-        kill -KILL "$victim"
+        kill -KILL "$victim" 2>/dev/null || { cat "$work/err"; fail "$name: rank $rank ended before it was killed"; }
+        local at_kill
+        at_kill=$(stat -c %s "$ck")
         wait "$pid" || { cat "$work/err"; fail "$name: wq-run --restarts 1 failed after rank $rank was killed"; }
         [[ $(cat "$work/out") == "$serial" ]] || fail "$name: the restarted render printed '$(cat "$work/out")', the serial run '$serial'"
         grep -q "^wq-run: restart 1 of 1: the job ended after .* s with status 137 (signal 9, SIGKILL: a rank or the launcher was killed); running it again with --resume" "$work/err" ||
@@ -302,11 +312,13 @@ print(ranks[0]["replayed_items"], sum(r["items"] for r in ranks))' "$stats")
         # torn by the kill): the restart took them and rendered only the rest.
         ((replayed + rendered == height && replayed >= height * 4 / 10 - 1)) ||
             fail "$name: the restart replayed $replayed rows and rendered $rendered (of $height; $grown of $whole bytes at the kill)"
-        echo "wq_run_restarts: $name: rank $rank killed at $grown of $whole bytes; the restart replayed $replayed rows, rendered $rendered; serial checksum"
+        echo "wq_run_restarts: $name: rank $rank killed at $at_kill of $whole bytes; the restart replayed $replayed rows, rendered $rendered; serial checksum"
     }
-    killed_render 1 mpirun env
+    killed_render 1 mpirun "$wq_run" --restarts 1 "$pathtracer"
+    # In a faked SLURM job, through the job script: WQ_RESTARTS=1 is its --restarts 1.
     fake_slurm
-    killed_render 0 srun env SLURM_JOB_ID=4242 SLURM_NTASKS=2 SLURM_CPUS_PER_TASK=1 PATH="$work/bin:$PATH"
+    killed_render 0 srun env SLURM_JOB_ID=4242 SLURM_NTASKS=2 SLURM_CPUS_PER_TASK=1 SLURM_SUBMIT_DIR="$source_dir" \
+        PATH="$work/bin:$PATH" WQ_PATHTRACER="$pathtracer" WQ_RESTARTS=1 bash "$source_dir/examples/slurm/pathtracer.sbatch"
     [[ $(grep -c -- "--kill-on-bad-exit=1 .*pathtracer " "$work/srun.log") == 2 && $(grep -c -- "--resume$" "$work/srun.log") == 1 ]] ||
         { cat "$work/srun.log"; fail "srun was not called twice with --kill-on-bad-exit=1, the second time with --resume"; }
 }
