@@ -260,7 +260,9 @@ kill_part() {
     local pathtracer=$build_dir/pathtracer/pathtracer height=32
     local size=(--width 48 --height "$height" --spp 4 --checksum --quiet)
     # --random-delay makes the render last (~1 s at 2 ranks); it is part of the checkpoint's identity.
-    local render=("${size[@]}" --random-delay 0.12 --checkpoint-interval 0.05)
+    # Self-scheduling hands out one row at a time, so the checkpoint's records are single rows, and its
+    # size says how many rows it holds (the default policy's first records are 7 rows each).
+    local render=("${size[@]}" --random-delay 0.12 --checkpoint-interval 0.05 --strategy master_worker --chunk ss)
     serial=$("$pathtracer" --strategy serial "${size[@]}") || fail "the serial render failed"
     echo "serial: $serial"
 
@@ -308,9 +310,10 @@ kill_part() {
 import json, sys
 ranks = json.load(open(sys.argv[1]))
 print(ranks[0]["replayed_items"], sum(r["items"] for r in ranks))' "$stats")
-        # The checkpoint had at least 40 % of the rows when the rank was killed (one record may be
-        # torn by the kill): the restart took them and rendered only the rest.
-        ((replayed + rendered == height && replayed >= height * 4 / 10 - 1)) ||
+        # The checkpoint had 40 % of its bytes, so about 40 % of the rows, when the rank was killed
+        # (a record may be torn by the kill, and the header counts too: 2 rows of slack): the
+        # restart took them and rendered only the rest.
+        ((replayed + rendered == height && replayed >= height * 4 / 10 - 2)) ||
             fail "$name: the restart replayed $replayed rows and rendered $rendered (of $height; $grown of $whole bytes at the kill)"
         echo "wq_run_restarts: $name: rank $rank killed at $at_kill of $whole bytes; the restart replayed $replayed rows, rendered $rendered; serial checksum"
     }
