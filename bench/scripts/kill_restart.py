@@ -23,6 +23,7 @@ The serial reference renders once more on one rank (about 10 s at the defaults h
 """
 
 import argparse
+import json
 import os
 import re
 import statistics
@@ -120,7 +121,7 @@ def wq_run_job(exe, image, ranks, checkpoint, stats, kill=None):
             sys.exit(f"no restart after the kill:\n{err}")
         # Approximate: wq-run counts from its own start of the attempt, a few ms after ours.
         seen["teardown_s"] = max(0.0, float(ended.group(1)) - seen["kill_at_s"])
-    ranks_stats = common.json.loads(Path(stats).read_text())
+    ranks_stats = json.loads(Path(stats).read_text())
     seen["replayed_rows"] = ranks_stats[0].get("replayed_items", 0)
     seen["rendered_rows"] = sum(r["items"] for r in ranks_stats)
     return seen

@@ -11,7 +11,8 @@
 #  kill     the path tracer on 2 ranks: kill -9 of rank 1 at about 40 % of the render (by the
 #           checkpoint's size) under wq-run --restarts 1 ends in the serial checksum, and the
 #           restarted run rendered only the rows the checkpoint lacked; the same with rank 0 killed
-#           under a faked srun, through pathtracer.sbatch with WQ_RESTARTS=1.
+#           under a faked srun, through pathtracer.sbatch with WQ_RESTARTS=1, and of rank 1 in the
+#           faked job with WQ_LAUNCHER=mpirun.
 # Every process killed here is one of this test's jobs, found from the pids it started.
 #
 #   wq_run_restarts.sh usage|failing|kill SOURCE_DIR BUILD_DIR MPIEXEC [MPIEXEC_FLAGS...]
@@ -149,11 +150,11 @@ case $STUB_MODE in
         ((attempt > 1)) && exit 0
         [[ $rank == 0 ]] && { echo row >>"$checkpoint"; exec sleep 20; }
         sleep 0.2; exit 1 ;;
-    holder)  # the first attempt's rank 0 leaves a process that holds the checkpoint for 1.5 s
+    holder)  # the first attempt's rank 0 leaves a process that holds the checkpoint for 1 s
         ((attempt > 1)) && exit 0
         if [[ $rank == 0 ]]; then
             echo row >>"$checkpoint"
-            setsid bash -c 'exec 3>>"$1"; sleep 1.5' holder "$checkpoint" </dev/null >/dev/null 2>&1 &
+            setsid bash -c 'exec 3>>"$1"; sleep 1' holder "$checkpoint" </dev/null >/dev/null 2>&1 &
             echo "holder $!" >>"$STUB_LOG"
             exec sleep 20
         fi
@@ -324,6 +325,11 @@ print(ranks[0]["replayed_items"], sum(r["items"] for r in ranks))' "$stats")
         PATH="$work/bin:$PATH" WQ_PATHTRACER="$pathtracer" WQ_RESTARTS=1 bash "$source_dir/examples/slurm/pathtracer.sbatch"
     [[ $(grep -c -- "--kill-on-bad-exit=1 .*pathtracer " "$work/srun.log") == 2 && $(grep -c -- "--resume$" "$work/srun.log") == 1 ]] ||
         { cat "$work/srun.log"; fail "srun was not called twice with --kill-on-bad-exit=1, the second time with --resume"; }
+    # In the faked job with Open MPI's mpirun as the launcher (WQ_LAUNCHER=mpirun): its SLURM flags.
+    killed_render 1 slurm-mpirun env SLURM_JOB_ID=4242 SLURM_NTASKS=2 SLURM_CPUS_PER_TASK=1 WQ_LAUNCHER=mpirun \
+        "$wq_run" --threads-flag --threads --restarts 1 "$pathtracer"
+    grep -q "^wq-run: mpirun -np 2 --map-by slot:PE=1 --bind-to core " "$work/err" ||
+        { cat "$work/err"; fail "WQ_LAUNCHER=mpirun in a SLURM job did not use mpirun's SLURM flags"; }
 }
 
 case $part in
