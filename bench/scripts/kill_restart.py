@@ -134,7 +134,7 @@ def startup_s(exe, ranks, runs=5):
     for _ in range(runs):
         start = time.monotonic()
         subprocess.run([str(WQ_RUN), "--threads-flag", "--threads", str(exe), "--width", "8", "--height", "8",
-                        "--spp", "4", "--quiet", "--strategy", "master_worker"], env=env, check=True,
+                        "--spp", "4", "--quiet", "--checksum", "--strategy", "master_worker"], env=env, check=True,
                        capture_output=True)
         times.append(time.monotonic() - start)
     return statistics.median(times)
