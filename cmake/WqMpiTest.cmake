@@ -15,7 +15,10 @@
 #                GoogleTest would colour ctest's log) and the Open MPI settings of scripts/lib.sh,
 #                so that a bare `ctest` works as root and in containers too; then ENVIRONMENT's.
 #   LABELS       mpi and np<k>: `ctest -L mpi`, `ctest -L np4`.
+# A program linked with wq::mpi_gtest_main also gets --gtest_output=xml:<report>, its cases'
+# report for scripts/check-test-cases (cmake/WqTestReports.cmake).
 include_guard(GLOBAL)
+include(WqTestReports)
 
 find_package(MPI REQUIRED COMPONENTS CXX)
 
@@ -91,11 +94,22 @@ function(wq_add_mpi_test)
     set(timeout_flags --timeout ${backstop_s} --report-state-on-timeout)
   endif()
 
+  # A GoogleTest program (linked with our MPI main) reports its cases; other programs are one case each.
+  get_target_property(libraries ${arg_TARGET} LINK_LIBRARIES)
+  set(is_gtest OFF)
+  if(libraries MATCHES "(^|;)(wq::)?(wq_)?mpi_gtest_main(;|$)")
+    set(is_gtest ON)
+  endif()
+
   foreach(ranks IN LISTS arg_RANKS)
     set(test_name ${arg_NAME}.np${ranks})
+    set(report_flag "")
+    if(is_gtest)
+      set(report_flag --gtest_output=xml:${WQ_TEST_REPORT_DIR}/${test_name}/report.xml)
+    endif()
     add_test(NAME ${test_name}
              COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} ${MPIEXEC_PREFLAGS} ${WQ_MPIEXEC_FLAGS}
-                     ${timeout_flags} $<TARGET_FILE:${arg_TARGET}> ${MPIEXEC_POSTFLAGS} ${arg_ARGS})
+                     ${timeout_flags} $<TARGET_FILE:${arg_TARGET}> ${MPIEXEC_POSTFLAGS} ${arg_ARGS} ${report_flag})
     math(EXPR processors "${ranks} * ${arg_THREADS}")
     if(processors GREATER 2)
       set(processors 2)

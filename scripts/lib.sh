@@ -172,22 +172,30 @@ wq_build() {
     cmake --build "$WQ_BUILD_DIR" --parallel "$WQ_JOBS" "${targets[@]}"
 }
 
-# Fails unless ctest lists at least as many tests in $WQ_BUILD_DIR as the floor in
-# tests/test-count-floor: a test source that stops being built or discovered, or a suite whose
-# registration is lost, makes the count drop and the run fail, even though every remaining test
-# passes. Raise the floor with the tests you add; lower it only in the commit that removes tests.
-wq_check_test_count() {
-    local floor listed
-    floor=$(grep -v '^#' "$WQ_ROOT/tests/test-count-floor" | tr -d '[:space:]')
-    listed=$(ctest --test-dir "$WQ_BUILD_DIR" -N | sed -n 's/^Total Tests: \([0-9]*\)$/\1/p')
-    if [[ ! $floor =~ ^[0-9]+$ ]]; then
-        wq_die "tests/test-count-floor holds no number"
+# The reports of one ctest run in $WQ_BUILD_DIR (cmake/WqTestReports.cmake): each GoogleTest program's
+# and pytest run's own, ctest's junit report beside them, and the ctest arguments that selected the
+# run's tests ("selection": empty for a whole suite).
+WQ_TEST_JUNIT=ctest.xml  # relative to the report folder, where ctest --output-junit puts it
+
+# Removes the last run's reports, so that no stale report counts for a case that did not run, and
+# records the ctest arguments "$@" of the coming run.
+wq_clear_test_reports() {
+    local reports="$WQ_BUILD_DIR/test-reports"
+    rm -rf "$reports"
+    mkdir -p "$reports"
+    printf '%s\n' "$*" >"$reports/selection"
+    WQ_TEST_JUNIT="$reports/ctest.xml"
+}
+
+# Checks the cases of the last ctest run in $WQ_BUILD_DIR against pass $1's set in tests/test-cases
+# (scripts/check-test-cases says what fails). Further arguments are the run's ctest arguments: with
+# any, only the cases that ran are checked.
+wq_check_test_cases() {
+    local pass="$1"
+    shift
+    local -a partial=()
+    if (($# > 0)); then
+        partial=(--partial)
     fi
-    if [[ ! $listed =~ ^[0-9]+$ ]]; then
-        wq_die "ctest -N listed no test count in $WQ_BUILD_DIR"
-    fi
-    if ((listed < floor)); then
-        wq_die "ctest lists $listed tests, fewer than the floor of $floor in tests/test-count-floor: a suite was lost"
-    fi
-    wq_log "ctest lists $listed tests (floor $floor)"
+    "$WQ_ROOT/scripts/check-test-cases" check "$pass" "$WQ_BUILD_DIR" "${partial[@]}"
 }

@@ -1,8 +1,10 @@
 # The test suite. Every folder and every test source is registered unconditionally: a missing or
 # renamed file is a configure error, never a suite that silently drops out. scripts/test also checks
-# the number of tests ctest lists against tests/test-count-floor.
+# every case that ran against tests/test-cases (scripts/check-test-cases), from the cases' own
+# reports (cmake/WqTestReports.cmake).
 find_package(GTest REQUIRED)
 include(GoogleTest)
+include(WqTestReports)  # wq_discover_gtests: every case writes its report
 include(WqMpiTest)
 
 # Instrumented, the tests' own code (GoogleTest's macros, the test bodies) compiles at -O1: a third

@@ -6,27 +6,27 @@
 # hand-computed sequences, the policies' state, and the parsing of policy specifications.
 add_executable(chunk_policy_test chunk_policy_test.cpp)
 target_link_libraries(chunk_policy_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
-gtest_discover_tests(chunk_policy_test DISCOVERY_TIMEOUT 60)
+wq_discover_gtests(chunk_policy_test DISCOVERY_TIMEOUT 60)
 
 add_executable(inprocess_strategy_test inprocess_strategy_test.cpp)
 target_link_libraries(inprocess_strategy_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
-gtest_discover_tests(inprocess_strategy_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS inprocess)
+wq_discover_gtests(inprocess_strategy_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS inprocess)
 
 # master_worker with groups (Options::group_size): every policy, 1-8 ranks, group sizes 1-4,
 # delays, a slow group, every coordinator placement, retries, a resumed journal, bad options.
 add_executable(group_master_test group_master_test.cpp)
 target_link_libraries(group_master_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
-gtest_discover_tests(group_master_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS inprocess)
+wq_discover_gtests(group_master_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS inprocess)
 
 # The engine: coordinator modes, result pieces, one message per chunk, strategies and policies as objects.
 add_executable(engine_test engine_test.cpp)
 target_link_libraries(engine_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
-gtest_discover_tests(engine_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS inprocess)
+wq_discover_gtests(engine_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS inprocess)
 
 # wq::reduce (the same bits for every schedule) and wq::map_local (results stay where computed).
 add_executable(reduce_test reduce_test.cpp)
 target_link_libraries(reduce_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
-gtest_discover_tests(reduce_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS inprocess)
+wq_discover_gtests(reduce_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS inprocess)
 add_executable(mpi_reduce_test mpi_reduce_test.cpp)
 target_link_libraries(mpi_reduce_test PRIVATE wq::wq wq::mpi_gtest_main wq_warnings)
 wq_add_mpi_test(NAME mpi_reduce TARGET mpi_reduce_test RANKS 1 2 3 4 TIMEOUT 120)
@@ -60,7 +60,7 @@ foreach(test adaptive_test work_stealing_test)
   add_executable(${test} ${test}.cpp)
   target_include_directories(${test} PRIVATE ${PROJECT_SOURCE_DIR}/libwq/src)
   target_link_libraries(${test} PRIVATE wq::wq wq::test_inprocess GTest::gtest_main wq_warnings)
-  gtest_discover_tests(${test} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS inprocess COST 10)
+  wq_discover_gtests(${test} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS inprocess COST 10)
 endforeach()
 
 # Observability: trace events, item costs and progress, for every strategy (in-process).
@@ -69,12 +69,12 @@ add_executable(trace_test trace_test.cpp)
 target_include_directories(trace_test PRIVATE ${PROJECT_SOURCE_DIR}/libwq/src)  # the message tags
 target_link_libraries(trace_test PRIVATE wq::wq wq::test_inprocess nlohmann_json::nlohmann_json GTest::gtest_main
                                          wq_warnings)
-gtest_discover_tests(trace_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS inprocess)
+wq_discover_gtests(trace_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS inprocess)
 
 # wq::expand (open-ended work: tasks that spawn tasks, the serial bits for every schedule).
 add_executable(expand_test expand_test.cpp)
 target_link_libraries(expand_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
-gtest_discover_tests(expand_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS inprocess)
+wq_discover_gtests(expand_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS inprocess)
 add_executable(mpi_expand_test mpi_expand_test.cpp)
 target_link_libraries(mpi_expand_test PRIVATE wq::wq wq::mpi_gtest_main wq_warnings)
 wq_add_mpi_test(NAME mpi_expand TARGET mpi_expand_test RANKS 1 2 3 4 TIMEOUT 120)
@@ -82,12 +82,12 @@ wq_add_mpi_test(NAME mpi_expand TARGET mpi_expand_test RANKS 1 2 3 4 TIMEOUT 120
 # The resume journal: replayed results, only the missing items computed, damaged journals cut back.
 add_executable(journal_test journal_test.cpp)
 target_link_libraries(journal_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
-gtest_discover_tests(journal_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS inprocess)
+wq_discover_gtests(journal_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS inprocess)
 
 # Retries of failing items: computed again on another rank, the run succeeds or ends naming the item.
 add_executable(retry_test retry_test.cpp)
 target_link_libraries(retry_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
-gtest_discover_tests(retry_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS inprocess)
+wq_discover_gtests(retry_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS inprocess)
 
 # The soak (soak.cpp): seeded in-process runs of random strategies, policies, placements, sizes and
 # delays, each item exactly once in its slot, no hang. ctest runs WQ_SOAK_RUNS of them (400; the
@@ -103,13 +103,13 @@ set_tests_properties(wq.soak PROPERTIES TIMEOUT 600 PROCESSORS 2 LABELS inproces
 add_executable(messages_test messages_test.cpp)
 target_include_directories(messages_test PRIVATE ${PROJECT_SOURCE_DIR}/libwq/src)
 target_link_libraries(messages_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
-gtest_discover_tests(messages_test DISCOVERY_TIMEOUT 60)
+wq_discover_gtests(messages_test DISCOVERY_TIMEOUT 60)
 
 # libwq over SimGrid (wq::sim), only where SimGrid is found (WQ_WITH_SIMGRID). Label simgrid.
 if(WQ_SIMGRID_ENABLED)
   add_executable(sim_transport_test sim_transport_test.cpp)
   target_link_libraries(sim_transport_test PRIVATE wq::sim GTest::gtest_main wq_warnings)
-  gtest_discover_tests(sim_transport_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS simgrid)
+  wq_discover_gtests(sim_transport_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS simgrid)
 endif()
 
 # wq_simulate's command line: bad input is one sentence and exit status 2; two runs print the same

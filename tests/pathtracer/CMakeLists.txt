@@ -4,7 +4,7 @@ find_package(PNG REQUIRED)
 function(pt_add_test name)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE pt::pt GTest::gtest_main $<BUILD_INTERFACE:wq_warnings> ${ARGN})
-  gtest_discover_tests(${name} TEST_PREFIX "pt." PROPERTIES LABELS pathtracer)
+  wq_discover_gtests(${name} TEST_PREFIX "pt." PROPERTIES LABELS pathtracer)
 endfunction()
 
 pt_add_test(geometry_test)
@@ -22,7 +22,7 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 add_executable(nee_integrator_test nee_integrator_test.cpp)
 target_link_libraries(nee_integrator_test PRIVATE pt::pt GTest::gtest_main OpenMP::OpenMP_CXX
                                                   $<BUILD_INTERFACE:wq_warnings>)
-gtest_discover_tests(nee_integrator_test TEST_PREFIX "pt." PROPERTIES LABELS pathtracer PROCESSORS 2 TIMEOUT 600)
+wq_discover_gtests(nee_integrator_test TEST_PREFIX "pt." PROPERTIES LABELS pathtracer PROCESSORS 2 TIMEOUT 600)
 pt_add_test(render_test)
 pt_add_test(checksum_test)
 pt_add_test(image_io_test PNG::PNG)
@@ -112,7 +112,7 @@ add_dependencies(worker_memory_test pathtracer)
 # One label only: gtest_discover_tests writes a list's items as separate words, so "a;b" would
 # become the label a and a property named b (which is how "pathtracer;mpi" once swallowed
 # PROCESSORS and TIMEOUT here).
-gtest_discover_tests(worker_memory_test TEST_PREFIX "pt."
+wq_discover_gtests(worker_memory_test TEST_PREFIX "pt."
                      PROPERTIES LABELS unsanitized_only PROCESSORS 2 TIMEOUT 900)
 endif()
 

@@ -1,4 +1,5 @@
 # The Python module's tests (test_wq.py), under pytest on every rank at once, at 1-4 ranks: python.np<k>.
+# Rank 0 writes the cases' junit report (conftest.py) for scripts/check-test-cases.
 # The command and environment are wq_add_mpi_test's (cmake/WqMpiTest.cmake), whose TARGET must be an
 # executable target; here the program is the interpreter the module was built for.
 set(wq_python_timeout_s 300)
@@ -11,7 +12,8 @@ foreach(ranks 1 2 3 4)
   add_test(NAME python.np${ranks}
            COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${ranks} ${MPIEXEC_PREFLAGS} ${WQ_MPIEXEC_FLAGS}
                    ${wq_python_timeout_flags} ${Python_EXECUTABLE} ${MPIEXEC_POSTFLAGS}
-                   -m pytest -q --color=no -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR})
+                   -m pytest -q --color=no -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}
+                   --junitxml=${WQ_TEST_REPORT_DIR}/python.np${ranks}/report.xml -o junit_family=xunit2)
   set(processors ${ranks})
   if(processors GREATER 2)
     set(processors 2)

@@ -55,3 +55,12 @@ foreach(ranks 2 3)
                                     ENVIRONMENT "GTEST_COLOR=no;${WQ_MPI_TEST_ENVIRONMENT}")
   endforeach()
 endforeach()
+
+# A run in which no case runs fails, with a sentence saying so (a filter that matches nothing stands
+# for a program whose cases were all deleted or disabled).
+add_test(NAME mpi_main_no_case_fails
+         COMMAND sh -c "out=$(\"$@\" 2>&1); status=$?; echo \"$out\"; test $status -ne 0 && echo \"$out\" | grep -q 'no test ran'"
+                 sh ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS} ${WQ_MPIEXEC_FLAGS} ${timeout_flags}
+                 $<TARGET_FILE:mpi_main_selftest> --gtest_filter=NoSuchSuite.*)
+set_tests_properties(mpi_main_no_case_fails PROPERTIES TIMEOUT 60 PROCESSORS 2 LABELS "mpi;np2"
+                                                       ENVIRONMENT "GTEST_COLOR=no;${WQ_MPI_TEST_ENVIRONMENT}")

@@ -3,6 +3,8 @@
 /// GTest::gtest_main. `--mpi-threading=LEVEL` (multiple, serialized, funneled, single; default
 /// multiple) chooses the MPI threading level to start with.
 ///
+/// A run in which no test runs fails (GoogleTest's own main returns 0 then).
+///
 /// Every rank runs the same tests. After each test the ranks agree on its outcome: a test failed if
 /// it failed on any rank, and then every rank records it as failed, so that every rank exits
 /// non-zero. Rank 0 alone prints (GoogleTest's usual output) and shows each failure that happened on
@@ -158,7 +160,16 @@ int run_all_tests(int& argc, char** argv) {
     auto* mpi_listener = new MpiResultListener(comm);
     listeners.Append(mpi_listener);  // owned by GoogleTest until released below
 
-    const int failed_here = RUN_ALL_TESTS() != 0 ? 1 : 0;
+    int failed_here = RUN_ALL_TESTS() != 0 ? 1 : 0;
+    // A run of no test at all is a suite that lost its cases (a filter that matches nothing, every
+    // case disabled), not a pass. Listing the tests (--gtest_list_tests) runs none by design.
+    if (!GTEST_FLAG_GET(list_tests) && testing::UnitTest::GetInstance()->test_to_run_count() == 0) {
+        if (comm.rank() == 0) {
+            std::fprintf(stderr, "wq_mpi_gtest_main: no test ran (filter '%s'): a program that runs no case fails\n",
+                         GTEST_FLAG_GET(filter).c_str());
+        }
+        failed_here = 1;
+    }
 
     // Failures outside tests (a suite's SetUpTestSuite, an environment) are not seen by the listener.
     int failed_anywhere = 0;
