@@ -40,16 +40,8 @@ wq_add_mpi_test(NAME mpi_strategy_funneled TARGET mpi_strategy_test RANKS 1 2 3 
 wq_add_mpi_test(NAME mpi_strategy_single TARGET mpi_strategy_test RANKS 1 2 3 4 TIMEOUT 300
                 ARGS --mpi-threading=single ENVIRONMENT WQ_MPI_PROBE=plain)
 
-# No thread of libwq spins while it waits: the coordinator thread's CPU time under rendezvous traffic.
-# Not under the sanitizers: it bounds the coordinator thread's share of CPU time, which instrumented
-# code inflates (7.4 % against the bound of 5 % under ASan here, for static_cyclic); so not built
-# instrumented either (WQ_SANITIZE), where its only test would not run.
-if(NOT WQ_SANITIZE)
-  add_executable(mpi_waiting_test mpi_waiting_test.cpp)
-  target_link_libraries(mpi_waiting_test PRIVATE wq::wq wq::mpi_gtest_main wq_warnings)
-  wq_add_mpi_test(NAME mpi_waiting TARGET mpi_waiting_test RANKS 2 TIMEOUT 120)
-  set_property(TEST mpi_waiting.np2 APPEND PROPERTY LABELS unsanitized_only)
-endif()
+# Whether a libwq thread spins while it waits is measured by bench/libwq/waiting_bench.cpp (wq_waiting_bench):
+# its threshold is a share of the wall time, which the machine's load moves.
 
 # Strategy tests that reach into the strategies' internal headers; the tests play ranks through an
 # observed in-process transport (tests/support/observed_transport.hpp).
@@ -98,6 +90,7 @@ add_executable(wq_soak soak.cpp)
 target_link_libraries(wq_soak PRIVATE wq::wq wq_warnings)
 add_test(NAME wq.soak COMMAND wq_soak --runs ${WQ_SOAK_RUNS} --seed 20261217 --watchdog 120)
 set_tests_properties(wq.soak PROPERTIES TIMEOUT 600 PROCESSORS 2 LABELS inprocess)
+wq_label_targets(inprocess wq_soak)
 
 # Hostile messages: every wire decoder refuses truncated, oversized and malformed payloads.
 add_executable(messages_test messages_test.cpp)
@@ -106,16 +99,28 @@ target_link_libraries(messages_test PRIVATE wq::wq GTest::gtest_main wq_warnings
 wq_discover_gtests(messages_test DISCOVERY_TIMEOUT 60)
 
 # libwq over SimGrid (wq::sim), only where SimGrid is found (WQ_WITH_SIMGRID). Label simgrid.
+# Instrumented (WQ_SANITIZE), SimGrid runs each actor on a thread of its own (contexts/factory:thread):
+# its default contexts switch stacks behind AddressSanitizer's back (reports of stack-use-after-return
+# and stack-buffer-overflow in our frames on actors' stacks, tried here), and Debian's SimGrid is not
+# built with the fiber annotations that would tell it. The simulated results are the same.
+set(_wq_sim_cfg "")
+if(WQ_SANITIZE)
+  set(_wq_sim_cfg --cfg contexts/factory:thread)
+endif()
 if(WQ_SIMGRID_ENABLED)
   add_executable(sim_transport_test sim_transport_test.cpp)
   target_link_libraries(sim_transport_test PRIVATE wq::sim GTest::gtest_main wq_warnings)
-  wq_discover_gtests(sim_transport_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS simgrid)
+  string(REPLACE ";" " " _wq_sim_test_cfg "${_wq_sim_cfg}")
+  string(REPLACE "--cfg " "" _wq_sim_test_cfg "${_wq_sim_test_cfg}")
+  wq_discover_gtests(sim_transport_test DISCOVERY_TIMEOUT 60
+                     PROPERTIES TIMEOUT 120 LABELS simgrid ENVIRONMENT "WQ_SIM_TEST_CFG=${_wq_sim_test_cfg}")
 endif()
 
 # wq_simulate's command line: bad input is one sentence and exit status 2; two runs print the same
 # bytes; a cost file (the path tracer's --costs format) is read.
 if(WQ_SIMGRID_ENABLED)
   set(_wq_sim $<TARGET_FILE:wq_simulate>)
+  string(REPLACE ";" " " _wq_sim_flags "${_wq_sim_cfg}")
   set(_wq_bad_inputs
     "ranks_zero|--ranks 0"
     "group_size_negative|--group-size -1"
@@ -136,19 +141,20 @@ if(WQ_SIMGRID_ENABLED)
     list(GET parts 0 name)
     list(GET parts 1 arguments)
     add_test(NAME wq_simulate.bad_input.${name}
-             COMMAND sh -c "\"$0\" ${arguments} 2>err-${name}.txt; status=$?; cat err-${name}.txt; test $status -eq 2 && test $(wc -l < err-${name}.txt) -eq 1"
+             COMMAND sh -c "\"$0\" ${arguments} ${_wq_sim_flags} 2>err-${name}.txt; status=$?; cat err-${name}.txt; test $status -eq 2 && test $(wc -l < err-${name}.txt) -eq 1"
                      ${_wq_sim})
     set_tests_properties(wq_simulate.bad_input.${name} PROPERTIES LABELS simgrid TIMEOUT 30)
   endforeach()
   add_test(NAME wq_simulate.deterministic
-           COMMAND sh -c "a=$(\"$0\" --ranks 16 --items 2000 --strategy work_stealing --cost-model exponential:0.001 --speed-spread 0.3 --json) && b=$(\"$0\" --ranks 16 --items 2000 --strategy work_stealing --cost-model exponential:0.001 --speed-spread 0.3 --json) && echo \"$a\" && test -n \"$a\" && test \"$a\" = \"$b\""
+           COMMAND sh -c "a=$(\"$0\" --ranks 16 --items 2000 --strategy work_stealing --cost-model exponential:0.001 --speed-spread 0.3 --json ${_wq_sim_flags}) && b=$(\"$0\" --ranks 16 --items 2000 --strategy work_stealing --cost-model exponential:0.001 --speed-spread 0.3 --json ${_wq_sim_flags}) && echo \"$a\" && test -n \"$a\" && test \"$a\" = \"$b\""
                    ${_wq_sim})
   add_test(NAME wq_simulate.reads_a_cost_file
-           COMMAND sh -c "printf 'item,rank,seconds\\n0,0,0.001\\n2,1,0.003\\n1,1,0.002\\n' > costs.csv && out=$(\"$0\" --costs costs.csv --ranks 2 --result-bytes 100 --json) && echo \"$out\" && echo \"$out\" | grep -q '\"items\":3' && echo \"$out\" | grep -q '\"work_s\":0.006' && echo \"$out\" | grep -q '\"makespan_s\"' && echo \"$out\" | grep -q '\"efficiency\"'"
+           COMMAND sh -c "printf 'item,rank,seconds\\n0,0,0.001\\n2,1,0.003\\n1,1,0.002\\n' > costs.csv && out=$(\"$0\" --costs costs.csv --ranks 2 --result-bytes 100 --json ${_wq_sim_flags}) && echo \"$out\" && echo \"$out\" | grep -q '\"items\":3' && echo \"$out\" | grep -q '\"work_s\":0.006' && echo \"$out\" | grep -q '\"makespan_s\"' && echo \"$out\" | grep -q '\"efficiency\"'"
                    ${_wq_sim})
   add_test(NAME wq_simulate.platform_file
-           COMMAND sh -c "out=$(\"$0\" --platform \"$1\" --ranks 3 --items 300 --strategy static_block --json) && echo \"$out\" && echo \"$out\" | grep -q '\"ranks\":3' && echo \"$out\" | grep -q '\"items\":300'"
+           COMMAND sh -c "out=$(\"$0\" --platform \"$1\" --ranks 3 --items 300 --strategy static_block --json ${_wq_sim_flags}) && echo \"$out\" && echo \"$out\" | grep -q '\"ranks\":3' && echo \"$out\" | grep -q '\"items\":300'"
                    ${_wq_sim} ${CMAKE_CURRENT_SOURCE_DIR}/sim_two_hosts.xml)
   set_tests_properties(wq_simulate.deterministic wq_simulate.reads_a_cost_file wq_simulate.platform_file
                        PROPERTIES LABELS simgrid TIMEOUT 60)
+  wq_label_targets(simgrid wq_simulate)
 endif()

@@ -5,7 +5,10 @@
 
 #include <atomic>
 #include <cstdint>
+#include <cstdlib>
 #include <fstream>
+#include <functional>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -21,6 +24,20 @@ constexpr double kItemS = 1e-3;  // the cost of one item at nominal speed
 
 std::uint64_t value_of(std::size_t item) { return item * 2654435761ULL + 7; }
 
+// wq::sim::run with the SimGrid settings of WQ_SIM_TEST_CFG added (items as after --cfg=, separated
+// by spaces). scripts/test-sanitizers sets contexts/factory:thread: SimGrid's default contexts
+// switch stacks behind AddressSanitizer's back, which then reports our frames on an actor's stack as
+// used after return; with one thread per actor every stack is a thread's own.
+wq::sim::Result run_sim(wq::sim::Config config, int ranks,
+                        const std::function<void(wq::Transport&, int)>& body) {
+    if (const char* extra = std::getenv("WQ_SIM_TEST_CFG")) {
+        std::istringstream items(extra);
+        for (std::string item; items >> item;)
+            config.simgrid_config.push_back(item);
+    }
+    return wq::sim::run(config, ranks, body);
+}
+
 struct Outcome {
     wq::sim::Result sim;
     std::uint64_t messages = 0;  // sent over all ranks, as SimTransport counted them
@@ -33,7 +50,7 @@ Outcome map_and_check(int ranks, std::size_t items, const wq::Options& options,
     std::vector<std::atomic<int>> calls(items);
     std::vector<std::uint64_t> results;
     Outcome outcome;
-    outcome.sim = wq::sim::run(config, ranks, [&](wq::Transport& transport, int rank) {
+    outcome.sim = run_sim(config, ranks, [&](wq::Transport& transport, int rank) {
         auto got = wq::map(
             transport, items,
             [&](std::size_t item) {
@@ -103,8 +120,8 @@ TEST(SimTransport, master_worker_in_groups_delivers_every_item_once_and_unloads_
     const auto flat_dedicated = rank_0(0, wq::CoordinatorMode::dedicated);
     const auto grouped_dedicated = rank_0(8, wq::CoordinatorMode::dedicated);
     EXPECT_LT(grouped_dedicated.messages_received, flat_dedicated.messages_received / 2)
-        << "a dedicated rank 0 received " << grouped_dedicated.messages_received << " messages in groups of 8, "
-        << flat_dedicated.messages_received << " with one master";
+        << "a dedicated rank 0 received " << grouped_dedicated.messages_received
+        << " messages in groups of 8, " << flat_dedicated.messages_received << " with one master";
     for (const int group_size : {2, 3, 5})
         for (const int ranks : {1, 2, 7, 16}) {
             auto options = options_of("master_worker", "fac2");
@@ -138,7 +155,7 @@ TEST(SimTransport, a_dedicated_coordinator_delivers_every_item_once) {
 
 TEST(SimTransport, runs_the_coordinator_inline_and_on_simulated_time) {
     wq::RunReport report;
-    const wq::sim::Result sim = wq::sim::run({}, 2, [&](wq::Transport& transport, int rank) {
+    const wq::sim::Result sim = run_sim({}, 2, [&](wq::Transport& transport, int rank) {
         EXPECT_FALSE(transport.supports_threads());
         const double before_s = wq::sim::now_s();
         const auto before = wq::detail::Clock::now();
@@ -251,7 +268,7 @@ TEST(SimTransport, one_senders_messages_arrive_in_order_whatever_their_sizes) {
     // overtake a large one on the wire); rank 0 must see each sender's in the order sent.
     constexpr int kMessages = 40;
     std::vector<std::vector<std::uint8_t>> seen(3);
-    (void)wq::sim::run({}, 3, [&](wq::Transport& transport, int rank) {
+    (void)run_sim({}, 3, [&](wq::Transport& transport, int rank) {
         if (rank != 0) {
             for (int k = 0; k < kMessages; ++k) {
                 wq::Bytes payload(k % 2 == 0 ? 200000 : 8);
@@ -293,33 +310,33 @@ TEST(SimTransport, counts_messages_and_bytes_on_both_sides) {
 }
 
 TEST(SimTransport, a_body_that_throws_fails_the_run_on_rank_0) {
-    EXPECT_THROW(wq::sim::run({}, 3,
-                              [](wq::Transport& transport, int) {
-                                  (void)wq::map(transport, 30, [](std::size_t item) {
-                                      if (item == 17)
-                                          throw std::runtime_error("item 17 failed");
-                                      wq::sim::compute(kItemS);
-                                      return item;
-                                  });
-                              }),
+    EXPECT_THROW(run_sim({}, 3,
+                         [](wq::Transport& transport, int) {
+                             (void)wq::map(transport, 30, [](std::size_t item) {
+                                 if (item == 17)
+                                     throw std::runtime_error("item 17 failed");
+                                 wq::sim::compute(kItemS);
+                                 return item;
+                             });
+                         }),
                  wq::RemoteError);
 }
 
 TEST(SimTransport, a_run_that_never_ends_stops_at_the_time_limit) {
     wq::sim::Config config;
     config.time_limit_s = 5.0;
-    EXPECT_THROW(wq::sim::run(config, 2,
-                              [](wq::Transport& transport, int) {
-                                  (void)transport.receive(wq::Mailbox::worker);  // nobody sends anything
-                              }),
+    EXPECT_THROW(run_sim(config, 2,
+                         [](wq::Transport& transport, int) {
+                             (void)transport.receive(wq::Mailbox::worker);  // nobody sends anything
+                         }),
                  wq::sim::SimulationError);
 }
 
 TEST(SimTransport, rejects_an_invalid_configuration) {
     wq::sim::Config config;
     config.speed_spread = 1.0;
-    EXPECT_THROW(wq::sim::run(config, 2, [](wq::Transport&, int) {}), wq::ConfigError);
-    EXPECT_THROW(wq::sim::run({}, 0, [](wq::Transport&, int) {}), wq::ConfigError);
+    EXPECT_THROW(run_sim(config, 2, [](wq::Transport&, int) {}), wq::ConfigError);
+    EXPECT_THROW(run_sim({}, 0, [](wq::Transport&, int) {}), wq::ConfigError);
     EXPECT_THROW(wq::sim::compute(1.0), wq::Error);  // outside a simulation
 }
 

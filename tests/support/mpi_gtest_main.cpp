@@ -165,7 +165,8 @@ int run_all_tests(int& argc, char** argv) {
     // case disabled), not a pass. Listing the tests (--gtest_list_tests) runs none by design.
     if (!GTEST_FLAG_GET(list_tests) && testing::UnitTest::GetInstance()->test_to_run_count() == 0) {
         if (comm.rank() == 0) {
-            std::fprintf(stderr, "wq_mpi_gtest_main: no test ran (filter '%s'): a program that runs no case fails\n",
+            std::fprintf(stderr,
+                         "wq_mpi_gtest_main: no test ran (filter '%s'): a program that runs no case fails\n",
                          GTEST_FLAG_GET(filter).c_str());
         }
         failed_here = 1;
