@@ -40,6 +40,7 @@ struct Arguments {
     double max_percent = 5.0;
     std::size_t items = 60;
     double item_s = 0.02;
+    bool help = false;  ///< --help: print the usage and do nothing else
 };
 
 /// A positive number from `text`, or nothing.
@@ -65,7 +66,12 @@ std::optional<Arguments> parse(int argc, char** argv, bool print) {
     for (int i = 1; i < argc; ++i) {
         const std::string_view flag = argv[i];
         if (flag == "--help" || flag == "-h") {
-            return complain("usage: wq_waiting_bench [--max-percent P] [--items N] [--item-ms MS]");
+            if (print)
+                std::printf(
+                    "usage: wq_waiting_bench [--max-percent P] [--items N] [--item-ms MS]\n"
+                    "(under mpirun -np 2; see bench/libwq/waiting_bench.cpp)\n");
+            args.help = true;
+            return args;
         }
         if (i + 1 >= argc)
             return complain("'" + std::string(flag) + "' needs a value (see --help)");
@@ -74,7 +80,9 @@ std::optional<Arguments> parse(int argc, char** argv, bool print) {
             return complain(std::string(flag) + " takes a positive number, not '" + argv[i] + "'");
         if (flag == "--max-percent") {
             args.max_percent = *value;
-        } else if (flag == "--items" && *value == static_cast<double>(static_cast<std::size_t>(*value))) {
+        } else if (flag == "--items") {
+            if (*value != static_cast<double>(static_cast<std::size_t>(*value)))
+                return complain("--items takes a whole number, not '" + std::string(argv[i]) + "'");
             args.items = static_cast<std::size_t>(*value);
         } else if (flag == "--item-ms") {
             args.item_s = *value / 1000.0;
@@ -142,6 +150,8 @@ int main(int argc, char** argv) {
         const auto args = parse(argc, argv, world.rank() == 0);
         if (!args)
             return 2;
+        if (args->help)
+            return EXIT_SUCCESS;
         // glibc hands freed memory above 128 KB at the top of a heap back to the kernel and faults it
         // in again at the next allocation, with TLB shootdowns across the process's threads (costly in
         // these virtual machines): the sink's freeing of each 64 KB result would be charged to the
