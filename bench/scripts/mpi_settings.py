@@ -2,7 +2,7 @@
 """What the Open MPI settings of scripts/lib.sh buy (README, "Running under MPI"), measured.
 
   bench/scripts/mpi_settings.py startup [--runs 20]
-      One process started without mpirun (a singleton: the path tracer, 8x8 at 1 spp) with each of
+      One process started without mpirun (a singleton: the path tracer, 8x8 at 4 spp) with each of
       OMPI_MCA_ess_singleton_isolated=1/0 and OMPI_MCA_pml=ob1/unset: the median seconds per start.
   bench/scripts/mpi_settings.py yield [--items 100000] [--ranks 4] [--hogs 2] [--runs 3]
       --items empty items (the Python module's wq.map of a function that returns None) at --ranks
@@ -50,7 +50,7 @@ def timed(cmd, env, timeout_s):
 
 def startup(args, build):
     exe = common.find_pathtracer(build)
-    cmd = [str(exe), "--width", "8", "--height", "8", "--spp", "1", "--checksum"]
+    cmd = [str(exe), "--width", "8", "--height", "8", "--spp", "4", "--checksum"]
     rows = []
     for isolated in ("1", "0"):
         for pml in ("ob1", None):
