@@ -172,18 +172,19 @@ wq_build() {
     cmake --build "$WQ_BUILD_DIR" --parallel "$WQ_JOBS" "${targets[@]}"
 }
 
-# The reports of one ctest run in $WQ_BUILD_DIR (cmake/WqTestReports.cmake): each GoogleTest program's
-# and pytest run's own, ctest's junit report beside them, and the ctest arguments that selected the
-# run's tests ("selection": empty for a whole suite).
-WQ_TEST_JUNIT=ctest.xml  # relative to the report folder, where ctest --output-junit puts it
+# The reports of one ctest run in $WQ_BUILD_DIR/test-reports (cmake/WqTestReports.cmake): each
+# GoogleTest program's and pytest run's own, ctest's junit report beside them (ctest.xml, which
+# scripts/check-test-cases reads), and the ctest arguments that selected the run's tests
+# ("selection": empty for a whole suite).
 
-# Removes the last run's reports, so that no stale report counts for a case that did not run, and
-# records the ctest arguments "$@" of the coming run.
+# Removes the last run's reports, so that no stale report counts for a case that did not run, records
+# the ctest arguments "$@" of the coming run, and sets WQ_TEST_JUNIT, the file for ctest --output-junit.
 wq_clear_test_reports() {
     local reports="$WQ_BUILD_DIR/test-reports"
     rm -rf "$reports"
     mkdir -p "$reports"
     printf '%s\n' "$*" >"$reports/selection"
+    # shellcheck disable=SC2034  # read by the scripts that source this file
     WQ_TEST_JUNIT="$reports/ctest.xml"
 }
 
