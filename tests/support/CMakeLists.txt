@@ -64,3 +64,11 @@ add_test(NAME mpi_main_no_case_fails
                  $<TARGET_FILE:mpi_main_selftest> --gtest_filter=NoSuchSuite.*)
 set_tests_properties(mpi_main_no_case_fails PROPERTIES TIMEOUT 60 PROCESSORS 2 LABELS "mpi;np2"
                                                        ENVIRONMENT "GTEST_COLOR=no;${WQ_MPI_TEST_ENVIRONMENT}")
+
+# The suite's own checkers on fixtures: scripts/check-test-cases names a deleted, a skipped and a
+# disabled case and a program that ran none; scripts/check-figures a missing script and an image with
+# no producer.
+add_test(NAME check_test_cases_test
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_test_cases_test.sh ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/check_test_cases_fixture)
+set_tests_properties(check_test_cases_test PROPERTIES TIMEOUT 120)
