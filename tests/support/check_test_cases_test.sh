@@ -42,11 +42,17 @@ cmake -S "$work/project" -B "$work/build" >/dev/null
 export WQ_TEST_CASES_FILE="$work/test-cases" WQ_SKIPPED_CASES_FILE="$work/skipped-cases"
 checker="$source_dir/scripts/check-test-cases"
 failures=0
-run_suite() {  # the cases prog.np2 runs, then ctest as scripts/test runs it
+run_suite() {  # [-R REGEX] CASES: the cases prog.np2 runs, then ctest as scripts/test runs it
+    local -a select=()
+    if [[ $1 == -R ]]; then
+        select=(-R "$2")
+        shift 2
+    fi
     echo "$*" >"$work/cases.txt"
     rm -rf "$work/build/test-reports"
     mkdir -p "$work/build/test-reports"
-    ctest --test-dir "$work/build" --output-junit "$work/build/test-reports/ctest.xml" >/dev/null || true
+    ctest --test-dir "$work/build" --output-junit "$work/build/test-reports/ctest.xml" "${select[@]}" >/dev/null ||
+        true
 }
 expect() {  # expect STATUS PATTERN COMMAND...: the command exits with STATUS and prints PATTERN
     local want="$1" pattern="$2"
@@ -84,6 +90,10 @@ expect 1 "1 problem(s)" "$checker" check plain "$work/build"
 run_suite a:completed
 expect 0 "1 dropped" "$checker" update plain "$work/build" --because "b moved to another program"
 expect 0 "b moved to another program" cat "$work/test-cases"
+# A run of some tests only (scripts/test -R ...) that leaves out the empty program passes, the
+# allowlisted skip included.
+run_suite -R 'prog|script' a:completed b:skipped
+expect 0 "2 cases passed, 2 of the 2" "$checker" check plain "$work/build" --partial
 # A pattern without a reason above it is refused.
 printf 'prog.np2: Suite.b\n' >"$work/skipped-cases"
 expect 2 "has no comment above it" "$checker" check plain "$work/build"
