@@ -64,12 +64,30 @@ std::unique_ptr<sg4::Engine> make_engine(const Config& config) {
     if (applied && *applied != settings)
         throw SimulationError("wq::sim: SimGrid's settings cannot change between simulations in one process");
     xbt_log_control_set("root.thres:critical");
-    int argc = 1;
-    std::string name = "wq-sim";
-    std::vector<char*> argv{name.data(), nullptr};
-    auto engine = std::make_unique<sg4::Engine>(&argc, argv.data());
+    // SimGrid reads the contexts/ settings (how actors run: on switched stacks or on threads of
+    // their own) once, as the engine starts: those go on its command line, the rest after it.
+    std::vector<std::string> words{"wq-sim"};
     if (!applied) {
         for (const std::string& item : settings) {
+            if (item.starts_with("contexts/"))
+                words.push_back("--cfg=" + item);
+        }
+    }
+    std::vector<char*> argv;
+    for (std::string& word : words)
+        argv.push_back(word.data());
+    argv.push_back(nullptr);
+    int argc = static_cast<int>(words.size());
+    std::unique_ptr<sg4::Engine> engine;
+    try {
+        engine = std::make_unique<sg4::Engine>(&argc, argv.data());
+    } catch (const std::exception& e) {
+        throw SimulationError(std::string("wq::sim: bad SimGrid setting: ") + e.what());
+    }
+    if (!applied) {
+        for (const std::string& item : settings) {
+            if (item.starts_with("contexts/"))
+                continue;  // given to the engine above
             try {
                 sg4::Engine::set_config(item);
             } catch (const std::exception& e) {
