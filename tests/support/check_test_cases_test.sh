@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The checkers of the suite, on fixtures: scripts/check-test-cases names a case that was deleted from
-# a program, one that skipped, one that was disabled and a program that ran no case, and passes a
-# run whose every case is listed and passed (or skipped with its reason); scripts/check-figures
-# names a document's missing script and an image with no producer.
+# a program, one that skipped, one that was disabled, a program that ran no case and a labelled test
+# whose program was not built, and passes a run whose every case is listed and passed (or skipped
+# with its reason); scripts/check-figures names a document's missing script and an image with no
+# producer.
 #
 #   check_test_cases_test.sh SOURCE_DIR WORK_DIR
 set -euo pipefail
@@ -36,6 +37,10 @@ add_test(NAME prog.np2 COMMAND bash $work/prog.sh $work/cases.txt
 add_test(NAME empty.np2 COMMAND bash $work/prog.sh $work/no-cases.txt
                                 --gtest_output=xml:$work/build/test-reports/empty.np2/report.xml)
 add_test(NAME script COMMAND true)
+# A labelled test whose program was never built, as a sanitizer pass that builds by label may leave.
+add_test(NAME unbuilt COMMAND $work/build/no_such_program)
+set_tests_properties(unbuilt PROPERTIES LABELS lonely)
+set_tests_properties(script PROPERTIES LABELS built)
 EOF
 cmake -S "$work/project" -B "$work/build" >/dev/null
 
@@ -51,8 +56,8 @@ run_suite() {  # [-R REGEX] CASES: the cases prog.np2 runs, then ctest as script
     echo "$*" >"$work/cases.txt"
     rm -rf "$work/build/test-reports"
     mkdir -p "$work/build/test-reports"
-    ctest --test-dir "$work/build" --output-junit "$work/build/test-reports/ctest.xml" "${select[@]}" >/dev/null ||
-        true
+    ctest --test-dir "$work/build" --output-junit "$work/build/test-reports/ctest.xml" "${select[@]}" \
+        >/dev/null 2>&1 || true
 }
 expect() {  # expect STATUS PATTERN COMMAND...: the command exits with STATUS and prints PATTERN
     local want="$1" pattern="$2"
@@ -82,10 +87,11 @@ run_suite a:completed b:skipped
 expect 1 "prog.np2: Suite.b was skipped" "$checker" check plain "$work/build"
 run_suite a:completed b:suppressed
 expect 1 "prog.np2: Suite.b was disabled" "$checker" check plain "$work/build"
-# On the allowlist with its reason, a skip passes (the empty program still fails the check).
+# On the allowlist with its reason, a skip passes (the empty and the unbuilt program still fail).
 printf '# b needs two hosts\nprog.np2: Suite.b\n' >"$work/skipped-cases"
 run_suite a:completed b:skipped
-expect 1 "1 problem(s)" "$checker" check plain "$work/build"
+expect 1 "2 problem(s)" "$checker" check plain "$work/build"
+expect 1 "unbuilt could not run: ctest finds no program for it" "$checker" check plain "$work/build"
 # Dropping needs a reason, which goes into the file.
 run_suite a:completed
 expect 0 "1 dropped" "$checker" update plain "$work/build" --because "b moved to another program"
@@ -97,6 +103,10 @@ expect 0 "2 cases passed, 2 of the 2" "$checker" check plain "$work/build" --par
 # A pattern without a reason above it is refused.
 printf 'prog.np2: Suite.b\n' >"$work/skipped-cases"
 expect 2 "has no comment above it" "$checker" check plain "$work/build"
+
+# built: a labelled test whose program is missing is named; a label whose programs exist passes.
+expect 1 "unbuilt carries the label lonely, but ctest finds no program for it" "$checker" built lonely "$work/build"
+expect 0 "1 tests carry the label built" "$checker" built built "$work/build"
 
 # check-figures: a missing script and an image without its producer, in a document of the fixture.
 printf 'Made by `bench/scripts/no_such_script.py`.\n' >"$work/doc.md"
