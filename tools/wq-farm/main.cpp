@@ -11,6 +11,7 @@
 #include <fstream>
 #include <iostream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <unistd.h>
@@ -85,7 +86,7 @@ int farm_main(int argc, char** argv, const boost::mpi::environment& env, const b
     const bool root = world.rank() == 0;
     const auto refuse = [&](const std::string& sentence) {
         if (root)
-            std::cerr << "wq-farm: " << sentence << "\n";
+            std::cerr << "wq-farm: " << sentence << (sentence.ends_with('.') ? "\n" : ".\n");
         return kExitUsage;
     };
     if (env.thread_level() < boost::mpi::threading::multiple)
@@ -158,7 +159,7 @@ int main(int argc, char** argv) {
         return farm_main(argc, argv, env, world);
     } catch (const wq::ConfigError& e) {
         if (world.rank() == 0)
-            std::cerr << "wq-farm: " << e.what() << "\n";
+            std::cerr << "wq-farm: " << e.what() << (std::string_view(e.what()).ends_with('.') ? "\n" : ".\n");
         return kExitUsage;
     } catch (const std::exception& e) {
         std::cerr << "wq-farm (rank " << world.rank() << "): " << e.what() << "\n";

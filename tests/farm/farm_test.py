@@ -1,0 +1,448 @@
+#!/usr/bin/env python3
+"""Black-box tests of wq-farm: each case runs the program under mpirun on small task files and checks
+what it wrote (stdout, stderr, the joblog, the tasks' own marker files) and its exit status.
+
+    farm_test.py --farm PATH --mpiexec MPIRUN [--mpiexec-flag F]... --ranks K CASE
+
+A failing case prints the command that failed, its exit status and its output.
+"""
+
+import argparse
+import os
+import shlex
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HEADER = ["Seq", "Host", "Starttime", "JobRuntime", "Send", "Receive", "Exitval", "Signal", "Command"]
+
+
+class Failure(Exception):
+    pass
+
+
+class Farm:
+    def __init__(self, args, work: Path):
+        self.farm = os.path.abspath(args.farm)
+        self.mpiexec = [args.mpiexec, "-np", str(args.ranks)] + args.mpiexec_flag
+        self.ranks = args.ranks
+        self.work = work
+
+    def command(self, *farm_args, program=None):
+        return self.mpiexec + (program or [self.farm]) + [str(a) for a in farm_args]
+
+    def run(self, *farm_args, stdin=None, expect=0, timeout=60):
+        cmd = self.command(*farm_args)
+        result = subprocess.run(cmd, cwd=self.work, input=stdin, capture_output=True, text=True, timeout=timeout)
+        result.cmd = cmd
+        if expect is not None and result.returncode != expect:
+            raise Failure(f"exit status {result.returncode}, expected {expect}", result)
+        return result
+
+    def start(self, *farm_args):
+        cmd = self.command(*farm_args)
+        return subprocess.Popen(cmd, cwd=self.work, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+    def rank_pids(self, process):
+        """The wq-farm processes mpirun started (its children)."""
+        for _ in range(200):
+            children = Path(f"/proc/{process.pid}/task/{process.pid}/children").read_text().split()
+            pids = [int(c) for c in children if Path(f"/proc/{c}/exe").exists()
+                    and os.path.basename(os.readlink(f"/proc/{c}/exe")) == "wq-farm"]
+            if len(pids) == self.ranks:
+                return pids
+            time.sleep(0.05)
+        raise Failure(f"could not find the {self.ranks} wq-farm ranks of mpirun {process.pid}")
+
+    def write(self, name, lines):
+        path = self.work / name
+        path.write_text("".join(line + "\n" for line in lines))
+        return path
+
+
+def check(condition, what, result=None):
+    if not condition:
+        raise Failure(what, result)
+
+
+def joblog(path: Path):
+    lines = path.read_text().splitlines()
+    check(lines and lines[0].split("\t") == HEADER, f"the joblog's header is {lines[:1]}")
+    rows = []
+    for line in lines[1:]:
+        columns = line.split("\t", 8)
+        check(len(columns) == 9, f"a joblog line has {len(columns)} columns: {line!r}")
+        rows.append(dict(zip(HEADER, columns)))
+    return rows
+
+
+def wait_for(condition, timeout_s=20.0):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if condition():
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def markers(directory: Path, suffix):
+    counts = {}
+    for path in directory.glob(f"*.{suffix}"):
+        counts[int(path.stem)] = len(path.read_text().splitlines())
+    return counts
+
+
+def alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    return Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
+
+
+# ---- the cases ----------------------------------------------------------------------------------
+
+def case_grouping(f: Farm):
+    """Item 3: a task's lines stay together although tasks run at once and write slowly."""
+    tasks = f.write("tasks", [f"for i in 1 2 3 4; do echo T{t}-$i; echo E{t}-$i >&2; sleep 0.01; done"
+                              for t in range(12)])
+    r = f.run("--slots", 3, tasks)
+    for stream, prefix in ((r.stdout, "T"), (r.stderr, "E")):
+        lines = [l for l in stream.splitlines() if l.startswith(prefix)]
+        check(len(lines) == 48, f"{len(lines)} lines on the {prefix} stream, expected 48", r)
+        for k in range(0, 48, 4):
+            task = lines[k].split("-")[0]
+            check([l.split("-")[0] for l in lines[k:k + 4]] == [task] * 4 and
+                  [l.split("-")[1] for l in lines[k:k + 4]] == ["1", "2", "3", "4"],
+                  f"task output interleaved: {lines[k:k + 4]}", r)
+
+
+def case_keep_order(f: Farm):
+    """Item 3: --keep-order prints in task order although later tasks finish first."""
+    tasks = f.write("tasks", [f"sleep 0.{9 - t}; echo out{t}; echo err{t} >&2" for t in range(10)])
+    r = f.run("--slots", 2, "--keep-order", tasks)
+    check(r.stdout.split() == [f"out{t}" for t in range(10)], f"stdout out of order: {r.stdout.split()}", r)
+    check([l for l in r.stderr.split() if l.startswith("err")] == [f"err{t}" for t in range(10)],
+          "stderr out of order", r)
+
+
+def case_output_dir(f: Farm):
+    """Item 3: --output-dir DIR gives DIR/<id>.out and DIR/<id>.err, and the joblog's Receive column."""
+    tasks = f.write("tasks", [f"echo out{t}; printf err{t} >&2" for t in range(7)])
+    r = f.run("--output-dir", "results/sub", "--joblog", "log", tasks)
+    check(r.stdout.strip() == "", "output on stdout with --output-dir", r)
+    for t in range(7):
+        check((f.work / f"results/sub/{t}.out").read_text() == f"out{t}\n", f"{t}.out is wrong")
+        check((f.work / f"results/sub/{t}.err").read_text() == f"err{t}", f"{t}.err is wrong")
+    rows = joblog(f.work / "log")
+    check(sorted(int(row["Receive"]) for row in rows) == [5] * 7, "Receive is not the stdout bytes")
+
+
+def case_environment(f: Farm):
+    """Item 1: comments and blank lines skipped; WQ_TASK_ID, WQ_TASK_LINE, WQ_RANK, WQ_SLOT; stdin."""
+    lines = ["# a comment", "", "echo $WQ_TASK_ID $WQ_TASK_LINE $WQ_RANK $WQ_SLOT", "   ",
+             "  # another", "echo $WQ_TASK_ID $WQ_TASK_LINE $WQ_RANK $WQ_SLOT"]
+    lines += ["echo $WQ_TASK_ID $WQ_TASK_LINE $WQ_RANK $WQ_SLOT"] * 10
+    r = f.run("--slots", 2, "-", stdin="".join(l + "\n" for l in lines))
+    seen = sorted(tuple(int(x) for x in l.split()) for l in r.stdout.splitlines())
+    check([s[0] for s in seen] == list(range(12)), f"task ids {[s[0] for s in seen]}", r)
+    expected_lines = [3, 6] + list(range(7, 17))
+    check([s[1] for s in seen] == expected_lines, f"task lines {[s[1] for s in seen]}", r)
+    check(all(0 <= s[2] < f.ranks and 0 <= s[3] < 2 for s in seen), "WQ_RANK or WQ_SLOT out of range", r)
+
+
+def case_template(f: Farm):
+    """Item 1: --template with {} (shell-quoted) and {#} (1-based)."""
+    args = f.write("args", ["plain", "two words", "it's $HOME; `x`", "a\tb"])
+    r = f.run("--keep-order", "--template", "printf '%s|%s\\n' {} {#}", args)
+    check(r.stdout.splitlines() == ["plain|1", "two words|2", "it's $HOME; `x`|3", "a\tb|4"],
+          f"template output {r.stdout.splitlines()}", r)
+    r = f.run("--template", "echo", args, "--keep-order")
+    check(r.stdout.splitlines()[0] == "plain", "a template without {} gets the argument appended", r)
+
+
+def case_joblog(f: Farm):
+    """Item 4: GNU parallel's columns, one line per task, flushed as tasks finish."""
+    tasks = f.write("tasks", ["echo hello", "exit 3", "kill -9 $$", "sleep 0.2; printf 1234"])
+    r = f.run("--joblog", "log", tasks, expect=2)
+    rows = {int(row["Seq"]): row for row in joblog(f.work / "log")}
+    check(sorted(rows) == [1, 2, 3, 4], f"joblog Seq {sorted(rows)}", r)
+    check(rows[1]["Exitval"] == "0" and rows[1]["Signal"] == "0" and rows[1]["Receive"] == "6", "row 1", r)
+    check(rows[2]["Exitval"] == "3" and rows[2]["Signal"] == "0", "row 2's Exitval", r)
+    check(rows[3]["Signal"] == "9", f"row 3's Signal is {rows[3]['Signal']}", r)
+    check(float(rows[4]["JobRuntime"]) >= 0.2 and rows[4]["Receive"] == "4", "row 4's runtime or Receive", r)
+    check(all(row["Command"] == line for row, line in zip([rows[k] for k in range(1, 5)],
+                                                           tasks.read_text().splitlines())), "Command column", r)
+    check(all(abs(float(row["Starttime"]) - time.time()) < 120 for row in rows.values()), "Starttime", r)
+    check(all(row["Send"] == "0" and row["Host"] for row in rows.values()), "Send or Host", r)
+    # Flushed as tasks finish: the first line is in the file while a long task still runs.
+    slow = f.write("slow", ["true", "sleep 3"])
+    process = f.start("--joblog", "log2", slow)
+    try:
+        check(wait_for(lambda: (f.work / "log2").exists() and len(joblog(f.work / "log2")) == 1, 2.5),
+              "the joblog line of a finished task is not in the file while another runs")
+    finally:
+        process.wait(timeout=30)
+
+
+def case_exit_status(f: Farm):
+    """Item 6: 0, the number of failures, 101 for more than 100; 127 is a failed task."""
+    f.run(f.write("ok", ["true"] * 5), expect=0)
+    r = f.run("--joblog", "log", f.write("some", ["true", "false", "no_such_command_here", "exit 7"]), expect=3)
+    rows = {int(row["Seq"]): row for row in joblog(f.work / "log")}
+    check(rows[3]["Exitval"] == "127", "a command not found is not logged with 127", r)
+    check("not found" in r.stderr, "the shell's 'not found' is not on stderr", r)
+    f.run(f.write("many", ["exit 1"] * 102), expect=101)
+    f.run(f.write("hundred", ["exit 1"] * 100), expect=100)
+    f.run(f.write("empty", ["# nothing", ""]), expect=0)
+
+
+def case_retries(f: Farm):
+    """Item 6: a failed task runs again, on another rank where there is one; one joblog line."""
+    (f.work / "m").mkdir()
+    flaky = "if [ -e m/$WQ_TASK_ID.first ]; then echo $WQ_RANK >> m/$WQ_TASK_ID.second; exit 0; fi; " \
+            "echo $WQ_RANK > m/$WQ_TASK_ID.first; exit 1"
+    tasks = f.write("tasks", [flaky] * 6 + ["echo x >> m/always.count; exit 5"])
+    r = f.run("--retries", 2, "--joblog", "log", "--slots", 2, tasks, expect=1)
+    rows = joblog(f.work / "log")
+    check(len(rows) == 7, f"{len(rows)} joblog lines for 7 tasks", r)
+    check(sorted(row["Exitval"] for row in rows) == ["0"] * 6 + ["5"], "joblog Exitvals", r)
+    check(len((f.work / "m/always.count").read_text().splitlines()) == 3, "a failing task did not run 3 times", r)
+    for t in range(6):
+        first = (f.work / f"m/{t}.first").read_text().split()
+        second = (f.work / f"m/{t}.second").read_text().split()
+        check(len(second) == 1, f"task {t} succeeded {len(second)} times", r)
+        if f.ranks > 1:
+            check(first != second, f"task {t} was retried on the rank it failed on ({first[0]})", r)
+
+
+def case_timeout(f: Farm):
+    """Item 6: --timeout signals the task's whole process group; the Signal column says so."""
+    tasks = f.write("tasks", ["sleep 30 & echo $! > bg.pid; sleep 30", "trap '' TERM; sleep 30",
+                              "sleep 0.1"])
+    start = time.monotonic()
+    r = f.run("--timeout", 0.5, "--kill-grace", 0.5, "--joblog", "log", "--slots", 3, tasks, expect=2)
+    check(time.monotonic() - start < 15, "the timed-out tasks were not stopped", r)
+    rows = {int(row["Seq"]): row for row in joblog(f.work / "log")}
+    check(rows[1]["Signal"] == "15" and rows[2]["Signal"] == "9" and rows[3]["Signal"] == "0",
+          f"Signal column {[rows[k]['Signal'] for k in (1, 2, 3)]}", r)
+    background = int((f.work / "bg.pid").read_text())
+    check(wait_for(lambda: not alive(background), 3), "the task's background child outlived its timeout", r)
+
+
+def case_halt(f: Farm):
+    """Item 6: --halt now,fail=K kills the running tasks; soon,fail=K lets them finish, starts no more."""
+    (f.work / "m").mkdir()
+    lines = ["sleep 0.3; exit 1"] + ["sleep 2; touch m/$WQ_TASK_ID.done"] * 3 + ["touch m/$WQ_TASK_ID.late"] * 30
+    tasks = f.write("tasks", lines)
+    start = time.monotonic()
+    r = f.run("--halt", "now,fail=1", "--slots", 4, "--joblog", "log", "--strategy", "static_cyclic", tasks,
+              expect=1)
+    # (mpirun itself takes ~2 s to end a job whose ranks exit non-zero, so no wall-time check here)
+    time.sleep(max(0.0, start + 2.6 - time.monotonic()))  # a task --halt now missed has finished now
+    check(not list((f.work / "m").glob("*.done")), "a task --halt now should have killed finished", r)
+    check(len(joblog(f.work / "log")) <= 1 + 30, "joblog", r)
+    # soon: the tasks running at the failure finish and are logged; none starts after it
+    for p in (f.work / "m").iterdir():
+        p.unlink()
+    lines = ["sleep 0.3; exit 1"] + ["date +%s.%N > m/$WQ_TASK_ID.start; sleep 1; touch m/$WQ_TASK_ID.done"] * 40
+    r = f.run("--halt", "soon,fail=1", "--slots", 4, "--joblog", "log", f.write("tasks2", lines), expect=1)
+    rows = joblog(f.work / "log")
+    failure = [row for row in rows if row["Seq"] == "1"]
+    check(len(failure) == 1, "the failed task is not logged", r)
+    failed_at = float(failure[0]["Starttime"]) + float(failure[0]["JobRuntime"])
+    started = {int(p.stem): float(p.read_text()) for p in (f.work / "m").glob("*.start")}
+    done = {int(p.stem) for p in (f.work / "m").glob("*.done")}
+    check(started and set(started) == done, f"tasks running under --halt soon did not finish: {started} {done}", r)
+    check(all(t < failed_at + 0.25 for t in started.values()), "a task started after --halt soon's failure", r)
+    check({int(row["Seq"]) - 1 for row in rows} == done | {0}, "--halt soon: the finished tasks are logged", r)
+    check(len(done) < 40, "--halt soon ran every task", r)
+
+
+def run_with_markers(f: Farm, count):
+    (f.work / "m").mkdir(exist_ok=True)
+    lines = [f"echo s >> m/{t}.start; sleep 0.{(t * 7) % 10}5; echo d >> m/{t}.done" for t in range(count)]
+    return f.write("tasks", lines)
+
+
+def check_exactly_once(f: Farm, count, killed_at_most, r=None):
+    done = markers(f.work / "m", "done")
+    check(sorted(done) == list(range(count)), f"tasks never finished: {sorted(set(range(count)) - set(done))}", r)
+    twice = [t for t, n in done.items() if n > 1]
+    check(all(n <= 2 for n in done.values()), "a task finished more than twice", r)
+    check(len(twice) <= killed_at_most, f"{len(twice)} tasks ran twice, more than were running ({twice})", r)
+
+
+def case_resume_sigterm(f: Farm):
+    """Item 5: SIGTERM kills the running tasks' groups, flushes the log, exits 143; --resume finishes."""
+    count = 40
+    tasks = run_with_markers(f, count)
+    process = f.start("--slots", 2, "--joblog", "log", tasks)
+    pids = f.rank_pids(process)
+    wait_for(lambda: len(markers(f.work / "m", "done")) >= count // 3)
+    for pid in pids:  # as SLURM does at the time limit: every task of the job step gets SIGTERM
+        os.kill(pid, signal.SIGTERM)
+    out, err = process.communicate(timeout=30)
+    check(process.returncode == 143, f"exit status {process.returncode} after SIGTERM, expected 143\n{err}")
+    logged = {int(row["Seq"]) - 1 for row in joblog(f.work / "log")}
+    done = markers(f.work / "m", "done")
+    check(logged == set(done), "the joblog does not list exactly the tasks that finished")
+    time.sleep(1.0)  # a task SIGTERM missed would finish now
+    check(set(markers(f.work / "m", "done")) == set(done), "a task went on running after SIGTERM")
+    r = f.run("--resume", "--slots", 2, "--joblog", "log", tasks)
+    check_exactly_once(f, count, 0, r)
+    check(len(joblog(f.work / "log")) == count, "the resumed joblog lacks tasks", r)
+
+
+def case_resume_sigkill(f: Farm):
+    """Item 5 (done-when): SIGKILL at half, then --resume: every task ran exactly once to completion,
+    except those running at the kill, which ran at most twice."""
+    count = 40
+    slots = 2
+    tasks = run_with_markers(f, count)
+    process = f.start("--slots", slots, "--joblog", "log", tasks)
+    pids = f.rank_pids(process)
+    wait_for(lambda: len(markers(f.work / "m", "done")) >= count // 2)
+    for pid in pids:
+        os.kill(pid, signal.SIGKILL)
+    process.communicate(timeout=30)
+    time.sleep(1.2)  # the orphaned tasks of the killed ranks finish (they may: they were running)
+    r = f.run("--resume", "--slots", slots, "--joblog", "log", tasks)
+    check_exactly_once(f, count, f.ranks * slots, r)
+
+
+def case_resume_edited(f: Farm):
+    """Item 5: --resume reruns an edited task, --resume-failed the failed ones; another file's log is refused."""
+    (f.work / "m").mkdir()
+    lines = [f"echo x >> m/{t}.done" for t in range(8)] + ["echo x >> m/8.done; exit 4"]
+    tasks = f.write("tasks", lines)
+    f.run("--joblog", "log", tasks, expect=1)
+    lines[3] = "echo edited >> m/3.done"
+    f.write("tasks", lines)
+    f.run("--resume", "--joblog", "log", tasks, expect=0)
+    done = markers(f.work / "m", "done")
+    check(done == {**{t: 1 for t in range(9)}, 3: 2}, f"after an edit, --resume ran {done}")
+    f.run("--resume-failed", "--joblog", "log", tasks, expect=1)
+    done = markers(f.work / "m", "done")
+    check(done == {**{t: 1 for t in range(9)}, 3: 2, 8: 2}, f"--resume-failed ran {done}")
+    other = f.write("other", ["echo y >> m/other.done"] * 3)
+    r = f.run("--resume", "--joblog", "log", other, expect=2)
+    check("another task file" in r.stderr and not (f.work / "m/other.done").exists(),
+          "a joblog of another task file was not refused", r)
+
+
+def case_bad_input(f: Farm):
+    """Item 10: one sentence naming the input, exit status 2 on every rank, before any task runs."""
+    (f.work / "m").mkdir()
+    tasks = f.write("tasks", ["touch m/ran"])
+    (f.work / "afile").write_text("x\n")
+    (f.work / "adir").mkdir()
+    (f.work / "old.log").write_text("\t".join(HEADER) + "\n1\tvm\t1.0\t0.1\t0\t0\t0\t0\techo other\n")
+    wrapper = f.work / "each_rank.sh"
+    wrapper.write_text(f"#!/bin/sh\n{shlex.quote(f.farm)} \"$@\"\nrc=$?\necho $rc > rc.$OMPI_COMM_WORLD_RANK\nexit $rc\n")
+    wrapper.chmod(0o755)
+    cases = [
+        (["missing-file"], "missing-file"),
+        (["adir"], "adir"),
+        (["--output-dir", "afile/sub", tasks], "afile/sub"),
+        (["--joblog", "adir", tasks], "adir"),
+        (["--joblog", "no/such/dir/log", tasks], "no/such/dir/log"),
+        (["--slots", 0, tasks], "--slots"),
+        (["--slots", 100000, tasks], "--slots"),
+        (["--timeout", 0, tasks], "--timeout"),
+        (["--timeout", -1, tasks], "--timeout"),
+        (["--timeout", "soon", tasks], "timeout"),
+        (["--kill-grace", -1, tasks], "--kill-grace"),
+        (["--halt", "now,fail=0", tasks], "--halt"),
+        (["--strategy", "nope", tasks], "nope"),
+        (["--chunk", "fixed:0", tasks], "fixed"),
+        (["--resume", "--joblog", "old.log", tasks], "old.log"),
+        (["--resume", tasks], "--resume"),
+        ([], "task file"),
+        ([tasks, tasks], "one task file"),
+    ]
+    for arguments, named in cases:
+        for rc in f.work.glob("rc.*"):
+            rc.unlink()
+        before = (f.work / "old.log").read_text()
+        # mpirun would kill the other ranks when the first exits non-zero, before they say how they exit
+        cmd = f.command(*arguments, program=["--mca", "orte_abort_on_non_zero_status", "0", str(wrapper)])
+        r = subprocess.run(cmd, cwd=f.work, capture_output=True, text=True, timeout=60)
+        r.cmd = cmd
+        codes = [(f.work / f"rc.{k}").read_text().strip() for k in range(f.ranks)]
+        check(codes == ["2"] * f.ranks, f"{arguments}: exit statuses per rank {codes}", r)
+        said = [l for l in r.stderr.splitlines() if l.startswith("wq-farm:")]
+        check(len(said) == 1 and named in said[0] and said[0].rstrip().endswith("."),
+              f"{arguments}: not one sentence naming {named!r}: {said}", r)
+        check(not (f.work / "m/ran").exists(), f"{arguments}: a task ran", r)
+        check((f.work / "old.log").read_text() == before, f"{arguments}: the old joblog changed", r)
+
+
+def case_strategies(f: Farm):
+    """Item 2: every strategy and chunk policy runs every task once."""
+    (f.work / "m").mkdir()
+    tasks = f.write("tasks", [f"echo $WQ_RANK >> m/{t}.done" for t in range(30)])
+    combinations = [("master_worker", c) for c in ("ss", "fixed:3", "gss", "tss", "fac2", "awf-b", "awf-c", "af")]
+    combinations += [(s, "ss") for s in ("static_block", "static_cyclic", "random", "work_stealing", "adaptive")]
+    for strategy, chunk in combinations:
+        for p in (f.work / "m").iterdir():
+            p.unlink()
+        r = f.run("--strategy", strategy, "--chunk", chunk, "--slots", 2, tasks)
+        done = markers(f.work / "m", "done")
+        check(done == {t: 1 for t in range(30)}, f"{strategy}/{chunk}: tasks ran {done}", r)
+    if f.ranks > 1:
+        f.run("--coordinator", "dedicated", tasks)
+
+
+def case_speculate(f: Farm):
+    """Item 8: --speculate runs; the joblog has one line per task (libwq drops later copies)."""
+    tasks = f.write("tasks", [f"sleep 0.0{t % 5}" for t in range(20)])
+    f.run("--speculate", "--slots", 2, "--joblog", "log", tasks)
+    rows = joblog(f.work / "log")
+    check(sorted(int(row["Seq"]) for row in rows) == list(range(1, 21)), "one joblog line per task")
+
+
+def case_progress(f: Farm):
+    """Item 7: the progress line counts done, failed and running tasks."""
+    r = f.run("--progress", f.write("tasks", ["true"] * 9 + ["false"]), expect=1)
+    last = [l for l in r.stderr.replace("\r", "\n").splitlines() if "tasks done" in l]
+    check(last and "10/10 tasks done, 1 failed, 0 running" in last[-1], f"progress line {last[-1:]}", r)
+
+
+def case_help(f: Farm):
+    r = f.run("--help")
+    for flag in ("--slots", "--joblog", "--resume", "--timeout", "--halt", "--template", "--speculate"):
+        check(flag in r.stdout, f"--help does not mention {flag}", r)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--farm", required=True)
+    parser.add_argument("--mpiexec", required=True)
+    parser.add_argument("--mpiexec-flag", action="append", default=[])
+    parser.add_argument("--ranks", type=int, required=True)
+    parser.add_argument("case")
+    args = parser.parse_args()
+    case = globals().get(f"case_{args.case}")
+    if case is None:
+        sys.exit(f"no case {args.case}")
+    with tempfile.TemporaryDirectory(prefix=f"wq-farm-{args.case}-") as work:
+        try:
+            case(Farm(args, Path(work)))
+        except Failure as failure:
+            what, result = failure.args[0], failure.args[1] if len(failure.args) > 1 else None
+            print(f"FAILED {args.case} at {args.ranks} ranks: {what}")
+            if result is not None:
+                print("command:", shlex.join(getattr(result, "cmd", [])))
+                print("exit status:", result.returncode)
+                print("stdout:", result.stdout[-3000:])
+                print("stderr:", result.stderr[-3000:])
+            sys.exit(1)
+    print(f"ok {args.case} at {args.ranks} ranks")
+
+
+if __name__ == "__main__":
+    main()
