@@ -264,7 +264,7 @@ def case_halt(f: Farm):
 
 def run_with_markers(f: Farm, count):
     (f.work / "m").mkdir(exist_ok=True)
-    lines = [f"echo s >> m/{t}.start; sleep 0.{(t * 7) % 10}5; echo d >> m/{t}.done" for t in range(count)]
+    lines = [f"echo s >> m/{t}.start; sleep 0.{1 + (t * 7) % 3}; echo d >> m/{t}.done" for t in range(count)]
     return f.write("tasks", lines)
 
 
@@ -286,11 +286,12 @@ def case_resume_sigterm(f: Farm):
     for pid in pids:  # as SLURM does at the time limit: every task of the job step gets SIGTERM
         os.kill(pid, signal.SIGTERM)
     out, err = process.communicate(timeout=30)
+    check(len(markers(f.work / "m", "done")) < count, "every task had finished before SIGTERM")
     check(process.returncode == 143, f"exit status {process.returncode} after SIGTERM, expected 143\n{err}")
     logged = {int(row["Seq"]) - 1 for row in joblog(f.work / "log")}
     done = markers(f.work / "m", "done")
     check(logged == set(done), "the joblog does not list exactly the tasks that finished")
-    time.sleep(1.0)  # a task SIGTERM missed would finish now
+    time.sleep(0.3)  # a task SIGTERM missed would finish now
     check(set(markers(f.work / "m", "done")) == set(done), "a task went on running after SIGTERM")
     r = f.run("--resume", "--slots", 2, "--joblog", "log", tasks)
     check_exactly_once(f, count, 0, r)
@@ -309,7 +310,8 @@ def case_resume_sigkill(f: Farm):
     for pid in pids:
         os.kill(pid, signal.SIGKILL)
     process.communicate(timeout=30)
-    time.sleep(1.2)  # the orphaned tasks of the killed ranks finish (they may: they were running)
+    check(len(markers(f.work / "m", "done")) < count, "every task had finished before the kill")
+    time.sleep(0.3)  # the orphaned tasks of the killed ranks finish (they may: they were running)
     r = f.run("--resume", "--slots", slots, "--joblog", "log", tasks)
     check_exactly_once(f, count, f.ranks * slots, r)
 

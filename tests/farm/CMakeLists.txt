@@ -1,0 +1,42 @@
+# wq-farm's black-box tests (farm_test.py): each case runs the program under mpirun on small task
+# files of `true`, `echo` and short sleeps, at the rank counts that matter for it.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+
+function(wq_add_farm_test case)
+  foreach(ranks IN LISTS ARGN)
+    set(name farm.${case}.np${ranks})
+    set(flags "")
+    foreach(flag IN LISTS WQ_MPIEXEC_FLAGS)
+      list(APPEND flags --mpiexec-flag=${flag})
+    endforeach()
+    add_test(NAME ${name}
+             COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/farm_test.py --farm $<TARGET_FILE:wq-farm>
+                     --mpiexec ${MPIEXEC_EXECUTABLE} ${flags} --ranks ${ranks} ${case})
+    if(ranks GREATER 2)
+      set(processors 2)
+    else()
+      set(processors ${ranks})
+    endif()
+    set_tests_properties(${name} PROPERTIES PROCESSORS ${processors} TIMEOUT 120 LABELS "mpi;farm;np${ranks}"
+                                            ENVIRONMENT "OMP_NUM_THREADS=1;${WQ_MPI_TEST_ENVIRONMENT}")
+  endforeach()
+endfunction()
+
+wq_add_farm_test(grouping 1 2 3)        # output grouped per task, never interleaved
+wq_add_farm_test(keep_order 1 3)        # --keep-order
+wq_add_farm_test(output_dir 2)          # --output-dir DIR/<id>.out, .err
+wq_add_farm_test(environment 1 2 3)     # comments, blank lines, WQ_* variables, stdin
+wq_add_farm_test(template 1)            # --template {} {#}
+wq_add_farm_test(joblog 1 3)            # GNU parallel's columns, flushed as tasks finish
+wq_add_farm_test(exit_status 2)         # 0, failures, 101, 127
+wq_add_farm_test(retries 1 2 3)         # --retries, on another rank
+wq_add_farm_test(timeout 1 3)           # --timeout kills the whole process group
+wq_add_farm_test(halt 2 3)              # --halt now / soon
+wq_add_farm_test(resume_sigterm 1 3)    # SIGTERM, then --resume
+wq_add_farm_test(resume_sigkill 2 3)    # SIGKILL at half, then --resume: exactly once
+wq_add_farm_test(resume_edited 2)       # an edited task file, --resume-failed, another file's log
+wq_add_farm_test(bad_input 1 3)         # one sentence, exit 2 on every rank, no task run
+wq_add_farm_test(strategies 3)          # every strategy and chunk policy
+wq_add_farm_test(speculate 2)           # --speculate: one joblog line per task
+wq_add_farm_test(progress 1)            # the progress line
+wq_add_farm_test(help 1)                # --help
