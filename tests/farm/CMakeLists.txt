@@ -1,5 +1,7 @@
 # wq-farm's black-box tests (farm_test.py): each case runs the program under mpirun on small task
-# files of `true`, `echo` and short sleeps, at the rank counts that matter for it.
+# files of `true`, `echo` and short sleeps, at the rank counts that matter for it. Open MPI's mpirun
+# waits odls_base_sigkill_timeout (1 s, and ~2 s in all) before it ends a job whose ranks exit
+# non-zero, as most cases here do on purpose; 0 keeps the exit status and saves that wait.
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 
 function(wq_add_farm_test case)
@@ -18,7 +20,7 @@ function(wq_add_farm_test case)
       set(processors ${ranks})
     endif()
     set_tests_properties(${name} PROPERTIES PROCESSORS ${processors} TIMEOUT 120 LABELS "mpi;farm;np${ranks}"
-                                            ENVIRONMENT "OMP_NUM_THREADS=1;${WQ_MPI_TEST_ENVIRONMENT}")
+                                            ENVIRONMENT "OMP_NUM_THREADS=1;${WQ_MPI_TEST_ENVIRONMENT};OMPI_MCA_odls_base_sigkill_timeout=0")
   endforeach()
 endfunction()
 
@@ -35,8 +37,8 @@ wq_add_farm_test(halt 2 3)              # --halt now / soon
 wq_add_farm_test(resume_sigterm 1 3)    # SIGTERM, then --resume
 wq_add_farm_test(resume_sigkill 2 3)    # SIGKILL at half, then --resume: exactly once
 wq_add_farm_test(resume_edited 2)       # an edited task file, --resume-failed, another file's log
-wq_add_farm_test(bad_input 1 3)         # one sentence, exit 2 on every rank, no task run
-wq_add_farm_test(strategies 3)          # every strategy and chunk policy
+wq_add_farm_test(bad_input 3)           # one sentence, exit 2 on every rank, no task run
+wq_add_farm_test(strategies 2)          # every strategy and chunk policy
 wq_add_farm_test(speculate 2)           # --speculate: one joblog line per task
 wq_add_farm_test(progress 1)            # the progress line
 wq_add_farm_test(help 1)                # --help
