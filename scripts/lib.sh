@@ -31,6 +31,7 @@ WQ_PACKAGES=(
     libxxhash-dev
     libpng-dev
     nlohmann-json3-dev
+    parallel
     libtinyobjloader-dev
     libgtest-dev
     libgmock-dev

@@ -268,11 +268,14 @@ def run_with_markers(f: Farm, count):
     return f.write("tasks", lines)
 
 
-def check_exactly_once(f: Farm, count, killed_at_most, r=None):
+def check_exactly_once(f: Farm, count, killed_at_most, logged_at_kill, r=None):
+    """Every task finished, at most twice; only tasks the joblog lacked at the kill (running, or ended
+    with their result on its way to rank 0) twice, and at most `killed_at_most` of them."""
     done = markers(f.work / "m", "done")
     check(sorted(done) == list(range(count)), f"tasks never finished: {sorted(set(range(count)) - set(done))}", r)
-    twice = [t for t, n in done.items() if n > 1]
+    twice = {t for t, n in done.items() if n > 1}
     check(all(n <= 2 for n in done.values()), "a task finished more than twice", r)
+    check(not twice & logged_at_kill, f"tasks the joblog had at the kill ran again: {twice & logged_at_kill}", r)
     check(len(twice) <= killed_at_most, f"{len(twice)} tasks ran twice, more than were running ({twice})", r)
 
 
@@ -294,7 +297,7 @@ def case_resume_sigterm(f: Farm):
     time.sleep(0.3)  # a task SIGTERM missed would finish now
     check(set(markers(f.work / "m", "done")) == set(done), "a task went on running after SIGTERM")
     r = f.run("--resume", "--slots", 2, "--joblog", "log", tasks)
-    check_exactly_once(f, count, 0, r)
+    check_exactly_once(f, count, 0, logged, r)
     check(len(joblog(f.work / "log")) == count, "the resumed joblog lacks tasks", r)
 
 
@@ -311,9 +314,11 @@ def case_resume_sigkill(f: Farm):
         os.kill(pid, signal.SIGKILL)
     process.communicate(timeout=30)
     check(len(markers(f.work / "m", "done")) < count, "every task had finished before the kill")
+    logged = {int(row["Seq"]) - 1 for row in joblog(f.work / "log")}
     time.sleep(0.3)  # the orphaned tasks of the killed ranks finish (they may: they were running)
     r = f.run("--resume", "--slots", slots, "--joblog", "log", tasks)
-    check_exactly_once(f, count, f.ranks * slots, r)
+    # per slot: the task it ran and one that had ended with its result on its way
+    check_exactly_once(f, count, 2 * f.ranks * slots, logged, r)
 
 
 def case_resume_edited(f: Farm):
