@@ -42,3 +42,4 @@ wq_add_farm_test(strategies 2)          # every strategy and chunk policy
 wq_add_farm_test(speculate 2)           # --speculate: one joblog line per task
 wq_add_farm_test(progress 1)            # the progress line
 wq_add_farm_test(help 1)                # --help
+wq_add_farm_test(sbatch 2)             # examples/slurm/farm.sbatch, outside SLURM and under a faked srun

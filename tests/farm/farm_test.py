@@ -419,6 +419,39 @@ def case_progress(f: Farm):
     check(last and "10/10 tasks done, 1 failed, 0 running" in last[-1], f"progress line {last[-1:]}", r)
 
 
+def case_sbatch(f: Farm):
+    """Item 9: examples/slurm/farm.sbatch outside SLURM (mpirun) and in a faked job (an srun stub that
+    records its arguments and starts the ranks with mpirun)."""
+    script = Path(__file__).resolve().parents[2] / "examples" / "slurm" / "farm.sbatch"
+    tasks = f.write("tasks", ["echo $WQ_RANK $WQ_SLOT $OMP_NUM_THREADS"] * 8)
+    env = dict(os.environ, WQ_PROGRAM=f.farm, WQ_RANKS=str(f.ranks), WQ_SLOTS="2")
+    for name in ("SLURM_JOB_ID", "SLURM_NTASKS", "SLURM_CPUS_PER_TASK", "SLURM_SUBMIT_DIR"):
+        env.pop(name, None)
+    r = subprocess.run(["bash", str(script), "--joblog", "log", str(tasks)], cwd=f.work, env=env,
+                       capture_output=True, text=True, timeout=60)
+    check(r.returncode == 0 and len(joblog(f.work / "log")) == 8, "farm.sbatch failed outside SLURM", r)
+    check(f"mpirun -np {f.ranks} " in r.stderr and "--slots 2" in r.stderr, "farm.sbatch's command line", r)
+    check({tuple(l.split()[1:]) for l in r.stdout.splitlines()} <= {("0", "1"), ("1", "1")},
+          "slots or OMP_NUM_THREADS (the rank's 2 CPUs over 2 slots: 1 each) wrong", r)
+    (f.work / "bin").mkdir()
+    stub = f.work / "bin" / "srun"
+    stub.write_text("#!/usr/bin/env bash\n"
+                    f"echo \"$*\" >> {f.work}/srun.log\n"
+                    "while [[ $1 == --* ]]; do shift; done\n"
+                    f"exec {shlex.join(f.mpiexec[:1])} -n $SLURM_NTASKS {shlex.join(f.mpiexec[3:])} "
+                    "-x OMP_NUM_THREADS \"$@\"\n")
+    stub.chmod(0o755)
+    env.update(PATH=f"{f.work}/bin:{env['PATH']}", SLURM_JOB_ID="4242", SLURM_NTASKS=str(f.ranks),
+               SLURM_CPUS_PER_TASK="3", SLURM_SUBMIT_DIR=str(script.parents[2]))
+    del env["WQ_SLOTS"]
+    r = subprocess.run(["bash", str(script), "--joblog", "log2", str(tasks)], cwd=f.work, env=env,
+                       capture_output=True, text=True, timeout=60)
+    check(r.returncode == 0 and len(joblog(f.work / "log2")) == 8, "farm.sbatch failed in a faked job", r)
+    srun = (f.work / "srun.log").read_text()
+    check(f"--ntasks={f.ranks} --cpus-per-task=3 --cpu-bind=cores" in srun and "--slots 3" in srun,
+          f"srun was called as {srun!r}", r)
+
+
 def case_help(f: Farm):
     r = f.run("--help")
     for flag in ("--slots", "--joblog", "--resume", "--timeout", "--halt", "--template", "--speculate"):
