@@ -111,13 +111,18 @@ void Control::watch() {
         long long value = 0;
         _comm.recv(0, status->tag(), value);
         switch (status->tag()) {
-            case kHaltSoon: _stop_starting = true; break;
-            case kHaltNow: _kill_running = true; break;
+            case kHaltSoon:
+                _stop_starting = true;
+                break;
+            case kHaltNow:
+                _kill_running = true;
+                break;
             case kFinished:
                 if (_finished)
                     _finished[static_cast<std::size_t>(value)].store(1, std::memory_order_relaxed);
                 break;
-            default: return;  // kOver
+            default:
+                return;  // kOver
         }
     }
 }

@@ -43,8 +43,8 @@ public:
     void finish();
 
 private:
-    void watch();           // other ranks: the side channel into the flags
-    void watch_signals();   // rank 0: a SIGTERM here reaches every process
+    void watch();          // other ranks: the side channel into the flags
+    void watch_signals();  // rank 0: a SIGTERM here reaches every process
     void send_all(int tag, long long value);
 
     boost::mpi::communicator _comm;

@@ -13,12 +13,11 @@
 #include <thread>
 #include <unordered_map>
 
-#include <sched.h>
-#include <unistd.h>
-
 #include <boost/mpi/collectives/broadcast.hpp>
 #include <boost/serialization/string.hpp>
 #include <boost/serialization/vector.hpp>
+#include <sched.h>
+#include <unistd.h>
 
 #include <wq/error.hpp>
 #include <wq/mpi_transport.hpp>
@@ -49,7 +48,7 @@ struct TaskReport {
 
     template <class Archive>
     void serialize(Archive& archive, unsigned /*version*/) {
-        archive & state & exit_code & signal & process & start_epoch_s & runtime_s & out_bytes & out & err;
+        archive& state& exit_code& signal& process& start_epoch_s& runtime_s& out_bytes& out& err;
     }
 };
 
@@ -93,7 +92,8 @@ private:
 
 class Farm {
 public:
-    Farm(const boost::mpi::communicator& world, const FarmOptions& options, const TaskList& tasks, FarmPlan& plan)
+    Farm(const boost::mpi::communicator& world, const FarmOptions& options, const TaskList& tasks,
+         FarmPlan& plan)
         : _world(world),
           _options(options),
           _tasks(tasks),
@@ -134,7 +134,8 @@ public:
             flush_in_order(true);
             if (_options.progress)
                 _progress.show(_done, _total, _failed, 0, true);
-            status = terminate_requested() ? kExitTerminated : static_cast<int>(std::min<std::size_t>(_failed, 101));
+            status = terminate_requested() ? kExitTerminated
+                                           : static_cast<int>(std::min<std::size_t>(_failed, 101));
         }
         if (_world.size() > 1)
             boost::mpi::broadcast(_world, status, 0);
@@ -145,8 +146,8 @@ private:
     // One round over `round`'s tasks, every slot a libwq rank of its own.
     void run_round(const std::vector<std::uint32_t>& round, int attempt) {
         wq::Options options = _options.wq;
-        options.fingerprint = "wq-farm tasks=" + std::to_string(_tasks.fingerprint()) + " round=" +
-                              std::to_string(attempt);
+        options.fingerprint =
+            "wq-farm tasks=" + std::to_string(_tasks.fingerprint()) + " round=" + std::to_string(attempt);
         if (attempt > 0)  // retries are placed on the rank they must run on (place_retries)
             options.strategy = wq::StrategyKind::static_cyclic;
         const int slots = _options.slots;
@@ -162,9 +163,9 @@ private:
                     };
                 }
                 (void)wq::map_to(
-                    transport, round.size(),
-                    [&](std::size_t item) { return run_item(round[item], slot); },
-                    [&](std::size_t item, TaskReport&& report) { deliver(round[item], std::move(report)); }, mine);
+                    transport, round.size(), [&](std::size_t item) { return run_item(round[item], slot); },
+                    [&](std::size_t item, TaskReport&& report) { deliver(round[item], std::move(report)); },
+                    mine);
             } catch (...) {
                 errors[static_cast<std::size_t>(slot)] = std::current_exception();
             }
@@ -184,7 +185,8 @@ private:
 
     // Rank 0's estimate of the tasks running now: every slot is busy until fewer tasks are left.
     [[nodiscard]] std::size_t running(std::size_t round_items) const {
-        const std::size_t slots = static_cast<std::size_t>(_world.size()) * static_cast<std::size_t>(_options.slots);
+        const std::size_t slots =
+            static_cast<std::size_t>(_world.size()) * static_cast<std::size_t>(_options.slots);
         return std::min(slots, round_items - std::min(round_items, _round_delivered.load()));
     }
 
@@ -197,9 +199,9 @@ private:
         }
         const TaskSpec spec{_tasks.command(id), id, _tasks.line(id), _world.rank(), slot};
         const bool speculate = _options.speculate;
-        TaskOutcome outcome = run_task(spec, _options.output_dir, _limits[static_cast<std::size_t>(slot)], [&] {
-            return _control.kill_running() || (speculate && _control.finished_elsewhere(id));
-        });
+        TaskOutcome outcome = run_task(
+            spec, _options.output_dir, _limits[static_cast<std::size_t>(slot)],
+            [&] { return _control.kill_running() || (speculate && _control.finished_elsewhere(id)); });
         report.state = outcome.interrupted ? TaskReport::interrupted : TaskReport::ran;
         report.exit_code = outcome.exit_code;
         report.signal = outcome.signal;
@@ -297,7 +299,7 @@ private:
                     break;
             }
             int vrank = process * slots + static_cast<int>((turn / static_cast<std::size_t>(processes)) %
-                                                            static_cast<std::size_t>(slots));
+                                                           static_cast<std::size_t>(slots));
             if (vrank < first_worker)  // rank 0's only slot coordinates: the next worker instead
                 vrank = first_worker;
             per_worker[static_cast<std::size_t>(vrank - first_worker)].push_back(id);
@@ -344,7 +346,8 @@ std::vector<TaskLimits> slot_limits(const FarmOptions& options) {
     if (const char* omp = std::getenv("OMP_NUM_THREADS"); omp != nullptr && std::atoi(omp) > 0)
         threads = std::atoi(omp);
     cpu_set_t set;
-    const bool bound = sched_getaffinity(0, sizeof set, &set) == 0 && CPU_COUNT(&set) < ::sysconf(_SC_NPROCESSORS_ONLN);
+    const bool bound =
+        sched_getaffinity(0, sizeof set, &set) == 0 && CPU_COUNT(&set) < ::sysconf(_SC_NPROCESSORS_ONLN);
     std::vector<int> mine;
     if (bound) {
         for (int cpu = 0; cpu < CPU_SETSIZE; ++cpu) {

@@ -24,9 +24,9 @@ constexpr int kExitTerminated = 143;
 
 /// What rank 0 prepared before any task runs (the other ranks get `pending` only).
 struct FarmPlan {
-    std::vector<std::uint32_t> pending;     ///< The tasks to run, in id order.
-    std::unique_ptr<JoblogWriter> joblog;   ///< Rank 0, with --joblog.
-    std::vector<std::string> hosts;         ///< Rank 0: every rank's host name, for the joblog.
+    std::vector<std::uint32_t> pending;    ///< The tasks to run, in id order.
+    std::unique_ptr<JoblogWriter> joblog;  ///< Rank 0, with --joblog.
+    std::vector<std::string> hosts;        ///< Rank 0: every rank's host name, for the joblog.
 };
 
 /// Runs the farm on every rank (collective) and returns its exit status, the same on every rank:

@@ -156,8 +156,9 @@ std::optional<FarmOptions> parse_options(int argc, const char* const* argv) {
         throw UsageError(e.what());
     }
     if (options.wq.coordinator == wq::CoordinatorMode::inline_)
-        throw UsageError("--coordinator inline would leave other ranks' requests waiting for a whole task; "
-                         "use auto, thread or dedicated.");
+        throw UsageError(
+            "--coordinator inline would leave other ranks' requests waiting for a whole task; "
+            "use auto, thread or dedicated.");
     options.wq.chunk = chunk;
     options.wq.prefetch = get(vm, "prefetch", options.wq.prefetch);
     if (options.wq.prefetch < 0 || options.wq.prefetch > 64)

@@ -13,7 +13,8 @@
 namespace wq_farm {
 namespace {
 
-constexpr std::string_view kHeader = "Seq\tHost\tStarttime\tJobRuntime\tSend\tReceive\tExitval\tSignal\tCommand";
+constexpr std::string_view kHeader =
+    "Seq\tHost\tStarttime\tJobRuntime\tSend\tReceive\tExitval\tSignal\tCommand";
 
 template <class T>
 bool parse_number(std::string_view text, T& value) {
@@ -79,7 +80,8 @@ ResumeState resume_state(const std::string& joblog_path, const std::vector<Joblo
     }
     if (!entries.empty() && state.matched == 0) {
         throw UsageError("the joblog " + joblog_path + " is the log of another task file: none of its " +
-                         std::to_string(entries.size()) + " entries has the number and command of a task of " +
+                         std::to_string(entries.size()) +
+                         " entries has the number and command of a task of " +
                          (task_file == "-" ? std::string("standard input") : task_file) + ".");
     }
     return state;

@@ -13,8 +13,8 @@ namespace wq_farm {
 
 /// One line of a joblog, as --resume needs it.
 struct JoblogEntry {
-    std::uint64_t seq = 0;          ///< The task's number, 1-based (its id + 1).
-    bool failed = false;            ///< Exitval or Signal not 0.
+    std::uint64_t seq = 0;           ///< The task's number, 1-based (its id + 1).
+    bool failed = false;             ///< Exitval or Signal not 0.
     std::uint64_t command_hash = 0;  ///< text_hash of its Command column.
 };
 

@@ -14,14 +14,13 @@
 #include <string_view>
 #include <vector>
 
-#include <unistd.h>
-
 #include <boost/mpi/collectives/broadcast.hpp>
 #include <boost/mpi/collectives/gather.hpp>
 #include <boost/mpi/communicator.hpp>
 #include <boost/mpi/environment.hpp>
 #include <boost/serialization/string.hpp>
 #include <boost/serialization/vector.hpp>
+#include <unistd.h>
 
 #include <wq/error.hpp>
 
@@ -53,7 +52,8 @@ void check_output_dir(const std::string& dir, int rank) {
         throw UsageError("cannot create the output folder " + dir + ": " + error.message() + ".");
     if (!std::filesystem::is_directory(dir, error))
         throw UsageError("the output folder " + dir + " is not a folder.");
-    const std::string probe = dir + "/.wq-farm-probe-" + std::to_string(rank) + "-" + std::to_string(::getpid());
+    const std::string probe =
+        dir + "/.wq-farm-probe-" + std::to_string(rank) + "-" + std::to_string(::getpid());
     {
         std::ofstream out(probe);
         if (!out)
@@ -82,7 +82,8 @@ FarmPlan prepare(const FarmOptions& options, TaskList& tasks) {
     return plan;
 }
 
-int farm_main(int argc, char** argv, const boost::mpi::environment& env, const boost::mpi::communicator& world) {
+int farm_main(int argc, char** argv, const boost::mpi::environment& env,
+              const boost::mpi::communicator& world) {
     const bool root = world.rank() == 0;
     const auto refuse = [&](const std::string& sentence) {
         if (root)
@@ -90,8 +91,9 @@ int farm_main(int argc, char** argv, const boost::mpi::environment& env, const b
         return kExitUsage;
     };
     if (env.thread_level() < boost::mpi::threading::multiple)
-        return refuse("wq-farm needs an MPI library with MPI_THREAD_MULTIPLE (its slots and its stop "
-                      "signals use MPI from several threads).");
+        return refuse(
+            "wq-farm needs an MPI library with MPI_THREAD_MULTIPLE (its slots and its stop "
+            "signals use MPI from several threads).");
     std::optional<FarmOptions> options;
     try {
         options = parse_options(argc, argv);
@@ -159,7 +161,8 @@ int main(int argc, char** argv) {
         return farm_main(argc, argv, env, world);
     } catch (const wq::ConfigError& e) {
         if (world.rank() == 0)
-            std::cerr << "wq-farm: " << e.what() << (std::string_view(e.what()).ends_with('.') ? "\n" : ".\n");
+            std::cerr << "wq-farm: " << e.what()
+                      << (std::string_view(e.what()).ends_with('.') ? "\n" : ".\n");
         return kExitUsage;
     } catch (const std::exception& e) {
         std::cerr << "wq-farm (rank " << world.rank() << "): " << e.what() << "\n";

@@ -24,8 +24,9 @@ std::uint64_t text_hash(std::string_view text) noexcept {
 }
 
 std::string shell_quote(std::string_view text) {
-    const bool plain = !text.empty() && text.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
-                                                                "0123456789_./:=@%+,-") == std::string_view::npos;
+    const bool plain = !text.empty() && text.find_first_not_of(
+                                            "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ"
+                                            "0123456789_./:=@%+,-") == std::string_view::npos;
     if (plain)
         return std::string(text);
     std::string quoted = "'";
@@ -39,7 +40,8 @@ std::string shell_quote(std::string_view text) {
     return quoted;
 }
 
-std::string expand_template(std::string_view command_template, std::string_view argument, std::size_t sequence) {
+std::string expand_template(std::string_view command_template, std::string_view argument,
+                            std::size_t sequence) {
     std::string text(command_template);
     if (text.find("{}") == std::string::npos)
         text += " {}";

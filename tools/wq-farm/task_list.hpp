@@ -40,9 +40,9 @@ public:
     [[nodiscard]] std::uint64_t fingerprint() const;
 
 private:
-    std::string _text;                            // every command, one after the other
-    std::vector<std::uint64_t> _starts{0};        // task id's text is [_starts[id], _starts[id + 1])
-    std::vector<std::uint32_t> _lines;            // task id's line in the file
+    std::string _text;                      // every command, one after the other
+    std::vector<std::uint64_t> _starts{0};  // task id's text is [_starts[id], _starts[id + 1])
+    std::vector<std::uint32_t> _lines;      // task id's line in the file
 };
 
 /// The 64-bit FNV-1a hash of `text`: what --resume compares to tell an edited command from the one

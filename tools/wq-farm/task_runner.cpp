@@ -56,7 +56,8 @@ private:
 
 // The task's environment: ours without the WQ_ variables it gets anew (and OMP_NUM_THREADS if set
 // for it), then those.
-std::vector<char*> environment(std::vector<std::string>& own, const TaskSpec& spec, const TaskLimits& limits) {
+std::vector<char*> environment(std::vector<std::string>& own, const TaskSpec& spec,
+                               const TaskLimits& limits) {
     own = {"WQ_TASK_ID=" + std::to_string(spec.id), "WQ_TASK_LINE=" + std::to_string(spec.line),
            "WQ_RANK=" + std::to_string(spec.rank), "WQ_SLOT=" + std::to_string(spec.slot)};
     if (limits.omp_threads > 0)
@@ -84,7 +85,8 @@ void bind_to(pid_t pid, const std::string& cpu_list) {
     std::size_t at = 0;
     while (at < cpu_list.size()) {
         const std::size_t comma = cpu_list.find(',', at);
-        const std::string cpu = cpu_list.substr(at, comma == std::string::npos ? std::string::npos : comma - at);
+        const std::string cpu =
+            cpu_list.substr(at, comma == std::string::npos ? std::string::npos : comma - at);
         CPU_SET(std::stoi(cpu), &set);
         at = comma == std::string::npos ? cpu_list.size() : comma + 1;
     }
@@ -164,7 +166,8 @@ TaskOutcome run_task(const TaskSpec& spec, const std::optional<std::string>& out
     for (const int signal : {SIGTERM, SIGINT, SIGHUP, SIGPIPE, SIGCHLD, SIGQUIT, SIGUSR1, SIGUSR2})
         sigaddset(&defaults, signal);
     posix_spawnattr_setsigdefault(&attributes, &defaults);
-    posix_spawnattr_setflags(&attributes, POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF);
+    posix_spawnattr_setflags(&attributes,
+                             POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGMASK | POSIX_SPAWN_SETSIGDEF);
 
     std::vector<std::string> own;
     std::vector<char*> env = environment(own, spec, limits);
