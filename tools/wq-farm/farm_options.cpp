@@ -151,7 +151,7 @@ std::optional<FarmOptions> parse_options(int argc, const char* const* argv) {
     try {
         options.wq.strategy = wq::parse_strategy(strategy);
         options.wq.coordinator = wq::parse_coordinator_mode(coordinator);
-        (void)wq::make_chunk_policy(chunk, 1);
+        // the chunk policy is checked in main(), where the number of slots in all is known (wf's weights)
     } catch (const wq::ConfigError& e) {
         throw UsageError(e.what());
     }

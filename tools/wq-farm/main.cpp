@@ -22,6 +22,7 @@
 #include <boost/serialization/vector.hpp>
 #include <unistd.h>
 
+#include <wq/chunk_policy.hpp>
 #include <wq/error.hpp>
 
 #include "control.hpp"
@@ -102,6 +103,19 @@ int farm_main(int argc, char** argv, const boost::mpi::environment& env,
     }
     if (!options)
         return 0;
+    // What depends on the number of libwq ranks (every slot is one), checked before any file is touched.
+    const int slot_ranks = world.size() * options->slots;
+    if (options->wq.coordinator == wq::CoordinatorMode::dedicated && slot_ranks < 2)
+        return refuse(
+            "--coordinator dedicated needs at least 2 slots in all (ranks x --slots), as rank 0's "
+            "first slot then runs no task.");
+    try {
+        const bool dedicated = options->wq.coordinator == wq::CoordinatorMode::dedicated;
+        (void)wq::make_chunk_policy(options->wq.chunk.name(), slot_ranks - (dedicated ? 1 : 0));
+    } catch (const wq::ConfigError& e) {
+        return refuse(std::string(e.what()) + " (every slot is a libwq rank: " + std::to_string(slot_ranks) +
+                      " here)");
+    }
 
     // Rank 0 reads and checks; every rank hears the verdict before anything runs.
     TaskList tasks;
