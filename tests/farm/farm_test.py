@@ -366,6 +366,7 @@ def case_bad_input(f: Farm):
         (["--halt", "now,fail=0", tasks], "--halt"),
         (["--strategy", "nope", tasks], "nope"),
         (["--chunk", "fixed:0", tasks], "fixed"),
+        (["--chunk", "wf:1,1,1,1,1,1,1", tasks], "wf:1,1,1,1,1,1,1"),
         (["--resume", "--joblog", "old.log", tasks], "old.log"),
         (["--resume", tasks], "--resume"),
         ([], "task file"),
