@@ -10,6 +10,7 @@
 #include <exception>
 #include <map>
 #include <optional>
+#include <stdexcept>
 #include <thread>
 #include <unordered_map>
 
@@ -55,6 +56,11 @@ struct TaskReport {
 namespace {
 
 constexpr std::uint32_t kHole = UINT32_MAX;  // an item of a retry round that runs nothing
+
+// Thrown by a task's body to end a run that must stop now (libwq aborts it on every rank).
+struct StopRequested : std::runtime_error {
+    StopRequested() : std::runtime_error("wq-farm is stopping (SIGTERM or --halt now)") {}
+};
 
 int cpus_of_this_process() {
     cpu_set_t set;
@@ -166,6 +172,10 @@ private:
                     transport, round.size(), [&](std::size_t item) { return run_item(round[item], slot); },
                     [&](std::size_t item, TaskReport&& report) { deliver(round[item], std::move(report)); },
                     mine);
+            } catch (const wq::Error&) {
+                // A stop (SIGTERM, --halt now) ends the run by aborting it (run_item): not an error.
+                if (!_control.kill_running())
+                    errors[static_cast<std::size_t>(slot)] = std::current_exception();
             } catch (...) {
                 errors[static_cast<std::size_t>(slot)] = std::current_exception();
             }
@@ -193,6 +203,13 @@ private:
     TaskReport run_item(std::uint32_t id, int slot) {
         TaskReport report;
         report.process = _world.rank();
+        if (_control.kill_running()) {
+            // Stopping now: rather than skip the tasks left one request at a time (a million of them
+            // would outlast SLURM's 30 s from SIGTERM to SIGKILL), abort the run, once the results of
+            // the tasks that ended at the stop have had a moment to reach rank 0's joblog.
+            std::this_thread::sleep_for(std::chrono::milliseconds(200));
+            throw StopRequested();
+        }
         if (id == kHole || _control.stop_starting() || _control.finished_elsewhere(id)) {
             report.state = TaskReport::skipped;
             return report;
