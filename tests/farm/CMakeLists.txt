@@ -19,7 +19,13 @@ function(wq_add_farm_test case)
     else()
       set(processors ${ranks})
     endif()
-    set_tests_properties(${name} PROPERTIES PROCESSORS ${processors} TIMEOUT 120 LABELS "mpi;farm;np${ranks}"
+    set(labels mpi farm np${ranks})
+    if(case STREQUAL "strategies")
+      # 13 jobs of 30 `echo`s: libwq's strategies run instrumented in its own suites; here they would
+      # only add half a minute of mpirun start-ups to the sanitizer pass
+      list(APPEND labels unsanitized_only)
+    endif()
+    set_tests_properties(${name} PROPERTIES PROCESSORS ${processors} TIMEOUT 120 LABELS "${labels}"
                                             ENVIRONMENT "OMP_NUM_THREADS=1;${WQ_MPI_TEST_ENVIRONMENT};OMPI_MCA_odls_base_sigkill_timeout=0")
   endforeach()
 endfunction()

@@ -349,7 +349,7 @@ def case_bad_input(f: Farm):
     (f.work / "adir").mkdir()
     (f.work / "old.log").write_text("\t".join(HEADER) + "\n1\tvm\t1.0\t0.1\t0\t0\t0\t0\techo other\n")
     wrapper = f.work / "each_rank.sh"
-    wrapper.write_text(f"#!/bin/sh\n{shlex.quote(f.farm)} \"$@\"\nrc=$?\necho $rc > rc.$OMPI_COMM_WORLD_RANK\nexit $rc\n")
+    wrapper.write_text(f"#!/bin/sh\n{shlex.quote(f.farm)} \"$@\"\nrc=$?\necho $rc > rc.${{OMPI_COMM_WORLD_RANK:-0}}\nexit $rc\n")
     wrapper.chmod(0o755)
     cases = [
         (["missing-file"], "missing-file"),
@@ -377,11 +377,19 @@ def case_bad_input(f: Farm):
             rc.unlink()
         before = (f.work / "old.log").read_text()
         # mpirun would kill the other ranks when the first exits non-zero, before they say how they exit
-        cmd = f.command(*arguments, program=["--mca", "orte_abort_on_non_zero_status", "0", str(wrapper)])
+        # A command line wrong by itself is seen the same way by every rank (the "--slots 0" case shows
+        # it under mpirun): the others run as one rank, without mpirun's start-up.
+        alone = named not in ("missing-file", "adir", "afile/sub", "no/such/dir/log", "old.log", "wf:1,1,1,1,1,1,1")
+        if alone and arguments[:2] != ["--slots", 0]:
+            cmd = [str(wrapper)] + [str(a) for a in arguments]
+            ranks = 1
+        else:
+            cmd = f.command(*arguments, program=["--mca", "orte_abort_on_non_zero_status", "0", str(wrapper)])
+            ranks = f.ranks
         r = subprocess.run(cmd, cwd=f.work, capture_output=True, text=True, timeout=60)
         r.cmd = cmd
-        codes = [(f.work / f"rc.{k}").read_text().strip() for k in range(f.ranks)]
-        check(codes == ["2"] * f.ranks, f"{arguments}: exit statuses per rank {codes}", r)
+        codes = [(f.work / f"rc.{k}").read_text().strip() for k in range(ranks)]
+        check(codes == ["2"] * ranks, f"{arguments}: exit statuses per rank {codes}", r)
         said = [l for l in r.stderr.splitlines() if l.startswith("wq-farm:")]
         check(len(said) == 1 and named in said[0] and said[0].rstrip().endswith("."),
               f"{arguments}: not one sentence naming {named!r}: {said}", r)
