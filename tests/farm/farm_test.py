@@ -329,9 +329,14 @@ def case_resume_edited(f: Farm):
     f.run("--joblog", "log", tasks, expect=1)
     lines[3] = "echo edited >> m/3.done"
     f.write("tasks", lines)
+    with open(f.work / "log", "a") as log:  # a line torn by a kill: skipped, and ended before the next
+        log.write("4\tvm\t17")
     f.run("--resume", "--joblog", "log", tasks, expect=0)
     done = markers(f.work / "m", "done")
     check(done == {**{t: 1 for t in range(9)}, 3: 2}, f"after an edit, --resume ran {done}")
+    text = (f.work / "log").read_text()
+    check("\n4\tvm\t17\n4\t" in text, f"the torn line was not ended before the next one: {text!r}")
+    (f.work / "log").write_text(text.replace("4\tvm\t17\n", ""))
     f.run("--resume-failed", "--joblog", "log", tasks, expect=1)
     done = markers(f.work / "m", "done")
     check(done == {**{t: 1 for t in range(9)}, 3: 2, 8: 2}, f"--resume-failed ran {done}")

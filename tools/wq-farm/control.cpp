@@ -101,7 +101,7 @@ void Control::watch_signals() {
 
 void Control::watch() {
     Pause pause;
-    for (;;) {
+    while (!_over.load()) {  // _over here: the run failed, and rank 0 will send nothing more
         const auto status = _comm.iprobe(0, boost::mpi::any_tag);
         if (!status) {
             pause.wait();

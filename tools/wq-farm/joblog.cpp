@@ -92,7 +92,19 @@ JoblogWriter::JoblogWriter(const std::string& path, bool append) : _path(path) {
     if (_file == nullptr)
         throw UsageError("cannot write the joblog " + path + ": " + std::strerror(errno) + ".");
     std::fseek(_file, 0, SEEK_END);  // "a" leaves the position unspecified until the first write
-    if (std::ftell(_file) == 0) {
+    const long size = std::ftell(_file);
+    if (size > 0) {
+        // A job killed while writing a line leaves it torn: end it, so that the next line starts on a
+        // line of its own (the torn one is skipped on reading).
+        std::FILE* reader = std::fopen(path.c_str(), "r");
+        if (reader != nullptr && std::fseek(reader, size - 1, SEEK_SET) == 0 && std::fgetc(reader) != '\n') {
+            std::fputc('\n', _file);
+            std::fflush(_file);
+        }
+        if (reader != nullptr)
+            std::fclose(reader);
+    }
+    if (size == 0) {
         std::fprintf(_file, "%.*s\n", static_cast<int>(kHeader.size()), kHeader.data());
         std::fflush(_file);
     }

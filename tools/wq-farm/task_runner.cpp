@@ -4,6 +4,7 @@
 
 #include <cerrno>
 #include <chrono>
+#include <cstdio>
 #include <cstring>
 #include <vector>
 
@@ -132,6 +133,9 @@ TaskOutcome run_task(const TaskSpec& spec, const std::optional<std::string>& out
         err_file.reset(::open(output_path(*output_dir, spec.id, true).c_str(),
                               O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644));
         if (out_file.get() < 0 || err_file.get() < 0) {
+            // The task cannot run without its output files: a failed task, said on this rank's stderr
+            std::fprintf(stderr, "wq-farm: task %zu cannot write its output in %s: %s\n", spec.id,
+                         output_dir->c_str(), std::strerror(errno));
             posix_spawn_file_actions_destroy(&actions);
             outcome.exit_code = 127;
             outcome.start_epoch_s =
