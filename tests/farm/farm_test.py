@@ -424,6 +424,10 @@ def case_speculate(f: Farm):
     f.run("--speculate", "--slots", 2, "--joblog", "log", tasks)
     rows = joblog(f.work / "log")
     check(sorted(int(row["Seq"]) for row in rows) == list(range(1, 21)), "one joblog line per task")
+    # a failed try is not a finished task: its retry runs
+    flaky = f.write("flaky", ["if [ -e $WQ_TASK_ID.tried ]; then exit 0; fi; touch $WQ_TASK_ID.tried; exit 1"] * 6)
+    f.run("--speculate", "--retries", 1, "--slots", 2, "--joblog", "log2", flaky)
+    check(sorted(row["Exitval"] for row in joblog(f.work / "log2")) == ["0"] * 6, "--speculate skipped a retry")
 
 
 def case_progress(f: Farm):

@@ -235,11 +235,11 @@ private:
         ++_round_delivered;
         if (id == kHole || report.state != TaskReport::ran)
             return;  // nothing ran to an end: the task stays to do (a resumed run picks it up)
-        _control.task_finished(id);
         if (report.failed() && _attempt < _options.retries && !_control.stop_starting()) {
             _retry[id] = report.process;  // runs again in the next round; this attempt is not logged
             return;
         }
+        _control.task_finished(id);  // --speculate: a copy still running is killed (not before a retry)
         ++_done;
         if (report.failed())
             ++_failed;
