@@ -13,7 +13,7 @@ volatile std::sig_atomic_t g_terminate = 0;
 
 extern "C" void on_terminate(int /*signal*/) { g_terminate = 1; }
 
-enum Tag : int { kHaltSoon = 1, kHaltNow = 2, kFinished = 3, kOver = 4 };
+enum Tag : int { halt_soon = 1, halt_now = 2, finished = 3, over = 4 };
 
 // Sleeps that double from 1 to 20 ms: the channel carries rare, small messages.
 class Pause {
@@ -42,11 +42,8 @@ bool terminate_requested() noexcept { return g_terminate != 0; }
 
 Control::Control(const boost::mpi::communicator& world, std::size_t tasks, bool speculate)
     : _comm(world, boost::mpi::comm_duplicate) {
-    if (speculate) {
-        _finished = std::make_unique<std::atomic<std::uint8_t>[]>(tasks);
-        for (std::size_t i = 0; i < tasks; ++i)
-            _finished[i].store(0, std::memory_order_relaxed);
-    }
+    if (speculate)
+        _finished = std::vector<std::atomic<std::uint8_t>>(tasks);  // zeros (C++20 value-initializes)
     if (_comm.size() > 1)
         _watcher = std::thread([this] { _comm.rank() == 0 ? watch_signals() : watch(); });
 }
@@ -67,23 +64,23 @@ void Control::send_all(int tag, long long value) {
 void Control::halt(bool now) {
     if (now ? _kill_running.exchange(true) : _stop_starting.exchange(true))
         return;
-    send_all(now ? kHaltNow : kHaltSoon, 0);
+    send_all(now ? halt_now : halt_soon, 0);
 }
 
 void Control::task_finished(std::size_t id) {
-    if (!_finished)
+    if (_finished.empty())
         return;
     _finished[id].store(1, std::memory_order_relaxed);
     if (_comm.size() > 1)
-        send_all(kFinished, static_cast<long long>(id));
+        send_all(finished, static_cast<long long>(id));
 }
 
 void Control::finish() {
     if (_comm.rank() == 0) {
-        _over = true;  // the signal watcher first: it may send nothing after kOver
+        _over = true;  // the signal watcher first: it may send nothing after over
         if (_watcher.joinable())
             _watcher.join();
-        send_all(kOver, 0);
+        send_all(over, 0);
     } else if (_watcher.joinable()) {
         _watcher.join();
     }
@@ -111,18 +108,18 @@ void Control::watch() {
         long long value = 0;
         _comm.recv(0, status->tag(), value);
         switch (status->tag()) {
-            case kHaltSoon:
+            case halt_soon:
                 _stop_starting = true;
                 break;
-            case kHaltNow:
+            case halt_now:
                 _kill_running = true;
                 break;
-            case kFinished:
-                if (_finished)
+            case finished:
+                if (!_finished.empty())
                     _finished[static_cast<std::size_t>(value)].store(1, std::memory_order_relaxed);
                 break;
             default:
-                return;  // kOver
+                return;  // over
         }
     }
 }

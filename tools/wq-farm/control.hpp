@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <memory>
 #include <thread>
+#include <vector>
 
 #include <boost/mpi/communicator.hpp>
 
@@ -32,7 +33,7 @@ public:
     [[nodiscard]] bool kill_running() const noexcept { return _kill_running.load() || terminate_requested(); }
     /// Under --speculate: task `id` has a delivered result, so a copy still running is killed.
     [[nodiscard]] bool finished_elsewhere(std::size_t id) const noexcept {
-        return _finished && _finished[id].load(std::memory_order_relaxed) != 0;
+        return !_finished.empty() && _finished[id].load(std::memory_order_relaxed) != 0;
     }
 
     /// Rank 0: stop starting tasks (`now`: kill the running ones too), on every process.
@@ -50,7 +51,7 @@ private:
     boost::mpi::communicator _comm;
     std::atomic<bool> _stop_starting{false};
     std::atomic<bool> _kill_running{false};
-    std::unique_ptr<std::atomic<std::uint8_t>[]> _finished;
+    std::vector<std::atomic<std::uint8_t>> _finished;  // --speculate: 1 for a task delivered
     std::atomic<bool> _over{false};
     std::thread _watcher;
 };

@@ -4,6 +4,7 @@
 #include "farm.hpp"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cstdio>
@@ -81,11 +82,11 @@ public:
             return;
         _last = now;
         const double rate = elapsed_s > 0.0 ? static_cast<double>(done) / elapsed_s : 0.0;
-        char eta[32] = "ETA ?";
+        std::array<char, 32> eta{"ETA ?"};
         if (rate > 0.0)
-            std::snprintf(eta, sizeof eta, "ETA %.0f s", static_cast<double>(total - done) / rate);
+            std::snprintf(eta.data(), eta.size(), "ETA %.0f s", static_cast<double>(total - done) / rate);
         std::fprintf(stderr, "%swq-farm: %zu/%zu tasks done, %zu failed, %zu running, %.1f tasks/s, %s%s",
-                     _terminal ? "\r" : "", done, total, failed, running, rate, eta,
+                     _terminal ? "\r" : "", done, total, failed, running, rate, eta.data(),
                      _terminal && !last ? "\033[K" : "\n");
         std::fflush(stderr);
     }

@@ -19,7 +19,7 @@ namespace wq_farm {
 namespace {
 
 constexpr int kMaxSlots = 4096;
-constexpr double kMaxTimeout_s = 366.0 * 24 * 3600;
+constexpr double kMaxTimeoutSeconds = 366.0 * 24 * 3600;
 
 po::options_description describe() {
     po::options_description description(
@@ -189,7 +189,7 @@ std::optional<FarmOptions> parse_options(int argc, const char* const* argv) {
         throw UsageError("--retries must be from 0 to 1000.");
     if (vm.count("timeout") != 0) {
         const double timeout_s = vm["timeout"].as<double>();
-        if (!(timeout_s > 0.0 && timeout_s <= kMaxTimeout_s))
+        if (!(timeout_s > 0.0 && timeout_s <= kMaxTimeoutSeconds))
             throw UsageError("--timeout must be a number of seconds above 0 and at most a year (31622400).");
         options.timeout_s = timeout_s;
     }

@@ -3,6 +3,7 @@
 
 #include "joblog.hpp"
 
+#include <array>
 #include <cerrno>
 #include <charconv>
 #include <cstring>
@@ -38,7 +39,7 @@ std::vector<JoblogEntry> read_joblog(const std::string& path) {
             continue;
         // Eight tab-separated columns, then the command (which may hold tabs itself).
         std::string_view rest(line);
-        std::string_view columns[8];
+        std::array<std::string_view, 8> columns;
         bool complete = true;
         for (auto& column : columns) {
             const std::size_t tab = rest.find('\t');
@@ -117,14 +118,15 @@ JoblogWriter::~JoblogWriter() {
 
 void JoblogWriter::write(std::uint64_t seq, std::string_view host, double start_epoch_s, double runtime_s,
                          std::uint64_t received_bytes, int exit_code, int signal, std::string_view command) {
-    char numbers[160];
-    const int length = std::snprintf(numbers, sizeof numbers, "%llu\t", static_cast<unsigned long long>(seq));
-    _line.assign(numbers, static_cast<std::size_t>(length));
+    std::array<char, 160> numbers{};
+    const int length =
+        std::snprintf(numbers.data(), numbers.size(), "%llu\t", static_cast<unsigned long long>(seq));
+    _line.assign(numbers.data(), static_cast<std::size_t>(length));
     _line.append(host);
     const int more =
-        std::snprintf(numbers, sizeof numbers, "\t%.3f\t%8.3f\t0\t%llu\t%d\t%d\t", start_epoch_s, runtime_s,
-                      static_cast<unsigned long long>(received_bytes), exit_code, signal);
-    _line.append(numbers, static_cast<std::size_t>(more));
+        std::snprintf(numbers.data(), numbers.size(), "\t%.3f\t%8.3f\t0\t%llu\t%d\t%d\t", start_epoch_s,
+                      runtime_s, static_cast<unsigned long long>(received_bytes), exit_code, signal);
+    _line.append(numbers.data(), static_cast<std::size_t>(more));
     // One line per task: a newline in the command would split it, so it is written as a space.
     for (const char c : command)
         _line += c == '\n' ? ' ' : c;

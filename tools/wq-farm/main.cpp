@@ -4,6 +4,7 @@
 // bad usage (one sentence on stderr from rank 0, every rank exits 2, before any task runs), 143 when
 // stopped by SIGTERM or SIGINT, 1 for any other failure.
 
+#include <array>
 #include <cerrno>
 #include <cstring>
 #include <exception>
@@ -39,10 +40,10 @@ constexpr int kExitFailure = 1;
 constexpr int kExitUsage = 2;
 
 std::string host_name() {
-    char name[256] = {};
-    if (::gethostname(name, sizeof name - 1) != 0)
+    std::array<char, 256> name{};
+    if (::gethostname(name.data(), name.size() - 1) != 0)
         return "localhost";
-    return name;
+    return name.data();
 }
 
 // Creates the output folder if need be and checks that this rank can write in it.

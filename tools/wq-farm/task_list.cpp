@@ -2,6 +2,7 @@
 
 #include "task_list.hpp"
 
+#include <array>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
@@ -109,8 +110,8 @@ TaskList TaskList::read(const std::string& path, const std::optional<std::string
 TaskList TaskList::broadcast(const boost::mpi::communicator& comm, TaskList list) {
     if (comm.size() == 1)
         return list;
-    std::uint64_t sizes[2] = {list._text.size(), list._lines.size()};
-    boost::mpi::broadcast(comm, sizes, 2, 0);
+    std::array<std::uint64_t, 2> sizes{list._text.size(), list._lines.size()};
+    boost::mpi::broadcast(comm, sizes.data(), 2, 0);
     if (comm.rank() != 0) {
         list._text.resize(sizes[0]);
         list._starts.resize(sizes[1] + 1);

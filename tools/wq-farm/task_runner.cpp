@@ -2,6 +2,7 @@
 
 #include "task_runner.hpp"
 
+#include <array>
 #include <cerrno>
 #include <chrono>
 #include <cstdio>
@@ -96,11 +97,11 @@ void bind_to(pid_t pid, const std::string& cpu_list) {
 
 // Appends what `fd` has to `sink`; false at end of file.
 bool drain(int fd, std::string& sink, std::uint64_t& bytes) {
-    char buffer[65536];
+    std::array<char, 65536> buffer;  // NOLINT(cppcoreguidelines-pro-type-member-init): read fills it
     for (;;) {
-        const ssize_t got = ::read(fd, buffer, sizeof buffer);
+        const ssize_t got = ::read(fd, buffer.data(), buffer.size());
         if (got > 0) {
-            sink.append(buffer, static_cast<std::size_t>(got));
+            sink.append(buffer.data(), static_cast<std::size_t>(got));
             bytes += static_cast<std::uint64_t>(got);
             continue;
         }
@@ -145,9 +146,9 @@ TaskOutcome run_task(const TaskSpec& spec, const std::optional<std::string>& out
         posix_spawn_file_actions_adddup2(&actions, out_file.get(), 1);
         posix_spawn_file_actions_adddup2(&actions, err_file.get(), 2);
     } else {
-        int out_pipe[2];
-        int err_pipe[2];
-        if (::pipe2(out_pipe, O_CLOEXEC) != 0 || ::pipe2(err_pipe, O_CLOEXEC) != 0)
+        std::array<int, 2> out_pipe{};
+        std::array<int, 2> err_pipe{};
+        if (::pipe2(out_pipe.data(), O_CLOEXEC) != 0 || ::pipe2(err_pipe.data(), O_CLOEXEC) != 0)
             throw std::runtime_error(std::string("wq-farm: pipe failed: ") + std::strerror(errno));
         out_read.reset(out_pipe[0]);
         err_read.reset(err_pipe[0]);
@@ -175,15 +176,15 @@ TaskOutcome run_task(const TaskSpec& spec, const std::optional<std::string>& out
 
     std::vector<std::string> own;
     std::vector<char*> env = environment(own, spec, limits);
-    char sh[] = "/bin/sh";
-    char dash_c[] = "-c";
-    char* argv[] = {sh, dash_c, const_cast<char*>(command.c_str()), nullptr};
+    std::string sh = "/bin/sh";
+    std::string dash_c = "-c";
+    std::array<char*, 4> argv{sh.data(), dash_c.data(), const_cast<char*>(command.c_str()), nullptr};
 
     const auto start = SteadyClock::now();
     outcome.start_epoch_s =
         std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
     pid_t pid = -1;
-    const int spawned = posix_spawn(&pid, sh, &actions, &attributes, argv, env.data());
+    const int spawned = posix_spawn(&pid, sh.c_str(), &actions, &attributes, argv.data(), env.data());
     posix_spawn_file_actions_destroy(&actions);
     posix_spawnattr_destroy(&attributes);
     out_file.reset();  // the child holds its ends now; EOF comes when it (and its children) close them
@@ -219,7 +220,7 @@ TaskOutcome run_task(const TaskSpec& spec, const std::optional<std::string>& out
     };
 
     while (!reaped || out_open || err_open) {
-        pollfd fds[3];
+        std::array<pollfd, 3> fds{};
         nfds_t count = 0;
         int out_index = -1, err_index = -1, pid_index = -1;
         if (out_open) {
@@ -242,7 +243,7 @@ TaskOutcome run_task(const TaskSpec& spec, const std::optional<std::string>& out
             wait_s = std::min(wait_s, std::max(0.0, seconds_between(now, deadline)));
         if (kill_at && !killed)
             wait_s = std::min(wait_s, std::max(0.0, seconds_between(now, *kill_at)));
-        const int ready = ::poll(fds, count, static_cast<int>(wait_s * 1000.0) + 1);
+        const int ready = ::poll(fds.data(), count, static_cast<int>(wait_s * 1000.0) + 1);
         if (ready < 0 && errno != EINTR)
             throw std::runtime_error(std::string("wq-farm: poll failed: ") + std::strerror(errno));
         if (out_index >= 0 && (fds[out_index].revents & (POLLIN | POLLHUP | POLLERR)) != 0)
