@@ -32,6 +32,7 @@ endfunction()
 
 wq_add_farm_test(grouping 1 2 3)        # output grouped per task, never interleaved
 wq_add_farm_test(keep_order 1 3)        # --keep-order
+wq_add_farm_test(slots_balance 1 2)     # a slot busy with a long task holds up nothing
 wq_add_farm_test(output_dir 2)          # --output-dir DIR/<id>.out, .err
 wq_add_farm_test(environment 1 2 3)     # comments, blank lines, WQ_* variables, stdin
 wq_add_farm_test(template 1)            # --template {} {#}

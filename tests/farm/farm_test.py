@@ -129,6 +129,19 @@ def case_keep_order(f: Farm):
           "stderr out of order", r)
 
 
+def case_slots_balance(f: Farm):
+    """Item 2: every slot asks for its own work, so a slot busy with a long task holds up nothing: the
+    slot that runs it runs at most the one task it had asked for ahead, the others share the rest."""
+    lines = ["sleep 1.5; echo long $WQ_RANK $WQ_SLOT"] + ["sleep 0.05; echo short $WQ_RANK $WQ_SLOT"] * 16
+    r = f.run("--slots", 2, f.write("tasks", lines))
+    runs = [tuple(l.split()) for l in r.stdout.splitlines()]
+    long_slot = [run[1:] for run in runs if run[0] == "long"][0]
+    on_long_slot = sum(1 for run in runs if run[1:] == long_slot)
+    check(len(runs) == 17 and on_long_slot <= 2, f"the long task's slot ran {on_long_slot} tasks: {runs}", r)
+    slots_used = {run[1:] for run in runs}
+    check(len(slots_used) == 2 * f.ranks, f"only slots {sorted(slots_used)} ran tasks", r)
+
+
 def case_output_dir(f: Farm):
     """Item 3: --output-dir DIR gives DIR/<id>.out and DIR/<id>.err, and the joblog's Receive column."""
     tasks = f.write("tasks", [f"echo out{t}; printf err{t} >&2" for t in range(7)])
