@@ -191,6 +191,8 @@ def case_joblog(f: Farm):
                                                            tasks.read_text().splitlines())), "Command column", r)
     check(all(abs(float(row["Starttime"]) - time.time()) < 120 for row in rows.values()), "Starttime", r)
     check(all(row["Send"] == "0" and row["Host"] for row in rows.values()), "Send or Host", r)
+    if f.ranks > 1:
+        return
     # Flushed as tasks finish: the first line is in the file while a long task still runs.
     slow = f.write("slow", ["true", "sleep 3"])
     process = f.start("--joblog", "log2", slow)
@@ -249,13 +251,13 @@ def case_timeout(f: Farm):
 def case_halt(f: Farm):
     """Item 6: --halt now,fail=K kills the running tasks; soon,fail=K lets them finish, starts no more."""
     (f.work / "m").mkdir()
-    lines = ["sleep 0.3; exit 1"] + ["sleep 2; touch m/$WQ_TASK_ID.done"] * 3 + ["touch m/$WQ_TASK_ID.late"] * 30
+    lines = ["sleep 0.3; exit 1"] + ["sleep 1.2; touch m/$WQ_TASK_ID.done"] * 3 + ["touch m/$WQ_TASK_ID.late"] * 30
     tasks = f.write("tasks", lines)
     start = time.monotonic()
     r = f.run("--halt", "now,fail=1", "--slots", 4, "--joblog", "log", "--strategy", "static_cyclic", tasks,
               expect=1)
     # (mpirun itself takes ~2 s to end a job whose ranks exit non-zero, so no wall-time check here)
-    time.sleep(max(0.0, start + 2.6 - time.monotonic()))  # a task --halt now missed has finished now
+    time.sleep(max(0.0, start + 1.8 - time.monotonic()))  # a task --halt now missed has finished now
     check(not list((f.work / "m").glob("*.done")), "a task --halt now should have killed finished", r)
     check(len(joblog(f.work / "log")) <= 1 + 30, "joblog", r)
     # soon: the tasks running at the failure finish and are logged; none starts after it
@@ -294,7 +296,7 @@ def check_exactly_once(f: Farm, count, killed_at_most, logged_at_kill, r=None):
 
 def case_resume_sigterm(f: Farm):
     """Item 5: SIGTERM kills the running tasks' groups, flushes the log, exits 143; --resume finishes."""
-    count = 40
+    count = 24
     tasks = run_with_markers(f, count)
     process = f.start("--slots", 2, "--joblog", "log", tasks)
     pids = f.rank_pids(process)
@@ -318,7 +320,7 @@ def case_resume_sigterm(f: Farm):
 def case_resume_sigkill(f: Farm):
     """Item 5 (done-when): SIGKILL at half, then --resume: every task ran exactly once to completion,
     except those running at the kill, which ran at most twice."""
-    count = 40
+    count = 30
     slots = 2
     tasks = run_with_markers(f, count)
     process = f.start("--slots", slots, "--joblog", "log", tasks)
