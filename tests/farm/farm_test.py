@@ -435,7 +435,29 @@ def case_strategies(f: Farm):
 
 
 def case_speculate(f: Farm):
-    """Item 8: --speculate runs; the joblog has one line per task (libwq drops later copies)."""
+    """Item 8: without --speculate no task runs twice; with it an idle rank gets a copy of a straggler,
+    the copy that ends second is killed (one done marker) and the joblog has one line per task."""
+    (f.work / "m").mkdir()
+    lines = ["echo s >> m/$WQ_TASK_ID.start; sleep 1; echo d >> m/$WQ_TASK_ID.done"] + \
+            ["echo s >> m/$WQ_TASK_ID.start; sleep 0.05; echo d >> m/$WQ_TASK_ID.done"] * 5
+    straggler = f.write("straggler", lines)
+    for speculate in (False, True):
+        for p in (f.work / "m").iterdir():
+            p.unlink()
+        log = f"log.{int(speculate)}"
+        r = f.run(*(["--speculate"] if speculate else []), "--joblog", log, straggler)
+        time.sleep(1.1)  # a copy that was not killed would finish now
+        started, done = markers(f.work / "m", "start"), markers(f.work / "m", "done")
+        # The straggler's copy is killed when the first copy ends; a short task's two copies may both
+        # end before either hears of the other (that is what --speculate allows), never without it.
+        check(sorted(done) == list(range(6)) and done[0] == 1 and
+              all(n <= (2 if speculate else 1) for n in done.values()),
+              f"speculate={speculate}: tasks finished {done}", r)
+        check(sorted(int(row["Seq"]) for row in joblog(f.work / log)) == list(range(1, 7)),
+              f"speculate={speculate}: not one joblog line per task", r)
+        expected = 2 if speculate and f.ranks > 1 else 1
+        check(started[0] == expected, f"speculate={speculate}: the straggler started {started[0]} times", r)
+        check(speculate or all(started[t] == 1 for t in range(1, 6)), "a task ran twice without --speculate", r)
     tasks = f.write("tasks", [f"sleep 0.0{t % 5}" for t in range(20)])
     f.run("--speculate", "--slots", 2, "--joblog", "log", tasks)
     rows = joblog(f.work / "log")
