@@ -1,6 +1,6 @@
 include(GNUInstallDirs)
 find_package(MPI REQUIRED COMPONENTS CXX)
-find_package(Boost 1.74 REQUIRED COMPONENTS mpi serialization)
+find_package(Boost 1.74 REQUIRED COMPONENTS mpi serialization context)
 find_package(Threads REQUIRED)
 
 add_library(wq
@@ -16,6 +16,7 @@ add_library(wq
   src/core/options.cpp
   src/core/testing.cpp
   src/core/trace.cpp
+  src/loop/loop.cpp
   src/transport/inprocess_transport.cpp
   src/transport/mpi_transport.cpp
   src/transport/mpi_threading.cpp
@@ -48,6 +49,8 @@ target_include_directories(wq PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(wq
   PUBLIC MPI::MPI_CXX Boost::mpi Boost::serialization Threads::Threads
+  # wq::Loop's fiber (src/loop/); private, but a static libwq passes it on to its users' link
+  PRIVATE Boost::context
   PRIVATE $<BUILD_INTERFACE:wq_warnings>)
 set_target_properties(wq PROPERTIES EXPORT_NAME wq POSITION_INDEPENDENT_CODE ON UNITY_BUILD ${WQ_UNITY_BUILD})
 

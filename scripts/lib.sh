@@ -46,6 +46,8 @@ WQ_PACKAGES=(
     procps
     ffmpeg
     libsimgrid-dev
+    libboost-context-dev
+    gfortran
 )
 # Only scripts/lint needs these.
 # shellcheck disable=SC2034

@@ -152,3 +152,9 @@ if(WQ_SIMGRID_ENABLED)
   set_tests_properties(wq_simulate.deterministic wq_simulate.reads_a_cost_file wq_simulate.platform_file
                        PROPERTIES LABELS simgrid TIMEOUT 60)
 endif()
+
+# wq::Loop, the pull-style loop (in-process): every strategy and policy at 1-4 ranks, failed ranges,
+# groups, a resumed journal, misuse, a loop left in the middle.
+add_executable(loop_test loop_test.cpp)
+target_link_libraries(loop_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
+gtest_discover_tests(loop_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS inprocess)
