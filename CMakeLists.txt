@@ -1,5 +1,19 @@
 cmake_minimum_required(VERSION 3.25)
-project(wq VERSION 0.1.0 DESCRIPTION "Dynamic load balancing of embarrassingly parallel work over MPI" LANGUAGES CXX)
+project(wq VERSION 0.1.0 DESCRIPTION "Dynamic load balancing of embarrassingly parallel work over MPI" LANGUAGES C CXX)
+
+# The Fortran module (bindings/fortran) and its examples, if a Fortran compiler is found (gfortran).
+option(WQ_WITH_FORTRAN "Build the Fortran module wq when a Fortran compiler is found" ON)
+set(WQ_FORTRAN_ENABLED OFF)
+if(WQ_WITH_FORTRAN)
+  include(CheckLanguage)
+  check_language(Fortran)
+  if(CMAKE_Fortran_COMPILER)
+    enable_language(Fortran)
+    set(WQ_FORTRAN_ENABLED ON)
+  else()
+    message(STATUS "No Fortran compiler: the Fortran module wq and its examples are not built")
+  endif()
+endif()
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -56,6 +70,7 @@ if(WQ_BUILD_TESTS)
 endif()
 
 add_subdirectory(libwq)
+add_subdirectory(bindings)
 if(WQ_BUILD_PYTHON)
   add_subdirectory(python)
 endif()
