@@ -610,13 +610,14 @@ int wq_loop_next(wq_loop* loop, size_t* first, size_t* count) {
         require(loop, "wq_loop_next", "the loop");
         require(first, "wq_loop_next", "the first pointer");
         require(count, "wq_loop_next", "the count pointer");
-        *first = 0;
-        *count = 0;
+        // A call out of order leaves *first and *count as they were: they may hold the range given.
         if (loop->finished)
             fail(WQ_ERR_STATE, "wq_loop_next: the loop is finished");
         if (loop->given)
             fail(WQ_ERR_STATE, "wq_loop_next: " + items_text(loop->given->first, loop->given->count) +
                                    " were given out and not reported (call wq_loop_done or wq_loop_fail first)");
+        *first = 0;
+        *count = 0;
         if (loop->over)
             return;
         const std::optional<wq::Range> range = loop->loop.next();

@@ -176,9 +176,15 @@ void Loop::begin(Transport& transport, std::size_t items, std::size_t item_bytes
     s.active = true;
     s.start_engine();
     if (s.engine_over && s.error) {
-        // The run never started (a ConfigError on every rank): the loop is not active.
-        s.active = false;
-        s.rethrow_error();
+        // A ConfigError (every rank has one): the run never started, and the loop is not active. Any
+        // other error (the run was aborted before this rank got a range) next() reports.
+        try {
+            s.rethrow_error();
+        } catch (const ConfigError&) {
+            s.active = false;
+            throw;
+        } catch (...) {
+        }
     }
 }
 
