@@ -312,25 +312,32 @@ contains
   end subroutine loop_begin_f08
 
   !> The next range, first..first+count-1: .true. while there is one, .false. once this rank's
-  !> share is over or the run failed (then ierr, or the stop, says why).
+  !> share is over (count 0) or the run failed (then ierr, or the stop, says why). A call out of
+  !> order (WQ_ERR_STATE) leaves first and count as they were.
   logical function next_int64(loop, first, count, ierr) result(more)
     type(wq_loop), intent(inout) :: loop
-    integer(int64), intent(out) :: first, count
+    integer(int64), intent(inout) :: first, count
     integer, intent(out), optional :: ierr
     integer(c_size_t) :: c_first, c_count
     integer(c_int) :: status
+    c_first = 0
+    c_count = 0
     status = c_loop_next(loop%handle, c_first, c_count)
-    call check(status, ierr)
     more = status == WQ_OK .and. c_count > 0
-    first = int(c_first, int64) + loop%base
-    count = int(c_count, int64)
+    if (status == WQ_OK) then
+      first = int(c_first, int64) + loop%base
+      count = int(c_count, int64)
+    end if
+    call check(status, ierr)
   end function next_int64
 
   logical function next_int32(loop, first, count, ierr) result(more)
     type(wq_loop), intent(inout) :: loop
-    integer(int32), intent(out) :: first, count
+    integer(int32), intent(inout) :: first, count
     integer, intent(out), optional :: ierr
     integer(int64) :: first64, count64
+    first64 = first
+    count64 = count
     more = next_int64(loop, first64, count64, ierr)
     first = int(first64, int32)
     count = int(count64, int32)

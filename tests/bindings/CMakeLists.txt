@@ -12,3 +12,12 @@ wq_add_mpi_test(NAME c_api TARGET c_api_test RANKS 1 2 3 4 TIMEOUT 120)
 wq_add_mpi_test(NAME c_loop TARGET c_loop_test RANKS 1 2 3 4 TIMEOUT 180)
 wq_add_mpi_test(NAME c_loop_funneled TARGET c_loop_test RANKS 2 3 TIMEOUT 180 ARGS funneled)
 wq_add_mpi_test(NAME c_loop_single TARGET c_loop_test RANKS 4 TIMEOUT 180 ARGS single)
+
+# The Fortran module: every strategy through the loop and the map, indices, communicators, ierr.
+if(WQ_FORTRAN_ENABLED)
+  add_executable(fortran_api_test fortran_api_test.f90)
+  target_link_libraries(fortran_api_test PRIVATE wq::fortran)
+  set_target_properties(fortran_api_test PROPERTIES Fortran_MODULE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/mod)
+  target_compile_options(fortran_api_test PRIVATE -Wall -Wextra $<$<BOOL:${WQ_WERROR}>:-Werror>)
+  wq_add_mpi_test(NAME fortran_api TARGET fortran_api_test RANKS 1 2 3 4 TIMEOUT 180)
+endif()
