@@ -9,11 +9,13 @@ target_include_directories(wq_c PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # The C++ runtime is named for the C and Fortran programs that link the static libraries with
 # their own compiler driver, which does not add it.
-target_link_libraries(wq_c PUBLIC MPI::MPI_C PRIVATE wq::wq $<BUILD_INTERFACE:wq_warnings> INTERFACE stdc++)
+target_link_libraries(wq_c PUBLIC MPI::MPI_C PRIVATE wq::wq $<BUILD_INTERFACE:wq_warnings> INTERFACE stdc++ m)
+# <mpi.h> from C++ would pull in the MPI C++ bindings (libmpi_cxx), which C and Fortran programs do not link.
+target_compile_definitions(wq_c PRIVATE OMPI_SKIP_MPICXX MPICH_SKIP_MPICXX)
 set_target_properties(wq_c PROPERTIES EXPORT_NAME c POSITION_INDEPENDENT_CODE ON)
 
 install(FILES include/wq/wq.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/wq)
-install(TARGETS wq_c EXPORT wqTargets
+install(TARGETS wq_c EXPORT wqCTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
@@ -26,3 +28,4 @@ install(CODE "
   set(WQ_PC_INCLUDEDIR [[${WQ_PC_INCLUDEDIR}]])
   configure_file([[${CMAKE_CURRENT_SOURCE_DIR}/wq-c.pc.in]] [[${CMAKE_CURRENT_BINARY_DIR}/wq-c.pc]] @ONLY)")
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/wq-c.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+install(EXPORT wqCTargets NAMESPACE wq:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/wq)

@@ -14,14 +14,22 @@ target_include_directories(wq_fortran PUBLIC
 target_link_libraries(wq_fortran PUBLIC wq_c MPI::MPI_Fortran)
 
 install(FILES ${WQ_FORTRAN_MODULE_DIR}/wq.mod DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/wq/fortran)
-install(TARGETS wq_fortran EXPORT wqTargets
+install(TARGETS wq_fortran EXPORT wqFortranTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 
+# Debian's ompi-fort.pc lacks the folder of mpi_f08.mod, which `use wq` needs: name MPI's Fortran
+# include folders, as found here, in wq-fortran.pc.
+set(WQ_PC_MPI_FORTRAN_CFLAGS "")
+foreach(dir ${MPI_Fortran_INCLUDE_DIRS})
+  string(APPEND WQ_PC_MPI_FORTRAN_CFLAGS " -I${dir}")
+endforeach()
 install(CODE "
+  set(WQ_PC_MPI_FORTRAN_CFLAGS [[${WQ_PC_MPI_FORTRAN_CFLAGS}]])
   set(PROJECT_DESCRIPTION [[${PROJECT_DESCRIPTION}]])
   set(PROJECT_VERSION [[${PROJECT_VERSION}]])
   set(WQ_PC_LIBDIR [[${WQ_PC_LIBDIR}]])
   set(WQ_PC_INCLUDEDIR [[${WQ_PC_INCLUDEDIR}]])
   configure_file([[${CMAKE_CURRENT_SOURCE_DIR}/wq-fortran.pc.in]] [[${CMAKE_CURRENT_BINARY_DIR}/wq-fortran.pc]] @ONLY)")
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/wq-fortran.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+install(EXPORT wqFortranTargets NAMESPACE wq:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/wq)

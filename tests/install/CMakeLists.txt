@@ -48,3 +48,36 @@ endif()
 # Not under the sanitizers (cmake/WqSanitizers.cmake): the consumers are separate projects, built
 # without the sanitizer runtime that an instrumented libwq needs at link time.
 set_property(TEST install_package find_package_consumer pkg_config_consumer APPEND PROPERTY LABELS unsanitized_only)
+
+# The C API and the Fortran module from the installed package: a C and a Fortran program through
+# find_package(wq) (wq::c, wq::fortran), and the same two through pkg-config's wq-c and wq-fortran,
+# each run on 2 ranks.
+if(WQ_FORTRAN_ENABLED)
+  set(wq_bindings_launcher ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS} ${WQ_MPIEXEC_FLAGS}
+                           ${wq_pc_timeout_flags})
+  add_test(NAME find_package_consumer_c
+           COMMAND ${CMAKE_CTEST_COMMAND}
+             --build-and-test ${CMAKE_CURRENT_SOURCE_DIR}/consumer_bindings ${CMAKE_CURRENT_BINARY_DIR}/consumer_bindings
+             --build-generator ${CMAKE_GENERATOR}
+             --build-makeprogram ${CMAKE_MAKE_PROGRAM}
+             --build-options -DCMAKE_PREFIX_PATH=${WQ_TEST_PREFIX} -DCMAKE_BUILD_TYPE=Release
+                             -DCMAKE_C_COMPILER=${CMAKE_C_COMPILER} -DCMAKE_Fortran_COMPILER=${CMAKE_Fortran_COMPILER}
+             --test-command ${wq_bindings_launcher} ${CMAKE_CURRENT_BINARY_DIR}/consumer_bindings/wq_c_consumer)
+  set_tests_properties(find_package_consumer_c PROPERTIES FIXTURES_REQUIRED wq_installed FIXTURES_SETUP
+                       wq_bindings_consumer TIMEOUT 300 PROCESSORS 2 LABELS "mpi;np2"
+                       PASS_REGULAR_EXPRESSION "c: ranks 2 sum 332833500" ENVIRONMENT "${WQ_MPI_TEST_ENVIRONMENT}")
+  add_test(NAME find_package_consumer_fortran
+           COMMAND ${wq_bindings_launcher} ${CMAKE_CURRENT_BINARY_DIR}/consumer_bindings/wq_fortran_consumer)
+  set_tests_properties(find_package_consumer_fortran PROPERTIES FIXTURES_REQUIRED wq_bindings_consumer
+                       TIMEOUT 120 PROCESSORS 2 LABELS "mpi;np2"
+                       PASS_REGULAR_EXPRESSION "fortran: ranks 2 sum 333833500" ENVIRONMENT "${WQ_MPI_TEST_ENVIRONMENT}")
+  add_test(NAME pkg_config_consumer_bindings
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/pkg_config_bindings.sh
+                   ${PKG_CONFIG_EXECUTABLE} ${WQ_TEST_PREFIX} ${CMAKE_INSTALL_LIBDIR} ${PROJECT_VERSION}
+                   ${CMAKE_C_COMPILER} ${CMAKE_Fortran_COMPILER} ${CMAKE_CURRENT_SOURCE_DIR}/consumer_bindings
+                   ${CMAKE_CURRENT_BINARY_DIR}/pkg_config_bindings -- ${wq_bindings_launcher})
+  set_tests_properties(pkg_config_consumer_bindings PROPERTIES FIXTURES_REQUIRED wq_installed TIMEOUT 300
+                       PROCESSORS 2 LABELS "mpi;np2" ENVIRONMENT "${WQ_MPI_TEST_ENVIRONMENT}")
+  set_property(TEST find_package_consumer_c find_package_consumer_fortran pkg_config_consumer_bindings
+               APPEND PROPERTY LABELS unsanitized_only)
+endif()
