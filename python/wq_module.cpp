@@ -25,6 +25,7 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -40,10 +41,13 @@
 #include <wq/chunk_policy.hpp>
 #include <wq/error.hpp>
 #include <wq/expand.hpp>
+#include <wq/loop.hpp>
 #include <wq/mpi_transport.hpp>
 #include <wq/options.hpp>
 #include <wq/run.hpp>
+#include <wq/stats.hpp>
 #include <wq/strategy.hpp>
+#include <wq/trace.hpp>
 
 #include "out_of_band.hpp"
 
@@ -129,7 +133,24 @@ std::string to_text(const py::handle& value, const std::string& what) {
 }
 
 const char* const known_options =
-    "strategy, chunk, prefetch, grain, seed, max_message_bytes, coordinator, fingerprint";
+    "strategy, chunk, prefetch, group_size, grain, seed, max_message_bytes, coordinator, fingerprint, retries, "
+    "journal, resume, journal_flush_s, trace, record_costs, reissue, silent_rank_s, report";
+
+bool to_bool(const py::handle& value, const std::string& what) {
+    if (!PyBool_Check(value.ptr()))
+        throw ArgumentError(what + " must be True or False, not " + std::string(py::str(value)));
+    return value.ptr() == Py_True;
+}
+
+// A positive finite Python float or int, in seconds.
+double to_seconds(const py::handle& value, const std::string& what) {
+    if (PyBool_Check(value.ptr()) || (!PyFloat_Check(value.ptr()) && !PyLong_Check(value.ptr())))
+        throw ArgumentError(what + " must be a number of seconds, not " + std::string(py::str(value)));
+    const double seconds = value.cast<double>();
+    if (!(seconds > 0.0) || seconds > 1e9)
+        throw ArgumentError(what + " must be a number of seconds > 0, not " + std::string(py::str(value)));
+    return seconds;
+}
 
 // One rank's call, parsed.
 struct Call {
@@ -166,6 +187,33 @@ void parse_arguments(Call& call, const py::object& fn, const py::object& n, cons
             call.options.coordinator = wq::parse_coordinator_mode(to_text(value, "coordinator"));
         } else if (name == "fingerprint") {
             call.options.fingerprint = to_text(value, "fingerprint");
+        } else if (name == "group_size") {
+            const std::size_t group_size = to_size(value, "group_size");
+            if (group_size > (1U << 20U))
+                throw ArgumentError("group_size must be at most 1048576");
+            call.options.group_size = static_cast<int>(group_size);
+        } else if (name == "retries") {
+            const std::size_t retries = to_size(value, "retries");
+            if (retries > 1'000'000)
+                throw ArgumentError("retries must be at most 1000000");
+            call.options.retries = static_cast<int>(retries);
+        } else if (name == "journal") {
+            call.options.journal = to_text(value, "journal");
+        } else if (name == "resume") {
+            call.options.resume = to_bool(value, "resume");
+        } else if (name == "journal_flush_s") {
+            call.options.journal_flush_s = to_seconds(value, "journal_flush_s");
+        } else if (name == "trace") {
+            call.options.trace = to_bool(value, "trace");
+        } else if (name == "record_costs") {
+            call.options.record_costs = to_bool(value, "record_costs");
+        } else if (name == "reissue") {
+            call.options.reissue = to_bool(value, "reissue");
+        } else if (name == "silent_rank_s") {
+            call.options.silent_rank_s = to_seconds(value, "silent_rank_s");
+        } else if (name == "report") {
+            if (!value.is_none() && !py::isinstance<wq::RunReport>(value))
+                throw ArgumentError("report must be a wq.RunReport (to fill) or None");
         } else {
             throw ArgumentError("unknown keyword argument '" + name + "' (known: " + known_options + ")");
         }
@@ -399,14 +447,23 @@ void run_without_gil(const Call& call, CallState& state, Run&& run) {
         state.raise_failure(failure);
 }
 
+// The wq.RunReport that the `report` keyword names, if any, to fill with the run's report.
+wq::RunReport* report_target(const py::kwargs& options) {
+    if (!options.contains("report") || options["report"].is_none())
+        return nullptr;
+    return options["report"].cast<wq::RunReport*>();
+}
+
 py::object py_map(const py::object& fn, const py::object& n, const py::object& comm,
                   const py::object& strategy, const py::object& chunk, const py::kwargs& options) {
     const Call call = parse_call("wq.map", fn, n, comm, strategy, chunk, options);
     CallState state(fn, py::object());
     std::vector<Bytes> results;
+    wq::RunReport* report = report_target(options);
     run_without_gil(call, state, [&](wq::Transport& transport) {
         results = wq::map(
-            transport, call.items, [&](std::size_t item) { return state.compute(item); }, call.options);
+            transport, call.items, [&](std::size_t item) { return state.compute(item); }, call.options,
+            report);
     });
     if (call.rank != 0)
         return py::none();
@@ -430,10 +487,13 @@ void py_map_to(const py::object& fn, const py::object& n, const py::object& sink
     if (call.options.coordinator == wq::CoordinatorMode::automatic)
         call.options.coordinator = wq::CoordinatorMode::inline_;
     CallState state(fn, call.rank == 0 ? sink : py::object());
+    wq::RunReport* report = report_target(options);
     run_without_gil(call, state, [&](wq::Transport& transport) {
-        wq::map_to(
+        wq::RunReport run = wq::map_to(
             transport, call.items, [&](std::size_t item) { return state.compute(item); },
             [&](std::size_t item, Bytes&& bytes) { state.receive(item, std::move(bytes)); }, call.options);
+        if (report)
+            *report = std::move(run);
     });
     try {
         state.deliver_pending();  // what the coordinator's thread queued after rank 0's last item
@@ -446,9 +506,12 @@ void py_for_each(const py::object& fn, const py::object& n, const py::object& co
                  const py::object& strategy, const py::object& chunk, const py::kwargs& options) {
     const Call call = parse_call("wq.for_each", fn, n, comm, strategy, chunk, options);
     CallState state(fn, py::object());
+    wq::RunReport* report = report_target(options);
     run_without_gil(call, state, [&](wq::Transport& transport) {
-        wq::for_each(
+        wq::RunReport run = wq::for_each(
             transport, call.items, [&](std::size_t item) { state.call(item); }, call.options);
+        if (report)
+            *report = std::move(run);
     });
 }
 
@@ -479,6 +542,264 @@ py::object py_expand(const py::object& fn, const py::object& roots, const py::ob
         values[k] = state.unpickle(std::move(tree.results[k]));
     }
     return values;
+}
+
+
+// wq.Loop: wq::Loop as a Python iterator over range objects. Each call into libwq releases the GIL;
+// every MPI call is made from the calling thread (wq/loop.hpp). With item_bytes > 0, each range's
+// results are handed in as a buffer (a NumPy array, bytes) of len(range) * item_bytes bytes and
+// rank 0 gets them all, in item order, as `results`.
+class PyLoop {
+public:
+    PyLoop(const py::object& n, const py::object& comm, const py::object& strategy, const py::object& chunk,
+           const py::object& item_bytes, const py::kwargs& options)
+        : _call(parse_call("wq.Loop", py::module_::import("builtins").attr("len"), n, comm, strategy, chunk,
+                           options)),
+          _state(py::none(), py::object()),
+          _report_target(report_target(options)) {
+        _item_bytes = to_size(item_bytes, "item_bytes");
+        if (_item_bytes > (std::size_t{1} << 30U))
+            raise_python(exception_types.config, "wq.Loop(): item_bytes must be at most 1 GiB", {});
+        if (_call.rank == 0)
+            _results.resize(_item_bytes * _call.items);
+        with_engine([&] {
+            _transport = std::make_unique<wq::MpiTransport>(boost::mpi::communicator(_call.comm, boost::mpi::comm_attach));
+            if (_item_bytes == 0) {
+                _loop->begin(*_transport, _call.items, _call.options);
+            } else {
+                std::byte* out = _results.data();
+                const std::size_t bytes = _item_bytes;
+                _loop->begin(
+                    *_transport, _call.items, _item_bytes,
+                    [out, bytes](wq::Range range, std::span<const std::byte> results) {
+                        std::memcpy(out + range.first * bytes, results.data(), results.size());
+                    },
+                    _call.options);
+            }
+        });
+    }
+    PyLoop(const PyLoop&) = delete;
+    PyLoop& operator=(const PyLoop&) = delete;
+    ~PyLoop() { abandon(); }
+
+    // The next range; a loop without results reports the previous one done first. After the last,
+    // finishes the loop and raises StopIteration.
+    py::object next() {
+        if (_finished)
+            throw py::stop_iteration();
+        if (_given) {
+            if (_item_bytes > 0)
+                raise_python(exception_types.error,
+                             "wq.Loop: call done(results) or fail(message) for the range given before asking for "
+                             "the next",
+                             {});
+            const wq::Range range = *std::exchange(_given, std::nullopt);
+            with_engine([&] { _loop->done(range); });
+        }
+        std::optional<wq::Range> range;
+        with_engine([&] { range = _loop->next(); });
+        if (!range) {
+            finish();
+            throw py::stop_iteration();
+        }
+        _given = range;
+        return py::module_::import("builtins").attr("range")(range->first, range->end());
+    }
+
+    // Reports the range given computed, with its results (a buffer of len(range) * item_bytes bytes).
+    void done(const py::object& results) {
+        const wq::Range range = given("done");
+        if (_item_bytes == 0) {
+            if (!results.is_none())
+                raise_python(exception_types.error, "wq.Loop.done(): this loop has no results (item_bytes=0)", {});
+            _given.reset();
+            with_engine([&] { _loop->done(range); });
+            return;
+        }
+        const py::buffer buffer = py::reinterpret_borrow<py::buffer>(results);
+        if (!PyObject_CheckBuffer(results.ptr()))
+            raise_python(exception_types.error, "wq.Loop.done(): results must be a buffer (a NumPy array, bytes)", {});
+        const py::buffer_info info = buffer.request();
+        const auto size = static_cast<std::size_t>(info.size * info.itemsize);
+        if (size != range.count * _item_bytes || !PyBuffer_IsContiguous(info.view(), 'C')) {
+            raise_python(exception_types.error,
+                         "wq.Loop.done(): the results of " + std::to_string(range.count) + " items must be " +
+                             std::to_string(range.count * _item_bytes) + " contiguous bytes, not " +
+                             std::to_string(size),
+                         {});
+        }
+        const std::span<const std::byte> bytes(static_cast<const std::byte*>(info.ptr), size);
+        _given.reset();
+        with_engine([&] { _loop->done(range, bytes); });
+    }
+
+    // Reports the range given failed: retried elsewhere (retries=...), or the run's error.
+    void fail(const std::string& message) {
+        const wq::Range range = given("fail");
+        _given.reset();
+        with_engine([&] { _loop->fail(range, message); });
+    }
+
+    // Ends the loop (once the iteration is over) and returns its report.
+    wq::RunReport finish() {
+        if (!_finished) {
+            if (_given)
+                raise_python(exception_types.error, "wq.Loop.finish(): a range is given out and not done", {});
+            with_engine([&] { _report = _loop->finish(); });
+            _finished = true;
+            if (_report_target)
+                *_report_target = _report;
+        }
+        return _report;
+    }
+
+    // On rank 0 after the loop: every item's results, as bytes (np.frombuffer them); None elsewhere.
+    py::object results() const {
+        if (_call.rank != 0 || _item_bytes == 0)
+            return py::none();
+        if (!_finished)
+            raise_python(exception_types.error, "wq.Loop.results: the loop has not finished", {});
+        return py::bytes(reinterpret_cast<const char*>(_results.data()), _results.size());
+    }
+
+    // Leaves a loop that has not finished: a range given fails with `why`, then every range that
+    // would still come fails too, so the other ranks do not wait for this one.
+    void leave(const std::string& why) {
+        if (_finished || !_loop->active())
+            return;
+        if (_given) {
+            const wq::Range range = *std::exchange(_given, std::nullopt);
+            try {
+                with_engine([&] { _loop->fail(range, why); });
+            } catch (const py::error_already_set&) {
+            }
+        }
+        abandon();
+    }
+
+private:
+    wq::Range given(const char* what) const {
+        if (!_given)
+            raise_python(exception_types.error,
+                         std::string("wq.Loop.") + what + "(): no range is given out (iterate the loop first)", {});
+        return *_given;
+    }
+
+    // Runs `call` without the GIL; raises the wq.* exception for what it threw.
+    template <class Call>
+    void with_engine(Call&& call) {
+        std::exception_ptr failure;
+        {
+            py::gil_scoped_release nogil;
+            try {
+                call();
+            } catch (...) {
+                failure = std::current_exception();
+            }
+        }
+        if (failure) {
+            _finished = _finished || !_loop->active();
+            _state.raise_failure(failure);
+        }
+    }
+
+    void abandon() {
+        if (!_loop->active())
+            return;
+        py::gil_scoped_release nogil;
+        _loop = std::make_unique<wq::Loop>();  // the old one's destructor fails what would still come
+        _finished = true;
+    }
+
+    Call _call;
+    CallState _state;
+    wq::RunReport* _report_target = nullptr;
+    std::size_t _item_bytes = 0;
+    std::vector<std::byte> _results;
+    std::unique_ptr<wq::MpiTransport> _transport;  // before the loop: destroyed after it
+    std::unique_ptr<wq::Loop> _loop = std::make_unique<wq::Loop>();
+    std::optional<wq::Range> _given;
+    bool _finished = false;
+    wq::RunReport _report;
+};
+
+py::dict event_dict(const wq::TraceEvent& event) {
+    py::dict d;
+    d["kind"] = std::string(wq::trace_kind_name(event.kind));
+    d["start_ns"] = event.start_ns;
+    d["duration_ns"] = event.duration_ns;
+    d["first"] = event.first;
+    d["count"] = event.count;
+    d["rank"] = event.rank;
+    d["thread"] = event.thread;
+    d["from"] = event.from;
+    d["to"] = event.to;
+    return d;
+}
+
+void bind_report(py::module_& module) {
+    py::class_<wq::RankStats>(module, "RankStats", "One rank's share of a run (wq::RankStats).")
+        .def_readonly("rank", &wq::RankStats::rank)
+        .def_readonly("items", &wq::RankStats::items)
+        .def_readonly("chunks", &wq::RankStats::chunks)
+        .def_readonly("busy_s", &wq::RankStats::busy_s)
+        .def_readonly("idle_s", &wq::RankStats::idle_s)
+        .def_readonly("messages", &wq::RankStats::messages)
+        .def_readonly("result_bytes", &wq::RankStats::result_bytes)
+        .def_readonly("largest_message_bytes", &wq::RankStats::largest_message_bytes)
+        .def_readonly("peak_rss_bytes", &wq::RankStats::peak_rss_bytes)
+        .def_readonly("wall_s", &wq::RankStats::wall_s)
+        .def_readonly("cpu_s", &wq::RankStats::cpu_s)
+        .def_readonly("reissued_items", &wq::RankStats::reissued_items)
+        .def_readonly("duplicate_items", &wq::RankStats::duplicate_items)
+        .def("__repr__", [](const wq::RankStats& r) {
+            return "RankStats(rank=" + std::to_string(r.rank) + ", items=" + std::to_string(r.items) +
+                   ", chunks=" + std::to_string(r.chunks) + ")";
+        });
+    py::class_<wq::RetriedItem>(module, "RetriedItem", "A failure that was retried (retries=...).")
+        .def_readonly("item", &wq::RetriedItem::item)
+        .def_readonly("rank", &wq::RetriedItem::rank)
+        .def_readonly("error", &wq::RetriedItem::error);
+    py::class_<wq::RunReport>(module, "RunReport",
+                              "What a run measured: pass report=wq.RunReport() to map, map_to, for_each or "
+                              "Loop to have it filled (complete on rank 0; other ranks get their own entry).")
+        .def(py::init<>())
+        .def_readonly("ranks", &wq::RunReport::ranks, "Every rank's RankStats on rank 0, its own elsewhere.")
+        .def_readonly("wall_s", &wq::RunReport::wall_s)
+        .def_property_readonly("coordinator",
+                               [](const wq::RunReport& r) { return std::string(wq::coordinator_mode_name(r.coordinator)); })
+        .def_readonly("coordinator_cpu_s", &wq::RunReport::coordinator_cpu_s)
+        .def_property_readonly(
+            "events",
+            [](const wq::RunReport& r) {
+                py::list events;
+                for (const wq::TraceEvent& event : r.events)
+                    events.append(event_dict(event));
+                return events;
+            },
+            "With trace=True, on rank 0: every event as a dict (kind, start_ns, duration_ns, first, count, "
+            "rank, thread, from, to).")
+        .def_property_readonly(
+            "costs",
+            [](const wq::RunReport& r) {
+                py::list costs;
+                for (const wq::ItemCost& cost : r.costs)
+                    costs.append(py::make_tuple(cost.rank, cost.seconds));
+                return costs;
+            },
+            "With record_costs=True, on rank 0: (rank, seconds) for each item, indexed by item.")
+        .def_readonly("retries", &wq::RunReport::retries)
+        .def_readonly("replayed_items", &wq::RunReport::replayed_items)
+        .def_readonly("journal_warning", &wq::RunReport::journal_warning)
+        .def_readonly("left_behind", &wq::RunReport::left_behind)
+        .def(
+            "chrome_trace",
+            [](const wq::RunReport& r) {
+                std::ostringstream out;
+                wq::write_chrome_trace(out, r);
+                return out.str();
+            },
+            "The events as Chrome Trace Event JSON (for ui.perfetto.dev).");
 }
 
 }  // namespace
@@ -516,8 +837,9 @@ PYBIND11_MODULE(wq, module) {
 Computes fn(i) for i in range(n), spread over the ranks of comm (default MPI.COMM_WORLD). Returns the
 list of results in index order on rank 0, None on the other ranks. Results may be any picklable object.
 
-options: prefetch, grain, seed, max_message_bytes (ints), coordinator ("auto", "thread", "inline",
-"dedicated"), fingerprint (str). If fn raises on any rank, rank 0 raises wq.RemoteError and the others
+options: prefetch, group_size, grain, seed, max_message_bytes, retries (ints), coordinator ("auto",
+"thread", "inline", "dedicated"), fingerprint and journal (str), resume, trace, record_costs and reissue
+(bools), journal_flush_s and silent_rank_s (seconds), report (a wq.RunReport to fill). If fn raises on any rank, rank 0 raises wq.RemoteError and the others
 wq.AbortedError; invalid arguments raise wq.ConfigError on every rank.)");
     module.def("map_to", &py_map_to, py::arg("fn"), py::arg("n"), py::arg("sink"),
                py::arg("comm") = py::none(), py::arg("strategy") = "master_worker",
@@ -544,6 +866,40 @@ iterable of follow-up tasks (or None). Returns on rank 0 the results of all task
 serial depth-first recursion (a task, then its children's subtrees in order), None elsewhere; the same
 whatever the strategy. Runs generation by generation: each generation is one run of the strategy.
 Tasks and results may be any picklable objects; every task travels to every rank.)");
+    bind_report(module);
+    py::class_<PyLoop>(module, "Loop", R"(Loop(n, comm=None, strategy="master_worker", chunk=None, item_bytes=0, **options)
+
+A loop in pull style (DLS4LB's StartChunk/EndChunk), as an iterator over range objects: for code that
+cannot become fn(i). Collective, like map. Without results (item_bytes=0) each range is reported done
+when the next is asked for:
+
+    for items in wq.Loop(n, strategy="work_stealing"):
+        for i in items:
+            work(i)
+
+With item_bytes > 0, call loop.done(buffer) for each range with its results (a NumPy array or bytes of
+len(range) * item_bytes bytes); on rank 0, loop.results then holds all of them in item order (bytes:
+np.frombuffer(loop.results, dtype)). loop.fail(message) reports a range failed (retried with
+retries=...). The iteration ends with loop.finish(), whose RunReport loop.report holds. As a context
+manager, an exception in the with block fails the range given and every later one, so the other ranks
+end with an error instead of waiting. Options as for map.)")
+        .def(py::init<const py::object&, const py::object&, const py::object&, const py::object&, const py::object&,
+                      const py::kwargs&>(),
+             py::arg("n"), py::arg("comm") = py::none(), py::arg("strategy") = "master_worker",
+             py::arg("chunk") = py::none(), py::arg("item_bytes") = 0)
+        .def("__iter__", [](py::object self) { return self; })
+        .def("__next__", &PyLoop::next)
+        .def("done", &PyLoop::done, py::arg("results") = py::none(), "Reports the range given computed.")
+        .def("fail", &PyLoop::fail, py::arg("message"), "Reports the range given failed, saying why.")
+        .def("finish", &PyLoop::finish, "Ends the loop (after the iteration) and returns its RunReport.")
+        .def_property_readonly("results", &PyLoop::results)
+        .def_property_readonly("report", [](PyLoop& loop) { return loop.finish(); })
+        .def("__enter__", [](py::object self) { return self; })
+        .def("__exit__", [](PyLoop& loop, const py::object& type, const py::object& value, const py::object&) {
+            if (!type.is_none())
+                loop.leave(std::string(py::str(value)));
+            return false;
+        });
     module.def("strategy_names", &wq::strategy_names, "The names the strategy argument accepts.");
     module.def("chunk_policy_names", &wq::chunk_policy_names, "The chunk policy names (see libwq's README).");
 }
