@@ -1,3 +1,7 @@
 find_package(Boost 1.74 REQUIRED COMPONENTS mpi)
 add_executable(wq_overhead_bench overhead_bench.cpp)
 target_link_libraries(wq_overhead_bench PRIVATE wq::wq benchmark::benchmark wq_warnings)
+
+# wq::Loop and the C API against wq::map: overhead per chunk, and a skewed spin workload (issue 25).
+add_executable(wq_loop_bench loop_bench.cpp)
+target_link_libraries(wq_loop_bench PRIVATE wq::wq wq::c benchmark::benchmark wq_warnings)

@@ -1,0 +1,206 @@
+// The loop interface's cost against wq::map's (issue 25), under mpirun at 2 ranks:
+//   mpirun -np 2 --bind-to none build/bench/libwq/wq_loop_bench --benchmark_out=loop.json
+// - BM_LoopOverhead_<api>/<case>: 20000 empty items through wq::for_each (api map), wq::Loop (loop),
+//   the C API's wq_loop_* (c_loop) and wq_map (c_map); us_per_chunk as in overhead_bench.cpp (a
+//   run's wall time on rank 0 over the chunks computed, so each run's fixed cost is included).
+// - BM_Skewed_<api>/<policy>: 4000 items that spin for mean 500 us, rising as 4 x^3 (the workload of
+//   examples/fortran/skewed_loop.f90), through wq::map and wq::Loop: seconds of one run (the ideal
+//   at 2 ranks is 1.0 s).
+// Every rank runs the same fixed number of iterations; only rank 0 reports.
+
+#include <chrono>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+#include <boost/mpi/environment.hpp>
+
+#include <wq/loop.hpp>
+#include <wq/wq.h>
+#include <wq/wq.hpp>
+
+namespace {
+
+constexpr std::size_t kEmptyItems = 20000;
+constexpr std::size_t kSkewedItems = 4000;
+constexpr double kSkewedMeanUs = 500.0;
+
+enum class Api { map, loop, c_loop, c_map };
+
+std::string_view api_name(Api api) {
+    switch (api) {
+    case Api::map: return "map";
+    case Api::loop: return "loop";
+    case Api::c_loop: return "c_loop";
+    case Api::c_map: return "c_map";
+    }
+    return "?";
+}
+
+int empty_body(size_t, size_t, void*, void*) { return 0; }
+
+// One run of `items` items through `api`; `work(item)` is the item's computation. Returns the chunks.
+template <class Work>
+std::size_t run_once(Api api, wq::Transport& transport, std::size_t items, const wq::Options& options,
+                     const wq_options* c_options, Work work) {
+    std::size_t chunks = 0;
+    const auto count_chunks = [&](const wq::RunReport& report) {
+        for (const auto& rank : report.ranks)
+            chunks += rank.chunks;
+    };
+    switch (api) {
+    case Api::map:
+        count_chunks(wq::for_each(transport, items, [&](std::size_t item) { work(item); }, options));
+        break;
+    case Api::loop: {
+        wq::Loop loop;
+        loop.begin(transport, items, options);
+        while (auto range = loop.next()) {
+            for (std::size_t item = range->first; item < range->end(); ++item)
+                work(item);
+            loop.done(*range);
+        }
+        count_chunks(loop.finish());
+        break;
+    }
+    case Api::c_loop: {
+        wq_loop* loop = nullptr;
+        wq_loop_begin(MPI_COMM_WORLD, items, 0, nullptr, c_options, &loop);
+        size_t first = 0;
+        size_t count = 0;
+        while (wq_loop_next(loop, &first, &count) == WQ_OK && count > 0) {
+            for (std::size_t item = first; item < first + count; ++item)
+                work(item);
+            wq_loop_done(loop, first, count, nullptr);
+        }
+        wq_report* report = nullptr;
+        wq_loop_finish(loop, &report);
+        int ranks = 0;
+        wq_report_ranks(report, &ranks);
+        for (int r = 0; r < ranks; ++r) {
+            wq_rank_stats stats;
+            wq_report_rank(report, r, &stats);
+            chunks += stats.chunks;
+        }
+        wq_report_destroy(report);
+        wq_loop_destroy(loop);
+        break;
+    }
+    case Api::c_map: {
+        wq_report* report = nullptr;
+        wq_map(MPI_COMM_WORLD, items, 0, empty_body, nullptr, nullptr, c_options, &report);
+        int ranks = 0;
+        wq_report_ranks(report, &ranks);
+        for (int r = 0; r < ranks; ++r) {
+            wq_rank_stats stats;
+            wq_report_rank(report, r, &stats);
+            chunks += stats.chunks;
+        }
+        wq_report_destroy(report);
+        break;
+    }
+    }
+    return chunks;
+}
+
+void run_overhead(benchmark::State& state, Api api, const std::string& strategy, const std::string& chunk) {
+    const boost::mpi::communicator world;
+    wq::MpiTransport transport(world);
+    wq::Options options;
+    options.strategy = strategy;
+    options.chunk = chunk;
+    options.prefetch = 2;
+    wq_options* c_options = nullptr;
+    wq_options_create(&c_options);
+    wq_options_set(c_options, "strategy", strategy.c_str());
+    wq_options_set(c_options, "chunk", chunk.c_str());
+    wq_options_set(c_options, "prefetch", "2");
+    std::size_t total_chunks = 0;
+    double total_s = 0.0;
+    for (auto _ : state) {
+        const auto start = std::chrono::steady_clock::now();
+        total_chunks += run_once(api, transport, kEmptyItems, options, c_options, [](std::size_t) {});
+        const double elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        state.SetIterationTime(elapsed_s);
+        total_s += elapsed_s;
+    }
+    wq_options_destroy(c_options);
+    state.counters["us_per_chunk"] = total_chunks > 0 ? total_s * 1e6 / static_cast<double>(total_chunks) : 0.0;
+}
+
+// Busy for `us` microseconds, as a computation would be.
+void spin_us(double us) {
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double, std::micro>(us);
+    while (std::chrono::steady_clock::now() < until) {
+    }
+}
+
+double skewed_cost_us(std::size_t item) {
+    const double x = (static_cast<double>(item) + 0.5) / static_cast<double>(kSkewedItems);
+    return kSkewedMeanUs * 4.0 * x * x * x;
+}
+
+void run_skewed(benchmark::State& state, Api api, const std::string& chunk) {
+    const boost::mpi::communicator world;
+    wq::MpiTransport transport(world);
+    wq::Options options;
+    options.chunk = chunk;
+    for (auto _ : state) {
+        const auto start = std::chrono::steady_clock::now();
+        (void)run_once(api, transport, kSkewedItems, options, nullptr,
+                       [](std::size_t item) { spin_us(skewed_cost_us(item)); });
+        state.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    boost::mpi::environment env(argc, argv, boost::mpi::threading::multiple);
+    const boost::mpi::communicator world;
+    struct Case {
+        std::string strategy, chunk;
+    };
+    for (const Case& c : {Case{"master_worker", "ss"}, Case{"master_worker", "fac2"}, Case{"work_stealing", "ss"},
+                          Case{"static_cyclic", "ss"}}) {
+        for (const Api api : {Api::map, Api::loop, Api::c_loop, Api::c_map}) {
+            const std::string name = "BM_LoopOverhead_" + std::string(api_name(api)) + "/" + c.strategy +
+                                     (c.strategy == "master_worker" ? "/" + c.chunk : "");
+            benchmark::RegisterBenchmark(name.c_str(),
+                                         [c, api](benchmark::State& state) { run_overhead(state, api, c.strategy, c.chunk); })
+                ->Iterations(20)
+                ->UseManualTime()
+                ->Unit(benchmark::kMillisecond);
+        }
+    }
+    for (const char* chunk : {"ss", "fac2", "af"}) {
+        for (const Api api : {Api::map, Api::loop}) {
+            const std::string name = "BM_Skewed_" + std::string(api_name(api)) + "/" + chunk;
+            benchmark::RegisterBenchmark(name.c_str(), [chunk, api](benchmark::State& state) { run_skewed(state, api, chunk); })
+                ->Iterations(1)
+                ->UseManualTime()
+                ->Unit(benchmark::kMillisecond);
+        }
+    }
+    // Only rank 0 writes --benchmark_out (overhead_bench.cpp says why).
+    std::vector<char*> args(argv, argv + argc);
+    if (world.rank() != 0) {
+        std::erase_if(args, [](const char* arg) { return std::string_view(arg).starts_with("--benchmark_out"); });
+    }
+    int arg_count = static_cast<int>(args.size());
+    args.push_back(nullptr);
+    benchmark::Initialize(&arg_count, args.data());
+    if (world.rank() == 0) {
+        benchmark::RunSpecifiedBenchmarks();
+    } else {
+        class Silent final : public benchmark::BenchmarkReporter {
+        public:
+            bool ReportContext(const Context&) override { return true; }
+            void ReportRuns(const std::vector<Run>&) override {}
+        } silent;
+        benchmark::RunSpecifiedBenchmarks(&silent);
+    }
+    benchmark::Shutdown();
+    return 0;
+}
