@@ -133,7 +133,8 @@ std::string to_text(const py::handle& value, const std::string& what) {
 }
 
 const char* const known_options =
-    "strategy, chunk, prefetch, group_size, grain, seed, max_message_bytes, coordinator, fingerprint, retries, "
+    "strategy, chunk, prefetch, group_size, grain, seed, max_message_bytes, coordinator, fingerprint, "
+    "retries, "
     "journal, resume, journal_flush_s, trace, record_costs, reissue, silent_rank_s, report";
 
 bool to_bool(const py::handle& value, const std::string& what) {
@@ -544,7 +545,6 @@ py::object py_expand(const py::object& fn, const py::object& roots, const py::ob
     return values;
 }
 
-
 // wq.Loop: wq::Loop as a Python iterator over range objects. Each call into libwq releases the GIL;
 // every MPI call is made from the calling thread (wq/loop.hpp). With item_bytes > 0, each range's
 // results are handed in as a buffer (a NumPy array, bytes) of len(range) * item_bytes bytes and
@@ -563,7 +563,8 @@ public:
         if (_call.rank == 0)
             _results.resize(_item_bytes * _call.items);
         with_engine([&] {
-            _transport = std::make_unique<wq::MpiTransport>(boost::mpi::communicator(_call.comm, boost::mpi::comm_attach));
+            _transport = std::make_unique<wq::MpiTransport>(
+                boost::mpi::communicator(_call.comm, boost::mpi::comm_attach));
             if (_item_bytes == 0) {
                 _loop->begin(*_transport, _call.items, _call.options);
             } else {
@@ -589,10 +590,11 @@ public:
             throw py::stop_iteration();
         if (_given) {
             if (_item_bytes > 0)
-                raise_python(exception_types.error,
-                             "wq.Loop: call done(results) or fail(message) for the range given before asking for "
-                             "the next",
-                             {});
+                raise_python(
+                    exception_types.error,
+                    "wq.Loop: call done(results) or fail(message) for the range given before asking for "
+                    "the next",
+                    {});
             const wq::Range range = *std::exchange(_given, std::nullopt);
             with_engine([&] { _loop->done(range); });
         }
@@ -611,14 +613,16 @@ public:
         const wq::Range range = given("done");
         if (_item_bytes == 0) {
             if (!results.is_none())
-                raise_python(exception_types.error, "wq.Loop.done(): this loop has no results (item_bytes=0)", {});
+                raise_python(exception_types.error, "wq.Loop.done(): this loop has no results (item_bytes=0)",
+                             {});
             _given.reset();
             with_engine([&] { _loop->done(range); });
             return;
         }
         const py::buffer buffer = py::reinterpret_borrow<py::buffer>(results);
         if (!PyObject_CheckBuffer(results.ptr()))
-            raise_python(exception_types.error, "wq.Loop.done(): results must be a buffer (a NumPy array, bytes)", {});
+            raise_python(exception_types.error,
+                         "wq.Loop.done(): results must be a buffer (a NumPy array, bytes)", {});
         const py::buffer_info info = buffer.request();
         const auto size = static_cast<std::size_t>(info.size * info.itemsize);
         if (size != range.count * _item_bytes || !PyBuffer_IsContiguous(info.view(), 'C')) {
@@ -644,7 +648,8 @@ public:
     wq::RunReport finish() {
         if (!_finished) {
             if (_given)
-                raise_python(exception_types.error, "wq.Loop.finish(): a range is given out and not done", {});
+                raise_python(exception_types.error, "wq.Loop.finish(): a range is given out and not done",
+                             {});
             with_engine([&] { _report = _loop->finish(); });
             _finished = true;
             if (_report_target)
@@ -680,8 +685,9 @@ public:
 private:
     wq::Range given(const char* what) const {
         if (!_given)
-            raise_python(exception_types.error,
-                         std::string("wq.Loop.") + what + "(): no range is given out (iterate the loop first)", {});
+            raise_python(
+                exception_types.error,
+                std::string("wq.Loop.") + what + "(): no range is given out (iterate the loop first)", {});
         return *_given;
     }
 
@@ -766,8 +772,9 @@ void bind_report(py::module_& module) {
         .def(py::init<>())
         .def_readonly("ranks", &wq::RunReport::ranks, "Every rank's RankStats on rank 0, its own elsewhere.")
         .def_readonly("wall_s", &wq::RunReport::wall_s)
-        .def_property_readonly("coordinator",
-                               [](const wq::RunReport& r) { return std::string(wq::coordinator_mode_name(r.coordinator)); })
+        .def_property_readonly(
+            "coordinator",
+            [](const wq::RunReport& r) { return std::string(wq::coordinator_mode_name(r.coordinator)); })
         .def_readonly("coordinator_cpu_s", &wq::RunReport::coordinator_cpu_s)
         .def_property_readonly(
             "events",
@@ -867,7 +874,8 @@ serial depth-first recursion (a task, then its children's subtrees in order), No
 whatever the strategy. Runs generation by generation: each generation is one run of the strategy.
 Tasks and results may be any picklable objects; every task travels to every rank.)");
     bind_report(module);
-    py::class_<PyLoop>(module, "Loop", R"(Loop(n, comm=None, strategy="master_worker", chunk=None, item_bytes=0, **options)
+    py::class_<PyLoop>(module, "Loop",
+                       R"(Loop(n, comm=None, strategy="master_worker", chunk=None, item_bytes=0, **options)
 
 A loop in pull style (DLS4LB's StartChunk/EndChunk), as an iterator over range objects: for code that
 cannot become fn(i). Collective, like map. Without results (item_bytes=0) each range is reported done
@@ -883,8 +891,8 @@ np.frombuffer(loop.results, dtype)). loop.fail(message) reports a range failed (
 retries=...). The iteration ends with loop.finish(), whose RunReport loop.report holds. As a context
 manager, an exception in the with block fails the range given and every later one, so the other ranks
 end with an error instead of waiting. Options as for map.)")
-        .def(py::init<const py::object&, const py::object&, const py::object&, const py::object&, const py::object&,
-                      const py::kwargs&>(),
+        .def(py::init<const py::object&, const py::object&, const py::object&, const py::object&,
+                      const py::object&, const py::kwargs&>(),
              py::arg("n"), py::arg("comm") = py::none(), py::arg("strategy") = "master_worker",
              py::arg("chunk") = py::none(), py::arg("item_bytes") = 0)
         .def("__iter__", [](py::object self) { return self; })
@@ -895,11 +903,12 @@ end with an error instead of waiting. Options as for map.)")
         .def_property_readonly("results", &PyLoop::results)
         .def_property_readonly("report", [](PyLoop& loop) { return loop.finish(); })
         .def("__enter__", [](py::object self) { return self; })
-        .def("__exit__", [](PyLoop& loop, const py::object& type, const py::object& value, const py::object&) {
-            if (!type.is_none())
-                loop.leave(std::string(py::str(value)));
-            return false;
-        });
+        .def("__exit__",
+             [](PyLoop& loop, const py::object& type, const py::object& value, const py::object&) {
+                 if (!type.is_none())
+                     loop.leave(std::string(py::str(value)));
+                 return false;
+             });
     module.def("strategy_names", &wq::strategy_names, "The names the strategy argument accepts.");
     module.def("chunk_policy_names", &wq::chunk_policy_names, "The chunk policy names (see libwq's README).");
 }

@@ -30,10 +30,14 @@ enum class Api { map, loop, c_loop, c_map };
 
 std::string_view api_name(Api api) {
     switch (api) {
-    case Api::map: return "map";
-    case Api::loop: return "loop";
-    case Api::c_loop: return "c_loop";
-    case Api::c_map: return "c_map";
+        case Api::map:
+            return "map";
+        case Api::loop:
+            return "loop";
+        case Api::c_loop:
+            return "c_loop";
+        case Api::c_map:
+            return "c_map";
     }
     return "?";
 }
@@ -50,56 +54,57 @@ std::size_t run_once(Api api, wq::Transport& transport, std::size_t items, const
             chunks += rank.chunks;
     };
     switch (api) {
-    case Api::map:
-        count_chunks(wq::for_each(transport, items, [&](std::size_t item) { work(item); }, options));
-        break;
-    case Api::loop: {
-        wq::Loop loop;
-        loop.begin(transport, items, options);
-        while (auto range = loop.next()) {
-            for (std::size_t item = range->first; item < range->end(); ++item)
-                work(item);
-            loop.done(*range);
+        case Api::map:
+            count_chunks(wq::for_each(
+                transport, items, [&](std::size_t item) { work(item); }, options));
+            break;
+        case Api::loop: {
+            wq::Loop loop;
+            loop.begin(transport, items, options);
+            while (auto range = loop.next()) {
+                for (std::size_t item = range->first; item < range->end(); ++item)
+                    work(item);
+                loop.done(*range);
+            }
+            count_chunks(loop.finish());
+            break;
         }
-        count_chunks(loop.finish());
-        break;
-    }
-    case Api::c_loop: {
-        wq_loop* loop = nullptr;
-        wq_loop_begin(MPI_COMM_WORLD, items, 0, nullptr, c_options, &loop);
-        size_t first = 0;
-        size_t count = 0;
-        while (wq_loop_next(loop, &first, &count) == WQ_OK && count > 0) {
-            for (std::size_t item = first; item < first + count; ++item)
-                work(item);
-            wq_loop_done(loop, first, count, nullptr);
+        case Api::c_loop: {
+            wq_loop* loop = nullptr;
+            wq_loop_begin(MPI_COMM_WORLD, items, 0, nullptr, c_options, &loop);
+            size_t first = 0;
+            size_t count = 0;
+            while (wq_loop_next(loop, &first, &count) == WQ_OK && count > 0) {
+                for (std::size_t item = first; item < first + count; ++item)
+                    work(item);
+                wq_loop_done(loop, first, count, nullptr);
+            }
+            wq_report* report = nullptr;
+            wq_loop_finish(loop, &report);
+            int ranks = 0;
+            wq_report_ranks(report, &ranks);
+            for (int r = 0; r < ranks; ++r) {
+                wq_rank_stats stats;
+                wq_report_rank(report, r, &stats);
+                chunks += stats.chunks;
+            }
+            wq_report_destroy(report);
+            wq_loop_destroy(loop);
+            break;
         }
-        wq_report* report = nullptr;
-        wq_loop_finish(loop, &report);
-        int ranks = 0;
-        wq_report_ranks(report, &ranks);
-        for (int r = 0; r < ranks; ++r) {
-            wq_rank_stats stats;
-            wq_report_rank(report, r, &stats);
-            chunks += stats.chunks;
+        case Api::c_map: {
+            wq_report* report = nullptr;
+            wq_map(MPI_COMM_WORLD, items, 0, empty_body, nullptr, nullptr, c_options, &report);
+            int ranks = 0;
+            wq_report_ranks(report, &ranks);
+            for (int r = 0; r < ranks; ++r) {
+                wq_rank_stats stats;
+                wq_report_rank(report, r, &stats);
+                chunks += stats.chunks;
+            }
+            wq_report_destroy(report);
+            break;
         }
-        wq_report_destroy(report);
-        wq_loop_destroy(loop);
-        break;
-    }
-    case Api::c_map: {
-        wq_report* report = nullptr;
-        wq_map(MPI_COMM_WORLD, items, 0, empty_body, nullptr, nullptr, c_options, &report);
-        int ranks = 0;
-        wq_report_ranks(report, &ranks);
-        for (int r = 0; r < ranks; ++r) {
-            wq_rank_stats stats;
-            wq_report_rank(report, r, &stats);
-            chunks += stats.chunks;
-        }
-        wq_report_destroy(report);
-        break;
-    }
     }
     return chunks;
 }
@@ -121,12 +126,14 @@ void run_overhead(benchmark::State& state, Api api, const std::string& strategy,
     for (auto _ : state) {
         const auto start = std::chrono::steady_clock::now();
         total_chunks += run_once(api, transport, kEmptyItems, options, c_options, [](std::size_t) {});
-        const double elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        const double elapsed_s =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         state.SetIterationTime(elapsed_s);
         total_s += elapsed_s;
     }
     wq_options_destroy(c_options);
-    state.counters["us_per_chunk"] = total_chunks > 0 ? total_s * 1e6 / static_cast<double>(total_chunks) : 0.0;
+    state.counters["us_per_chunk"] =
+        total_chunks > 0 ? total_s * 1e6 / static_cast<double>(total_chunks) : 0.0;
 }
 
 // Busy for `us` microseconds, as a computation would be.
@@ -150,7 +157,8 @@ void run_skewed(benchmark::State& state, Api api, const std::string& chunk) {
         const auto start = std::chrono::steady_clock::now();
         (void)run_once(api, transport, kSkewedItems, options, nullptr,
                        [](std::size_t item) { spin_us(skewed_cost_us(item)); });
-        state.SetIterationTime(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+        state.SetIterationTime(
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
     }
 }
 
@@ -162,13 +170,14 @@ int main(int argc, char** argv) {
     struct Case {
         std::string strategy, chunk;
     };
-    for (const Case& c : {Case{"master_worker", "ss"}, Case{"master_worker", "fac2"}, Case{"work_stealing", "ss"},
-                          Case{"static_cyclic", "ss"}}) {
+    for (const Case& c : {Case{"master_worker", "ss"}, Case{"master_worker", "fac2"},
+                          Case{"work_stealing", "ss"}, Case{"static_cyclic", "ss"}}) {
         for (const Api api : {Api::map, Api::loop, Api::c_loop, Api::c_map}) {
             const std::string name = "BM_LoopOverhead_" + std::string(api_name(api)) + "/" + c.strategy +
                                      (c.strategy == "master_worker" ? "/" + c.chunk : "");
-            benchmark::RegisterBenchmark(name.c_str(),
-                                         [c, api](benchmark::State& state) { run_overhead(state, api, c.strategy, c.chunk); })
+            benchmark::RegisterBenchmark(
+                name.c_str(),
+                [c, api](benchmark::State& state) { run_overhead(state, api, c.strategy, c.chunk); })
                 ->Iterations(20)
                 ->UseManualTime()
                 ->Unit(benchmark::kMillisecond);
@@ -177,7 +186,8 @@ int main(int argc, char** argv) {
     for (const char* chunk : {"ss", "fac2", "af"}) {
         for (const Api api : {Api::map, Api::loop}) {
             const std::string name = "BM_Skewed_" + std::string(api_name(api)) + "/" + chunk;
-            benchmark::RegisterBenchmark(name.c_str(), [chunk, api](benchmark::State& state) { run_skewed(state, api, chunk); })
+            benchmark::RegisterBenchmark(
+                name.c_str(), [chunk, api](benchmark::State& state) { run_skewed(state, api, chunk); })
                 ->Iterations(1)
                 ->UseManualTime()
                 ->Unit(benchmark::kMillisecond);
@@ -186,7 +196,8 @@ int main(int argc, char** argv) {
     // Only rank 0 writes --benchmark_out (overhead_bench.cpp says why).
     std::vector<char*> args(argv, argv + argc);
     if (world.rank() != 0) {
-        std::erase_if(args, [](const char* arg) { return std::string_view(arg).starts_with("--benchmark_out"); });
+        std::erase_if(args,
+                      [](const char* arg) { return std::string_view(arg).starts_with("--benchmark_out"); });
     }
     int arg_count = static_cast<int>(args.size());
     args.push_back(nullptr);

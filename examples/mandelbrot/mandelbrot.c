@@ -6,12 +6,12 @@
  *   mpirun -np 4 wq_mandelbrot_c --width 1200 --height 800 --output mandelbrot.pgm
  *   mpirun -np 3 wq_mandelbrot_c --strategy work_stealing --check   # compares with a serial run
  */
+#include <mpi.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include <mpi.h>
 #include <wq/wq.h>
 
 typedef struct settings {
@@ -21,7 +21,7 @@ typedef struct settings {
 } settings;
 
 /* The escape counts of one row of the view [-2.2, 1] x [-1.2, 1.2], as mandelbrot_row() in C++. */
-static void mandelbrot_row(const settings *s, size_t row, uint16_t *counts) {
+static void mandelbrot_row(const settings* s, size_t row, uint16_t* counts) {
     const double y = 1.2 - 2.4 * ((double)row + 0.5) / s->height;
     for (int column = 0; column < s->width; ++column) {
         const double x = -2.2 + 3.2 * (column + 0.5) / s->width;
@@ -38,8 +38,8 @@ static void mandelbrot_row(const settings *s, size_t row, uint16_t *counts) {
     }
 }
 
-static int parse_int(const char *text, int low, int high, int *out) {
-    char *end = NULL;
+static int parse_int(const char* text, int low, int high, int* out) {
+    char* end = NULL;
     const long value = strtol(text, &end, 10);
     if (*text == '\0' || *end != '\0' || value < low || value > high)
         return 0;
@@ -48,23 +48,24 @@ static int parse_int(const char *text, int low, int high, int *out) {
 }
 
 static void usage(void) {
-    printf("wq_mandelbrot_c: a Mandelbrot image over MPI with libwq's C API\n"
-           "  --width PX        image width (default 800)\n"
-           "  --height PX       image height, the items (default 600)\n"
-           "  --max-iter N      iterations before a point counts as inside, 1..65535 (default 2000)\n"
-           "  --output FILE     write the image as a PGM file\n"
-           "  --check           compare with a serial computation on rank 0; exit 1 if they differ\n"
-           "  --threading L     MPI threading level: multiple (default), serialized, funneled, single\n"
-           "  --NAME VALUE      any libwq option by its wq_options_set() name: --strategy work_stealing,\n"
-           "                    --chunk gss, --coordinator inline, --retries 1, ...\n");
+    printf(
+        "wq_mandelbrot_c: a Mandelbrot image over MPI with libwq's C API\n"
+        "  --width PX        image width (default 800)\n"
+        "  --height PX       image height, the items (default 600)\n"
+        "  --max-iter N      iterations before a point counts as inside, 1..65535 (default 2000)\n"
+        "  --output FILE     write the image as a PGM file\n"
+        "  --check           compare with a serial computation on rank 0; exit 1 if they differ\n"
+        "  --threading L     MPI threading level: multiple (default), serialized, funneled, single\n"
+        "  --NAME VALUE      any libwq option by its wq_options_set() name: --strategy work_stealing,\n"
+        "                    --chunk gss, --coordinator inline, --retries 1, ...\n");
 }
 
 /* The level --threading asks for (before MPI starts, so read straight from argv). */
-static int threading_level(int argc, char **argv) {
+static int threading_level(int argc, char** argv) {
     for (int i = 1; i + 1 < argc; ++i) {
         if (strcmp(argv[i], "--threading") != 0)
             continue;
-        const char *name = argv[i + 1];
+        const char* name = argv[i + 1];
         return strcmp(name, "single") == 0       ? MPI_THREAD_SINGLE
                : strcmp(name, "funneled") == 0   ? MPI_THREAD_FUNNELED
                : strcmp(name, "serialized") == 0 ? MPI_THREAD_SERIALIZED
@@ -75,10 +76,10 @@ static int threading_level(int argc, char **argv) {
 
 /* Reads the command line into `s`, the other options into `options`, the rest into the pointers;
  * returns 0 to go on, else the exit status (2: bad input, with one sentence on rank 0's stderr). */
-static int parse(int argc, char **argv, int rank, settings *s, wq_options *options, const char **output,
-                 int *check, int *help) {
+static int parse(int argc, char** argv, int rank, settings* s, wq_options* options, const char** output,
+                 int* check, int* help) {
     for (int i = 1; i < argc; ++i) {
-        const char *flag = argv[i];
+        const char* flag = argv[i];
         if (strcmp(flag, "--help") == 0) {
             *help = 1;
             continue;
@@ -92,7 +93,7 @@ static int parse(int argc, char **argv, int rank, settings *s, wq_options *optio
                 fprintf(stderr, "wq_mandelbrot_c: '%s' is not a flag with a value (see --help)\n", flag);
             return 2;
         }
-        const char *value = argv[++i];
+        const char* value = argv[++i];
         int ok = 1;
         if (strcmp(flag, "--width") == 0)
             ok = parse_int(value, 1, 1 << 16, &s->width);
@@ -112,8 +113,9 @@ static int parse(int argc, char **argv, int rank, settings *s, wq_options *optio
         }
         if (!ok) {
             if (rank == 0)
-                fprintf(stderr, "wq_mandelbrot_c: %s does not take '%s' (width and height 1..65536, max-iter "
-                                "1..65535, threading single, funneled, serialized or multiple)\n",
+                fprintf(stderr,
+                        "wq_mandelbrot_c: %s does not take '%s' (width and height 1..65536, max-iter "
+                        "1..65535, threading single, funneled, serialized or multiple)\n",
                         flag, value);
             return 2;
         }
@@ -121,8 +123,8 @@ static int parse(int argc, char **argv, int rank, settings *s, wq_options *optio
     return 0;
 }
 
-static int write_pgm(const char *path, const settings *s, const uint16_t *image) {
-    FILE *file = fopen(path, "wb");
+static int write_pgm(const char* path, const settings* s, const uint16_t* image) {
+    FILE* file = fopen(path, "wb");
     if (file == NULL)
         return 0;
     fprintf(file, "P5\n%d %d\n255\n", s->width, s->height);
@@ -133,16 +135,16 @@ static int write_pgm(const char *path, const settings *s, const uint16_t *image)
     return fclose(file) == 0;
 }
 
-int main(int argc, char **argv) {
+int main(int argc, char** argv) {
     int provided = 0;
     MPI_Init_thread(&argc, &argv, threading_level(argc, argv), &provided);
     int rank = 0;
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);
 
     settings s = {800, 600, 2000};
-    wq_options *options = NULL;
+    wq_options* options = NULL;
     wq_options_create(&options);
-    const char *output = NULL;
+    const char* output = NULL;
     int check = 0;
     int help = 0;
     int status = parse(argc, argv, rank, &s, options, &output, &check, &help);
@@ -155,9 +157,9 @@ int main(int argc, char **argv) {
     }
 
     const size_t row_bytes = (size_t)s.width * sizeof(uint16_t);
-    uint16_t *image = rank == 0 ? malloc(row_bytes * (size_t)s.height) : NULL;
-    uint16_t *rows = malloc(row_bytes * (size_t)s.height); /* room for the largest range */
-    wq_loop *loop = NULL;
+    uint16_t* image = rank == 0 ? malloc(row_bytes * (size_t)s.height) : NULL;
+    uint16_t* rows = malloc(row_bytes * (size_t)s.height); /* room for the largest range */
+    wq_loop* loop = NULL;
     status = wq_loop_begin(MPI_COMM_WORLD, (size_t)s.height, row_bytes, image, options, &loop);
     if (status == WQ_OK) {
         size_t first = 0;

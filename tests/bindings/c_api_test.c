@@ -11,26 +11,26 @@
 #include "c_test_support.h"
 
 /* `call` returns `status` and leaves a message. */
-#define EXPECT_STATUS(status, call)                                                                     \
-    do {                                                                                                 \
-        const int got_ = (call);                                                                         \
-        if (got_ != (status)) {                                                                          \
-            fprintf(stderr, "%s:%d: %s gave %s, not %s (%s)\n", __FILE__, __LINE__, #call,                \
-                    wq_status_name(got_), #status, wq_error_message());                                  \
-            ++wq_test_failures;                                                                          \
-        } else if ((status) != WQ_OK && wq_error_message()[0] == '\0') {                                 \
-            fprintf(stderr, "%s:%d: %s gave no message\n", __FILE__, __LINE__, #call);                    \
-            ++wq_test_failures;                                                                          \
-        }                                                                                                \
+#define EXPECT_STATUS(status, call)                                                        \
+    do {                                                                                   \
+        const int got_ = (call);                                                           \
+        if (got_ != (status)) {                                                            \
+            fprintf(stderr, "%s:%d: %s gave %s, not %s (%s)\n", __FILE__, __LINE__, #call, \
+                    wq_status_name(got_), #status, wq_error_message());                    \
+            ++wq_test_failures;                                                            \
+        } else if ((status) != WQ_OK && wq_error_message()[0] == '\0') {                   \
+            fprintf(stderr, "%s:%d: %s gave no message\n", __FILE__, __LINE__, #call);     \
+            ++wq_test_failures;                                                            \
+        }                                                                                  \
     } while (0)
 
-static int body_ok(size_t first, size_t count, void *results, void *user) {
+static int body_ok(size_t first, size_t count, void* results, void* user) {
     (void)first, (void)count, (void)results, (void)user;
     return 0;
 }
 
 static void options_refusals(void) {
-    wq_options *options = NULL;
+    wq_options* options = NULL;
     char buffer[64];
     size_t length = 0;
     EXPECT_STATUS(WQ_ERR_NULL, wq_options_create(NULL));
@@ -47,18 +47,33 @@ static void options_refusals(void) {
     CHECK(strstr(wq_error_message(), "no-such-option") != NULL);
     EXPECT_STATUS(WQ_ERR_UNKNOWN_OPTION, wq_options_set(options, "threading", "single"));
     EXPECT_STATUS(WQ_ERR_UNKNOWN_OPTION, wq_options_set(options, "Strategy", "random"));
-    EXPECT_STATUS(WQ_ERR_UNKNOWN_OPTION, wq_options_get(options, "no-such-option", buffer, sizeof buffer, NULL));
+    EXPECT_STATUS(WQ_ERR_UNKNOWN_OPTION,
+                  wq_options_get(options, "no-such-option", buffer, sizeof buffer, NULL));
 
     /* Every option's bad values; the value before stays. */
     EXPECT_STATUS(WQ_OK, wq_options_set(options, "strategy", "random"));
-    const char *bad[][2] = {
-        {"strategy", "nope"},        {"strategy", ""},           {"chunk", "fixed:x"},
-        {"chunk", "no_policy"},      {"prefetch", "-1"},         {"prefetch", "65"},
-        {"prefetch", "3x"},          {"prefetch", ""},           {"group-size", "-2"},
-        {"grain", "0"},              {"seed", "-1"},             {"seed", "18446744073709551616"},
-        {"coordinator", "sometimes"}, {"resume", "maybe"},       {"reissue", "2"},
-        {"checkpoint-interval", "0"}, {"checkpoint-interval", "x"}, {"retries", "-1"},
-        {"max-message-bytes", "10"}, {"max-message-bytes", "2147483648"}, {"silent-rank-s", "0"},
+    const char* bad[][2] = {
+        {"strategy", "nope"},
+        {"strategy", ""},
+        {"chunk", "fixed:x"},
+        {"chunk", "no_policy"},
+        {"prefetch", "-1"},
+        {"prefetch", "65"},
+        {"prefetch", "3x"},
+        {"prefetch", ""},
+        {"group-size", "-2"},
+        {"grain", "0"},
+        {"seed", "-1"},
+        {"seed", "18446744073709551616"},
+        {"coordinator", "sometimes"},
+        {"resume", "maybe"},
+        {"reissue", "2"},
+        {"checkpoint-interval", "0"},
+        {"checkpoint-interval", "x"},
+        {"retries", "-1"},
+        {"max-message-bytes", "10"},
+        {"max-message-bytes", "2147483648"},
+        {"silent-rank-s", "0"},
     };
     for (size_t i = 0; i < sizeof bad / sizeof *bad; ++i) {
         const int status = wq_options_set(options, bad[i][0], bad[i][1]);
@@ -73,11 +88,24 @@ static void options_refusals(void) {
     CHECK(strcmp(buffer, "random") == 0 && length == 6);
 
     /* Every good name and a good value, read back. */
-    const char *good[][2] = {
-        {"strategy", "work_stealing"}, {"chunk", "fixed:8"}, {"prefetch", "2"}, {"group-size", "4"},
-        {"grain", "3"}, {"seed", "42"}, {"coordinator", "inline"}, {"checkpoint", ""}, {"resume", "false"},
-        {"checkpoint-interval", "0.5"}, {"trace", ""}, {"costs", ""}, {"retries", "2"},
-        {"max-message-bytes", "65536"}, {"reissue", "true"}, {"silent-rank-s", "3"}, {"fingerprint", "abc"},
+    const char* good[][2] = {
+        {"strategy", "work_stealing"},
+        {"chunk", "fixed:8"},
+        {"prefetch", "2"},
+        {"group-size", "4"},
+        {"grain", "3"},
+        {"seed", "42"},
+        {"coordinator", "inline"},
+        {"checkpoint", ""},
+        {"resume", "false"},
+        {"checkpoint-interval", "0.5"},
+        {"trace", ""},
+        {"costs", ""},
+        {"retries", "2"},
+        {"max-message-bytes", "65536"},
+        {"reissue", "true"},
+        {"silent-rank-s", "3"},
+        {"fingerprint", "abc"},
     };
     for (size_t i = 0; i < sizeof good / sizeof *good; ++i) {
         EXPECT_STATUS(WQ_OK, wq_options_set(options, good[i][0], good[i][1]));
@@ -90,7 +118,7 @@ static void options_refusals(void) {
     EXPECT_STATUS(WQ_OK, wq_options_destroy(options));
 }
 
-static void report_refusals(wq_report *report) {
+static void report_refusals(wq_report* report) {
     int count = 0;
     double seconds = 0.0;
     size_t n = 0;
@@ -113,7 +141,7 @@ static void report_refusals(wq_report *report) {
 }
 
 static void loop_refusals(int rank, int size) {
-    wq_loop *loop = NULL;
+    wq_loop* loop = NULL;
     size_t first = 0;
     size_t count = 0;
     double out[100];
@@ -133,10 +161,11 @@ static void loop_refusals(int rank, int size) {
     EXPECT_STATUS(WQ_ERR_NULL, wq_loop_destroy(NULL));
 
     /* Calls out of order on a good loop; static_block so that every rank gets a range. */
-    wq_options *options = NULL;
+    wq_options* options = NULL;
     wq_options_create(&options);
     wq_options_set(options, "strategy", "static_block");
-    EXPECT_STATUS(WQ_OK, wq_loop_begin(MPI_COMM_WORLD, 100, sizeof(double), rank == 0 ? out : NULL, options, &loop));
+    EXPECT_STATUS(WQ_OK,
+                  wq_loop_begin(MPI_COMM_WORLD, 100, sizeof(double), rank == 0 ? out : NULL, options, &loop));
     EXPECT_STATUS(WQ_ERR_STATE, wq_loop_done(loop, 0, 1, out));
     EXPECT_STATUS(WQ_ERR_STATE, wq_loop_finish(loop, NULL));
     EXPECT_STATUS(WQ_ERR_NULL, wq_loop_next(loop, NULL, &count));
@@ -153,7 +182,7 @@ static void loop_refusals(int rank, int size) {
         EXPECT_STATUS(WQ_OK, wq_loop_done(loop, first, count, values));
     EXPECT_STATUS(WQ_OK, wq_loop_next(loop, &first, &count)); /* over, and stays so */
     CHECK(count == 0);
-    wq_report *report = NULL;
+    wq_report* report = NULL;
     EXPECT_STATUS(WQ_OK, wq_loop_finish(loop, &report));
     EXPECT_STATUS(WQ_ERR_STATE, wq_loop_finish(loop, NULL));
     EXPECT_STATUS(WQ_ERR_STATE, wq_loop_next(loop, &first, &count));
@@ -194,20 +223,22 @@ static void loop_refusals(int rank, int size) {
 
     /* A trace that cannot be written: WQ_ERR_IO on rank 0 after the run, WQ_OK elsewhere. */
     wq_options_set(options, "trace", "/nonexistent-folder/trace.json");
-    EXPECT_STATUS(rank == 0 ? WQ_ERR_IO : WQ_OK, wq_map(MPI_COMM_WORLD, 100, 0, body_ok, NULL, NULL, options, NULL));
+    EXPECT_STATUS(rank == 0 ? WQ_ERR_IO : WQ_OK,
+                  wq_map(MPI_COMM_WORLD, 100, 0, body_ok, NULL, NULL, options, NULL));
     wq_options_set(options, "trace", "");
 
     /* wq_map's own NULLs. */
     EXPECT_STATUS(WQ_ERR_NULL, wq_map(MPI_COMM_WORLD, 100, 0, NULL, NULL, NULL, options, NULL));
     if (rank == 0) {
         EXPECT_STATUS(WQ_ERR_NULL, wq_map(MPI_COMM_WORLD, 100, 8, body_ok, NULL, NULL, options, NULL));
-        EXPECT_STATUS(WQ_ERR_NULL, wq_map_to(MPI_COMM_WORLD, 100, 8, body_ok, NULL, NULL, NULL, options, NULL));
+        EXPECT_STATUS(WQ_ERR_NULL,
+                      wq_map_to(MPI_COMM_WORLD, 100, 8, body_ok, NULL, NULL, NULL, options, NULL));
     }
     EXPECT_STATUS(WQ_ERR_ARGUMENT, wq_map(MPI_COMM_NULL, 100, 0, body_ok, NULL, NULL, options, NULL));
     wq_options_destroy(options);
 }
 
-int main(int argc, char **argv) {
+int main(int argc, char** argv) {
     wq_test_init(argc, argv);
     int rank = 0;
     int size = 0;

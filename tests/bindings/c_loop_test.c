@@ -21,9 +21,9 @@ static double value_of(size_t item) {
     return x;
 }
 
-static int square_body(size_t first, size_t count, void *results, void *user) {
-    double *out = results;
-    int *calls = user;
+static int square_body(size_t first, size_t count, void* results, void* user) {
+    double* out = results;
+    int* calls = user;
     for (size_t i = 0; i < count; ++i)
         out[i] = value_of(first + i);
     ++*calls;
@@ -31,8 +31,8 @@ static int square_body(size_t first, size_t count, void *results, void *user) {
 }
 
 /* Fails the first call on this rank that holds item 321 (so each rank fails it at most once). */
-static int flaky_body(size_t first, size_t count, void *results, void *user) {
-    int *failed_once = user;
+static int flaky_body(size_t first, size_t count, void* results, void* user) {
+    int* failed_once = user;
     if (!*failed_once && first <= 321 && 321 < first + count) {
         *failed_once = 1;
         return 7;
@@ -40,19 +40,19 @@ static int flaky_body(size_t first, size_t count, void *results, void *user) {
     return square_body(first, count, results, &(int){0});
 }
 
-static int always_fails_at_500(size_t first, size_t count, void *results, void *user) {
+static int always_fails_at_500(size_t first, size_t count, void* results, void* user) {
     (void)user;
     if (first <= 500 && 500 < first + count)
         return 3;
-    double *out = results;
+    double* out = results;
     for (size_t i = 0; i < count; ++i)
         out[i] = value_of(first + i);
     return 0;
 }
 
-static int sink_counts(size_t first, size_t count, const void *results, void *user) {
-    int *seen = user;
-    const double *values = results;
+static int sink_counts(size_t first, size_t count, const void* results, void* user) {
+    int* seen = user;
+    const double* values = results;
     for (size_t i = 0; i < count; ++i) {
         if (values[i] == value_of(first + i))
             ++seen[first + i];
@@ -62,7 +62,7 @@ static int sink_counts(size_t first, size_t count, const void *results, void *us
     return 0;
 }
 
-static int all_serial(const double *results) {
+static int all_serial(const double* results) {
     for (size_t i = 0; i < kItems; ++i) {
         if (memcmp(&results[i], &(double){value_of(i)}, sizeof(double)) != 0)
             return 0;
@@ -70,16 +70,16 @@ static int all_serial(const double *results) {
     return 1;
 }
 
-static void one_case(const char *strategy, const char *chunk, const char *group_size, int rank) {
-    wq_options *options = NULL;
+static void one_case(const char* strategy, const char* chunk, const char* group_size, int rank) {
+    wq_options* options = NULL;
     CHECK(wq_options_create(&options) == WQ_OK);
     CHECK(wq_options_set(options, "strategy", strategy) == WQ_OK);
     CHECK(wq_options_set(options, "chunk", chunk) == WQ_OK);
     CHECK(wq_options_set(options, "group-size", group_size) == WQ_OK);
 
     /* The loop, with MPI calls of the caller's own between ranges. */
-    double *out = rank == 0 ? calloc(kItems, sizeof(double)) : NULL;
-    wq_loop *loop = NULL;
+    double* out = rank == 0 ? calloc(kItems, sizeof(double)) : NULL;
+    wq_loop* loop = NULL;
     CHECK(wq_loop_begin(MPI_COMM_WORLD, kItems, sizeof(double), out, options, &loop) == WQ_OK);
     size_t first = 0;
     size_t count = 0;
@@ -95,7 +95,7 @@ static void one_case(const char *strategy, const char *chunk, const char *group_
         CHECK(wq_loop_done(loop, first, count, buffer) == WQ_OK);
     }
     CHECK(status == WQ_OK);
-    wq_report *report = NULL;
+    wq_report* report = NULL;
     CHECK(wq_loop_finish(loop, &report) == WQ_OK);
     CHECK(wq_loop_destroy(loop) == WQ_OK);
     unsigned long long total = computed;
@@ -121,10 +121,10 @@ static void one_case(const char *strategy, const char *chunk, const char *group_
     CHECK(wq_report_destroy(report) == WQ_OK);
 
     /* wq_map_to: every item reaches the sink once, with its value. */
-    int *seen = rank == 0 ? calloc(kItems, sizeof(int)) : NULL;
+    int* seen = rank == 0 ? calloc(kItems, sizeof(int)) : NULL;
     int calls = 0;
-    CHECK(wq_map_to(MPI_COMM_WORLD, kItems, sizeof(double), square_body, &calls, rank == 0 ? sink_counts : NULL,
-                    seen, options, NULL) == WQ_OK);
+    CHECK(wq_map_to(MPI_COMM_WORLD, kItems, sizeof(double), square_body, &calls,
+                    rank == 0 ? sink_counts : NULL, seen, options, NULL) == WQ_OK);
     if (rank == 0) {
         for (size_t i = 0; i < kItems; ++i) {
             if (seen[i] != 1) {
@@ -140,17 +140,17 @@ static void one_case(const char *strategy, const char *chunk, const char *group_
     CHECK(wq_options_destroy(options) == WQ_OK);
 }
 
-int main(int argc, char **argv) {
+int main(int argc, char** argv) {
     wq_test_init(argc, argv);
     int rank = 0;
     int size = 0;
     MPI_Comm_rank(MPI_COMM_WORLD, &rank);
     MPI_Comm_size(MPI_COMM_WORLD, &size);
 
-    const char *strategies[] = {"static_block", "static_cyclic", "random", "work_stealing", "adaptive"};
+    const char* strategies[] = {"static_block", "static_cyclic", "random", "work_stealing", "adaptive"};
     for (size_t s = 0; s < sizeof strategies / sizeof *strategies; ++s)
         one_case(strategies[s], "awf-c", "0", rank);
-    const char *chunks[] = {"ss", "fixed:13", "gss", "tss", "fac2", "awf-b", "awf-c", "af"};
+    const char* chunks[] = {"ss", "fixed:13", "gss", "tss", "fac2", "awf-b", "awf-c", "af"};
     for (size_t c = 0; c < sizeof chunks / sizeof *chunks; ++c)
         one_case("master_worker", chunks[c], "0", rank);
     if (size >= 3)
@@ -158,13 +158,14 @@ int main(int argc, char **argv) {
 
     /* wq_map into an array, a range failing once on each rank it reaches, with a retry left for
      * each: the serial results. */
-    wq_options *options = NULL;
+    wq_options* options = NULL;
     CHECK(wq_options_create(&options) == WQ_OK);
     CHECK(wq_options_set(options, "retries", "4") == WQ_OK);
-    double *out = rank == 0 ? calloc(kItems, sizeof(double)) : NULL;
+    double* out = rank == 0 ? calloc(kItems, sizeof(double)) : NULL;
     int failed_once = 0;
-    wq_report *report = NULL;
-    CHECK(wq_map(MPI_COMM_WORLD, kItems, sizeof(double), flaky_body, &failed_once, out, options, &report) == WQ_OK);
+    wq_report* report = NULL;
+    CHECK(wq_map(MPI_COMM_WORLD, kItems, sizeof(double), flaky_body, &failed_once, out, options, &report) ==
+          WQ_OK);
     if (rank == 0) {
         CHECK(all_serial(out));
         size_t retries = 0;
@@ -175,7 +176,8 @@ int main(int argc, char **argv) {
 
     /* Without retries, a failing body is the run's error on every rank, with its message on rank 0. */
     CHECK(wq_options_set(options, "retries", "0") == WQ_OK);
-    const int status = wq_map(MPI_COMM_WORLD, kItems, sizeof(double), always_fails_at_500, NULL, out, options, NULL);
+    const int status =
+        wq_map(MPI_COMM_WORLD, kItems, sizeof(double), always_fails_at_500, NULL, out, options, NULL);
     CHECK(status == (rank == 0 ? WQ_ERR_FAILED : WQ_ERR_ABORTED));
     if (rank == 0)
         CHECK(strstr(wq_error_message(), "the body returned 3 for") != NULL);

@@ -13,12 +13,11 @@
 #include <string>
 #include <vector>
 
+#include <gtest/gtest.h>
 #include <unistd.h>
 
-#include <gtest/gtest.h>
-
-#include <wq/wq.hpp>
 #include <wq/loop.hpp>
+#include <wq/wq.hpp>
 
 #include "strategy_cases.hpp"
 
@@ -155,7 +154,8 @@ TEST_P(LoopStrategy, a_failed_range_is_given_out_again_and_its_items_delivered_o
 }
 
 INSTANTIATE_TEST_SUITE_P(AllStrategies, LoopStrategy,
-                         ::testing::ValuesIn(wq::test::strategy_cases({"ss", "fixed:7", "gss", "fac2", "af"})),
+                         ::testing::ValuesIn(wq::test::strategy_cases({"ss", "fixed:7", "gss", "fac2",
+                                                                       "af"})),
                          wq::test::case_name);
 
 TEST(LoopTest, a_failed_range_without_retries_ends_the_run_with_its_message_on_every_rank) {
@@ -180,7 +180,8 @@ TEST(LoopTest, groups_of_master_worker_deliver_every_item_once) {
         for (const std::string& error : out.errors)
             ASSERT_EQ(error, "") << mode;
         EXPECT_EQ(out.results, expected) << mode;
-        EXPECT_EQ(std::count(out.delivered.begin(), out.delivered.end(), 1), static_cast<long>(kItems)) << mode;
+        EXPECT_EQ(std::count(out.delivered.begin(), out.delivered.end(), 1), static_cast<long>(kItems))
+            << mode;
     }
 }
 
@@ -196,7 +197,8 @@ TEST(LoopTest, a_resumed_journal_replays_its_items_and_next_never_gives_them_out
     // The first run dies at item 200 (no retries): what reached rank 0 before is in the journal.
     run_loop(2, true, options, first, [](std::size_t item, int) { return item == 200; });
     ASSERT_NE(first.errors[0], "");
-    const auto journaled = static_cast<std::size_t>(std::count(first.delivered.begin(), first.delivered.end(), 1));
+    const auto journaled =
+        static_cast<std::size_t>(std::count(first.delivered.begin(), first.delivered.end(), 1));
     ASSERT_GT(journaled, 0U);
 
     options.resume = true;

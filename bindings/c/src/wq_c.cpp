@@ -2,8 +2,6 @@
 // behind opaque pointers, every exception becomes a status and a sentence, and wq_map() is the loop
 // driven by libwq itself.
 
-#include <wq/wq.h>
-
 #include <algorithm>
 #include <charconv>
 #include <cstdio>
@@ -27,6 +25,7 @@
 #include <wq/options.hpp>
 #include <wq/stats.hpp>
 #include <wq/trace.hpp>
+#include <wq/wq.h>
 
 namespace {
 
@@ -38,7 +37,9 @@ struct StatusError {
 
 thread_local std::string last_message;
 
-[[noreturn]] void fail(wq_status status, std::string message) { throw StatusError{status, std::move(message)}; }
+[[noreturn]] void fail(wq_status status, std::string message) {
+    throw StatusError{status, std::move(message)};
+}
 
 template <class T>
 void require(const T& pointer, const char* function, const char* what) {
@@ -113,8 +114,9 @@ bool parse_bool(std::string_view name, std::string_view value) {
         if (value == no)
             return false;
     }
-    fail(WQ_ERR_BAD_VALUE,
-         "option " + std::string(name) + " takes true or false (on/off, yes/no, 1/0), not '" + std::string(value) + "'");
+    fail(WQ_ERR_BAD_VALUE, "option " + std::string(name) +
+                               " takes true or false (on/off, yes/no, 1/0), not '" + std::string(value) +
+                               "'");
 }
 
 std::string joined(const std::vector<std::string>& names) {
@@ -152,10 +154,13 @@ const OptionName kOptions[] = {
      [](wq_options& o, std::string_view v) {
          const std::vector<std::string> names = wq::strategy_names();
          if (std::find(names.begin(), names.end(), v) == names.end())
-             fail(WQ_ERR_BAD_VALUE, "option strategy takes one of " + joined(names) + ", not '" + std::string(v) + "'");
+             fail(WQ_ERR_BAD_VALUE,
+                  "option strategy takes one of " + joined(names) + ", not '" + std::string(v) + "'");
          o.options.strategy = std::string(v);
      },
-     [](const wq_options& o) { return o.options.strategy.name(); }},
+     [](const wq_options& o) {
+         return o.options.strategy.name();
+     }},
     {"chunk",
      [](wq_options& o, std::string_view v) {
          const wq::ChunkPolicySpec spec{std::string(v)};
@@ -167,67 +172,111 @@ const OptionName kOptions[] = {
          }
          o.options.chunk = spec;
      },
-     [](const wq_options& o) { return o.options.chunk.name(); }},
-    {"prefetch", [](wq_options& o, std::string_view v) { o.options.prefetch = parse_number(std::string_view("prefetch"), v, 0, 64); },
-     [](const wq_options& o) { return std::to_string(o.options.prefetch); }},
+     [](const wq_options& o) {
+         return o.options.chunk.name();
+     }},
+    {"prefetch",
+     [](wq_options& o, std::string_view v) {
+         o.options.prefetch = parse_number(std::string_view("prefetch"), v, 0, 64);
+     },
+     [](const wq_options& o) {
+         return std::to_string(o.options.prefetch);
+     }},
     {"group-size",
-     [](wq_options& o, std::string_view v) { o.options.group_size = parse_number(std::string_view("group-size"), v, 0, 1 << 20); },
-     [](const wq_options& o) { return std::to_string(o.options.group_size); }},
+     [](wq_options& o, std::string_view v) {
+         o.options.group_size = parse_number(std::string_view("group-size"), v, 0, 1 << 20);
+     },
+     [](const wq_options& o) {
+         return std::to_string(o.options.group_size);
+     }},
     {"grain",
      [](wq_options& o, std::string_view v) {
          o.options.grain = parse_number<std::size_t>("grain", v, 1, std::size_t{1} << 40U);
      },
-     [](const wq_options& o) { return std::to_string(o.options.grain); }},
+     [](const wq_options& o) {
+         return std::to_string(o.options.grain);
+     }},
     {"seed",
      [](wq_options& o, std::string_view v) {
-         o.options.seed = parse_number<std::uint64_t>("seed", v, 0, std::numeric_limits<std::uint64_t>::max());
+         o.options.seed =
+             parse_number<std::uint64_t>("seed", v, 0, std::numeric_limits<std::uint64_t>::max());
      },
-     [](const wq_options& o) { return std::to_string(o.options.seed); }},
+     [](const wq_options& o) {
+         return std::to_string(o.options.seed);
+     }},
     {"coordinator",
      [](wq_options& o, std::string_view v) {
          try {
              o.options.coordinator = wq::parse_coordinator_mode(v);
          } catch (const wq::ConfigError&) {
-             fail(WQ_ERR_BAD_VALUE, "option coordinator takes auto, thread, inline or dedicated, not '" +
-                                        std::string(v) + "'");
+             fail(WQ_ERR_BAD_VALUE,
+                  "option coordinator takes auto, thread, inline or dedicated, not '" + std::string(v) + "'");
          }
      },
-     [](const wq_options& o) { return std::string(wq::coordinator_mode_name(o.options.coordinator)); }},
+     [](const wq_options& o) {
+         return std::string(wq::coordinator_mode_name(o.options.coordinator));
+     }},
     {"checkpoint", [](wq_options& o, std::string_view v) { o.options.journal = std::string(v); },
-     [](const wq_options& o) { return o.options.journal; }},
+     [](const wq_options& o) {
+         return o.options.journal;
+     }},
     {"resume", [](wq_options& o, std::string_view v) { o.options.resume = parse_bool("resume", v); },
-     [](const wq_options& o) { return std::string(o.options.resume ? "true" : "false"); }},
+     [](const wq_options& o) {
+         return std::string(o.options.resume ? "true" : "false");
+     }},
     {"checkpoint-interval",
      [](wq_options& o, std::string_view v) {
          o.options.journal_flush_s = parse_number<double>("checkpoint-interval", v, 1e-6, 1e9);
      },
-     [](const wq_options& o) { return number_text(o.options.journal_flush_s); }},
+     [](const wq_options& o) {
+         return number_text(o.options.journal_flush_s);
+     }},
     {"trace",
      [](wq_options& o, std::string_view v) {
          o.trace_path = std::string(v);
          o.options.trace = !v.empty();
      },
-     [](const wq_options& o) { return o.trace_path; }},
+     [](const wq_options& o) {
+         return o.trace_path;
+     }},
     {"costs",
      [](wq_options& o, std::string_view v) {
          o.costs_path = std::string(v);
          o.options.record_costs = !v.empty();
      },
-     [](const wq_options& o) { return o.costs_path; }},
-    {"retries", [](wq_options& o, std::string_view v) { o.options.retries = parse_number(std::string_view("retries"), v, 0, 1000000); },
-     [](const wq_options& o) { return std::to_string(o.options.retries); }},
+     [](const wq_options& o) {
+         return o.costs_path;
+     }},
+    {"retries",
+     [](wq_options& o, std::string_view v) {
+         o.options.retries = parse_number(std::string_view("retries"), v, 0, 1000000);
+     },
+     [](const wq_options& o) {
+         return std::to_string(o.options.retries);
+     }},
     {"max-message-bytes",
      [](wq_options& o, std::string_view v) {
-         o.options.max_message_bytes = parse_number<std::size_t>("max-message-bytes", v, 1024, std::size_t{1} << 30U);
+         o.options.max_message_bytes =
+             parse_number<std::size_t>("max-message-bytes", v, 1024, std::size_t{1} << 30U);
      },
-     [](const wq_options& o) { return std::to_string(o.options.max_message_bytes); }},
+     [](const wq_options& o) {
+         return std::to_string(o.options.max_message_bytes);
+     }},
     {"reissue", [](wq_options& o, std::string_view v) { o.options.reissue = parse_bool("reissue", v); },
-     [](const wq_options& o) { return std::string(o.options.reissue ? "true" : "false"); }},
+     [](const wq_options& o) {
+         return std::string(o.options.reissue ? "true" : "false");
+     }},
     {"silent-rank-s",
-     [](wq_options& o, std::string_view v) { o.options.silent_rank_s = parse_number<double>("silent-rank-s", v, 1e-3, 1e9); },
-     [](const wq_options& o) { return number_text(o.options.silent_rank_s); }},
+     [](wq_options& o, std::string_view v) {
+         o.options.silent_rank_s = parse_number<double>("silent-rank-s", v, 1e-3, 1e9);
+     },
+     [](const wq_options& o) {
+         return number_text(o.options.silent_rank_s);
+     }},
     {"fingerprint", [](wq_options& o, std::string_view v) { o.options.fingerprint = std::string(v); },
-     [](const wq_options& o) { return o.options.fingerprint; }},
+     [](const wq_options& o) {
+         return o.options.fingerprint;
+     }},
 };
 
 const OptionName& option_named(const char* function, std::string_view name) {
@@ -239,10 +288,11 @@ const OptionName& option_named(const char* function, std::string_view name) {
     for (const OptionName& option : kOptions)
         names += (names.empty() ? "" : ", ") + std::string(option.name);
     if (name == "threading")
-        fail(WQ_ERR_UNKNOWN_OPTION, std::string(function) + ": the threading level is the one the program gave "
-                                                            "MPI_Init_thread; libwq works at every level");
-    fail(WQ_ERR_UNKNOWN_OPTION,
-         std::string(function) + ": no option is called '" + std::string(name) + "' (the options: " + names + ")");
+        fail(WQ_ERR_UNKNOWN_OPTION, std::string(function) +
+                                        ": the threading level is the one the program gave "
+                                        "MPI_Init_thread; libwq works at every level");
+    fail(WQ_ERR_UNKNOWN_OPTION, std::string(function) + ": no option is called '" + std::string(name) +
+                                    "' (the options: " + names + ")");
 }
 
 // ---- runs -------------------------------------------------------------------------------------------
@@ -364,7 +414,8 @@ wq::LoopSink checked_output(const char* function, MPI_Comm comm, std::size_t ite
                             void* output) {
     require_mpi(function, comm);
     if (result_bytes == 0 && output != nullptr)
-        fail(WQ_ERR_ARGUMENT, std::string(function) + ": an output array for a run without results (result_bytes 0)");
+        fail(WQ_ERR_ARGUMENT,
+             std::string(function) + ": an output array for a run without results (result_bytes 0)");
     if (result_bytes > 0 && rank_of(comm) == 0 && output == nullptr && items > 0)
         fail(WQ_ERR_NULL, std::string(function) + ": rank 0's output array is NULL");
     return output != nullptr ? output_of(output, result_bytes) : wq::LoopSink{};
@@ -395,7 +446,8 @@ int run_map(const char* function, MPI_Comm comm, std::size_t items, std::size_t 
         results.resize(count * result_bytes);
         const int answer = body(first, count, result_bytes > 0 ? results.data() : nullptr, user);
         if (answer != 0) {
-            const std::string text = "the body returned " + std::to_string(answer) + " for " + items_text(first, count);
+            const std::string text =
+                "the body returned " + std::to_string(answer) + " for " + items_text(first, count);
             status = wq_loop_fail(loop, first, count, text.c_str());
         } else {
             status = wq_loop_done(loop, first, count, results.data());
@@ -420,7 +472,8 @@ void check_given(const wq_loop& loop, const char* function, std::size_t first, s
     if (!loop.given)
         fail(WQ_ERR_STATE, std::string(function) + ": no range is given out (call wq_loop_next first)");
     if (loop.given->first != first || loop.given->count != count)
-        fail(WQ_ERR_ARGUMENT, std::string(function) + ": " + items_text(first, count) + " are not the range given out (" +
+        fail(WQ_ERR_ARGUMENT, std::string(function) + ": " + items_text(first, count) +
+                                  " are not the range given out (" +
                                   items_text(loop.given->first, loop.given->count) + ")");
 }
 
@@ -432,19 +485,32 @@ const char* wq_error_message(void) { return last_message.c_str(); }
 
 const char* wq_status_name(int status) {
     switch (status) {
-    case WQ_OK: return "WQ_OK";
-    case WQ_ERR_NULL: return "WQ_ERR_NULL";
-    case WQ_ERR_ARGUMENT: return "WQ_ERR_ARGUMENT";
-    case WQ_ERR_UNKNOWN_OPTION: return "WQ_ERR_UNKNOWN_OPTION";
-    case WQ_ERR_BAD_VALUE: return "WQ_ERR_BAD_VALUE";
-    case WQ_ERR_CONFIG: return "WQ_ERR_CONFIG";
-    case WQ_ERR_FAILED: return "WQ_ERR_FAILED";
-    case WQ_ERR_ABORTED: return "WQ_ERR_ABORTED";
-    case WQ_ERR_STATE: return "WQ_ERR_STATE";
-    case WQ_ERR_MPI: return "WQ_ERR_MPI";
-    case WQ_ERR_IO: return "WQ_ERR_IO";
-    case WQ_ERR_INTERNAL: return "WQ_ERR_INTERNAL";
-    default: return "unknown status";
+        case WQ_OK:
+            return "WQ_OK";
+        case WQ_ERR_NULL:
+            return "WQ_ERR_NULL";
+        case WQ_ERR_ARGUMENT:
+            return "WQ_ERR_ARGUMENT";
+        case WQ_ERR_UNKNOWN_OPTION:
+            return "WQ_ERR_UNKNOWN_OPTION";
+        case WQ_ERR_BAD_VALUE:
+            return "WQ_ERR_BAD_VALUE";
+        case WQ_ERR_CONFIG:
+            return "WQ_ERR_CONFIG";
+        case WQ_ERR_FAILED:
+            return "WQ_ERR_FAILED";
+        case WQ_ERR_ABORTED:
+            return "WQ_ERR_ABORTED";
+        case WQ_ERR_STATE:
+            return "WQ_ERR_STATE";
+        case WQ_ERR_MPI:
+            return "WQ_ERR_MPI";
+        case WQ_ERR_IO:
+            return "WQ_ERR_IO";
+        case WQ_ERR_INTERNAL:
+            return "WQ_ERR_INTERNAL";
+        default:
+            return "unknown status";
     }
 }
 
@@ -484,7 +550,8 @@ int wq_options_get(const wq_options* options, const char* name, char* buffer, si
             *length = value.size();
         if (value.size() + 1 > size)
             fail(WQ_ERR_ARGUMENT, "wq_options_get: the value of " + std::string(name) + " needs " +
-                                      std::to_string(value.size() + 1) + " bytes, the buffer has " + std::to_string(size));
+                                      std::to_string(value.size() + 1) + " bytes, the buffer has " +
+                                      std::to_string(size));
         std::memcpy(buffer, value.c_str(), value.size() + 1);
     });
 }
@@ -513,9 +580,10 @@ int wq_report_rank(const wq_report* report, int index, wq_rank_stats* stats) {
             fail(WQ_ERR_ARGUMENT, "wq_report_rank: index " + std::to_string(index) + " is outside 0.." +
                                       std::to_string(count - 1));
         const wq::RankStats& r = report->report.ranks[static_cast<std::size_t>(index)];
-        *stats = wq_rank_stats{r.rank,       0,           r.items,        r.chunks,         r.busy_s,
-                               r.idle_s,     r.wall_s,    r.cpu_s,        r.messages,       r.result_bytes,
-                               r.peak_rss_bytes, r.reissued_items, r.duplicate_items};
+        *stats = wq_rank_stats{
+            r.rank,           0,       r.items,    r.chunks,       r.busy_s,         r.idle_s,
+            r.wall_s,         r.cpu_s, r.messages, r.result_bytes, r.peak_rss_bytes, r.reissued_items,
+            r.duplicate_items};
     });
 }
 
@@ -585,7 +653,9 @@ int wq_loop_begin(MPI_Comm comm, size_t items, size_t result_bytes, void* output
         *loop = nullptr;
         sink = checked_output("wq_loop_begin", comm, items, result_bytes, output);
     });
-    return checked != WQ_OK ? checked : begin_loop("wq_loop_begin", comm, items, result_bytes, std::move(sink), options, loop);
+    return checked != WQ_OK
+               ? checked
+               : begin_loop("wq_loop_begin", comm, items, result_bytes, std::move(sink), options, loop);
 }
 
 int wq_loop_begin_to(MPI_Comm comm, size_t items, size_t result_bytes, wq_sink sink, void* sink_user,
@@ -596,7 +666,9 @@ int wq_loop_begin_to(MPI_Comm comm, size_t items, size_t result_bytes, wq_sink s
         *loop = nullptr;
         to = checked_sink("wq_loop_begin_to", comm, result_bytes, sink, sink_user);
     });
-    return checked != WQ_OK ? checked : begin_loop("wq_loop_begin_to", comm, items, result_bytes, std::move(to), options, loop);
+    return checked != WQ_OK
+               ? checked
+               : begin_loop("wq_loop_begin_to", comm, items, result_bytes, std::move(to), options, loop);
 }
 
 int wq_loop_next(wq_loop* loop, size_t* first, size_t* count) {
@@ -614,8 +686,9 @@ int wq_loop_next(wq_loop* loop, size_t* first, size_t* count) {
         if (loop->finished)
             fail(WQ_ERR_STATE, "wq_loop_next: the loop is finished");
         if (loop->given)
-            fail(WQ_ERR_STATE, "wq_loop_next: " + items_text(loop->given->first, loop->given->count) +
-                                   " were given out and not reported (call wq_loop_done or wq_loop_fail first)");
+            fail(WQ_ERR_STATE,
+                 "wq_loop_next: " + items_text(loop->given->first, loop->given->count) +
+                     " were given out and not reported (call wq_loop_done or wq_loop_fail first)");
         *first = 0;
         *count = 0;
         if (loop->over)
@@ -655,8 +728,9 @@ int wq_loop_fail(wq_loop* loop, size_t first, size_t count, const char* message)
         check_given(*loop, "wq_loop_fail", first, count);
         loop->given.reset();
         loop->loop.fail(wq::Range{first, count},
-                        message != nullptr && *message != '\0' ? std::string(message)
-                                                               : "the loop reported " + items_text(first, count) + " failed");
+                        message != nullptr && *message != '\0'
+                            ? std::string(message)
+                            : "the loop reported " + items_text(first, count) + " failed");
     });
     return loop != nullptr ? remember(*loop, status) : status;
 }
@@ -669,8 +743,9 @@ int wq_loop_finish(wq_loop* loop, wq_report** report) {
         if (loop->finished)
             fail(WQ_ERR_STATE, "wq_loop_finish: the loop is finished already");
         if (loop->given)
-            fail(WQ_ERR_STATE, "wq_loop_finish: " + items_text(loop->given->first, loop->given->count) +
-                                   " were given out and not reported (call wq_loop_done or wq_loop_fail first)");
+            fail(WQ_ERR_STATE,
+                 "wq_loop_finish: " + items_text(loop->given->first, loop->given->count) +
+                     " were given out and not reported (call wq_loop_done or wq_loop_fail first)");
         if (loop->status == WQ_OK && !loop->over)
             fail(WQ_ERR_STATE, "wq_loop_finish: wq_loop_next has not yet said the loop is over (count 0)");
         loop->finished = true;
@@ -709,7 +784,9 @@ int wq_map_to(MPI_Comm comm, size_t items, size_t result_bytes, wq_body body, vo
         require(body, "wq_map_to", "the body");
         to = checked_sink("wq_map_to", comm, result_bytes, sink, sink_user);
     });
-    return checked != WQ_OK ? checked : run_map("wq_map_to", comm, items, result_bytes, body, user, std::move(to), options, report);
+    return checked != WQ_OK
+               ? checked
+               : run_map("wq_map_to", comm, items, result_bytes, body, user, std::move(to), options, report);
 }
 
 int wq_map(MPI_Comm comm, size_t items, size_t result_bytes, wq_body body, void* user, void* output,
@@ -721,7 +798,9 @@ int wq_map(MPI_Comm comm, size_t items, size_t result_bytes, wq_body body, void*
         require(body, "wq_map", "the body");
         to = checked_output("wq_map", comm, items, result_bytes, output);
     });
-    return checked != WQ_OK ? checked : run_map("wq_map", comm, items, result_bytes, body, user, std::move(to), options, report);
+    return checked != WQ_OK
+               ? checked
+               : run_map("wq_map", comm, items, result_bytes, body, user, std::move(to), options, report);
 }
 
 int wq_map_f(MPI_Fint comm, size_t items, size_t result_bytes, wq_body body, void* user, void* output,

@@ -82,7 +82,8 @@ public:
     /// in its slot; other ranks pass the same item count with an empty span to `items`.
     template <class R>
     requires std::is_trivially_copyable_v<R>
-    void begin_into(Transport& transport, std::size_t items, std::span<R> results, const Options& options = {}) {
+    void begin_into(Transport& transport, std::size_t items, std::span<R> results,
+                    const Options& options = {}) {
         if (transport.rank() == 0 && results.size() != items)
             throw_results_size(results.size(), items);
         begin(
@@ -105,9 +106,7 @@ public:
     /// The same for typed results (sizeof(R) must be the loop's item_bytes).
     template <class R>
     requires std::is_trivially_copyable_v<R>
-    void done(Range range, std::span<const R> results) {
-        done(range, std::as_bytes(results));
-    }
+    void done(Range range, std::span<const R> results) { done(range, std::as_bytes(results)); }
     /// Reports that `range` could not be computed, saying why: like a body that throws, the range
     /// is given to another rank if Options::retries allows, else the run ends with `what` as its
     /// error on every rank.

@@ -1,8 +1,6 @@
 // wq::Loop: the engine of wq::map on a Boost.Context fiber, so that the caller pulls ranges from it
 // instead of being called. docs/DESIGN.md ("The loop interface") describes the switches.
 
-#include <wq/loop.hpp>
-
 #include <exception>
 #include <string>
 #include <utility>
@@ -13,6 +11,7 @@
 #include <wq/detail/clock.hpp>
 #include <wq/detail/engine.hpp>
 #include <wq/error.hpp>
+#include <wq/loop.hpp>
 
 namespace wq {
 namespace {
@@ -46,9 +45,9 @@ struct Loop::State {
     ctx::fiber engine;  // the engine's side, while the caller runs
     ctx::fiber caller;  // the caller's side, while the engine runs
 
-    bool active = false;       // between begin() and finish()
-    bool engine_over = false;  // run_erased has returned or thrown
-    bool abandoning = false;   // the Loop is destroyed before its end: fail whatever comes
+    bool active = false;         // between begin() and finish()
+    bool engine_over = false;    // run_erased has returned or thrown
+    bool abandoning = false;     // the Loop is destroyed before its end: fail whatever comes
     std::optional<Range> ready;  // offered by the engine, not yet returned by next()
     std::optional<Range> given;  // returned by next(), awaiting done() or fail()
     detail::Clock::time_point given_at;
@@ -59,13 +58,9 @@ struct Loop::State {
     RunReport report;
 
     // Caller side: lets the engine run until it offers a range, takes an answer, or ends.
-    void resume_engine() {
-        engine = std::move(engine).resume();
-    }
+    void resume_engine() { engine = std::move(engine).resume(); }
     // Engine side: lets the caller run until it answers (or asks for the next range).
-    void resume_caller() {
-        caller = std::move(caller).resume();
-    }
+    void resume_caller() { caller = std::move(caller).resume(); }
 
     // The compute function of run_erased: each sub-range goes to the caller through next(), and
     // what it answers to the sink. Sub-ranges are as large as the sink allows in one call (one item
@@ -80,14 +75,14 @@ struct Loop::State {
         for (std::size_t first = range.first; first < range.end();) {
             const Range part{first, std::min(range.end() - first, per_call)};
             if (abandoning)
-                throw detail::BodyFailure(first, "rank " + std::to_string(transport->rank()) +
-                                                     " left its loop before the end");
+                throw detail::BodyFailure(
+                    first, "rank " + std::to_string(transport->rank()) + " left its loop before the end");
             ready = part;
             answer = Answer::none;
             resume_caller();  // next() returns `part`; done() or fail() resume us
             if (abandoning && answer == Answer::none)
-                throw detail::BodyFailure(first, "rank " + std::to_string(transport->rank()) +
-                                                     " left its loop before the end");
+                throw detail::BodyFailure(
+                    first, "rank " + std::to_string(transport->rank()) + " left its loop before the end");
             const double seconds = detail::seconds_since(given_at);
             if (timing.item_s)
                 timing.item_s->push_back(seconds);
@@ -104,21 +99,21 @@ struct Loop::State {
     }
 
     void start_engine() {
-        engine = ctx::fiber(std::allocator_arg, ctx::protected_fixedsize_stack(kEngineStackBytes),
-                            [this](ctx::fiber&& from) {
-                                caller = std::move(from);
-                                try {
-                                    report = detail::run_erased(*transport, items, compute, deliver, options,
-                                                                "wq::Loop, " + std::to_string(item_bytes) +
-                                                                    " bytes per item");
-                                } catch (const ctx::detail::forced_unwind&) {
-                                    throw;  // the fiber is being destroyed: let Boost.Context unwind it
-                                } catch (...) {
-                                    error = std::current_exception();
-                                }
-                                engine_over = true;
-                                return std::move(caller);
-                            });
+        engine = ctx::fiber(
+            std::allocator_arg, ctx::protected_fixedsize_stack(kEngineStackBytes), [this](ctx::fiber&& from) {
+                caller = std::move(from);
+                try {
+                    report =
+                        detail::run_erased(*transport, items, compute, deliver, options,
+                                           "wq::Loop, " + std::to_string(item_bytes) + " bytes per item");
+                } catch (const ctx::detail::forced_unwind&) {
+                    throw;  // the fiber is being destroyed: let Boost.Context unwind it
+                } catch (...) {
+                    error = std::current_exception();
+                }
+                engine_over = true;
+                return std::move(caller);
+            });
         resume_engine();  // the handshake and the strategy's first step: begin() reports a ConfigError
     }
 
@@ -168,7 +163,8 @@ void Loop::begin(Transport& transport, std::size_t items, std::size_t item_bytes
         s.deliver = [&s](Range range, std::span<const std::byte> bytes) {
             if (bytes.size() != range.count * s.item_bytes)
                 throw ProtocolError("wq::Loop: " + std::to_string(bytes.size()) + " bytes of results for " +
-                                    items_text(range) + " of " + std::to_string(s.item_bytes) + " bytes each");
+                                    items_text(range) + " of " + std::to_string(s.item_bytes) +
+                                    " bytes each");
             if (s.sink)
                 s.sink(range, bytes);
         };
@@ -193,8 +189,9 @@ std::optional<Range> Loop::next() {
     if (!s.active)
         throw Error("wq::Loop::next: the loop has not begun (or has finished)");
     if (s.given)
-        throw Error("wq::Loop::next: " + items_text(*s.given) + " were given out and not reported; call done() "
-                                                                 "or fail() for them first");
+        throw Error("wq::Loop::next: " + items_text(*s.given) +
+                    " were given out and not reported; call done() "
+                    "or fail() for them first");
     if (!s.ready && !s.engine_over)
         s.resume_engine();
     if (s.ready) {
@@ -246,8 +243,9 @@ RunReport Loop::finish() {
     if (!s.active)
         throw Error("wq::Loop::finish: the loop has not begun (or has finished)");
     if (s.given)
-        throw Error("wq::Loop::finish: " + items_text(*s.given) + " were given out and not reported; call done() "
-                                                                   "or fail() for them first");
+        throw Error("wq::Loop::finish: " + items_text(*s.given) +
+                    " were given out and not reported; call done() "
+                    "or fail() for them first");
     if (!s.ready && !s.engine_over)
         s.resume_engine();
     if (s.ready)

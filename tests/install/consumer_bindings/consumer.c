@@ -4,15 +4,15 @@
 
 #include <wq/wq.h>
 
-static int square(size_t first, size_t count, void *results, void *user) {
+static int square(size_t first, size_t count, void* results, void* user) {
     (void)user;
-    long *out = results;
+    long* out = results;
     for (size_t i = 0; i < count; ++i)
         out[i] = (long)((first + i) * (first + i));
     return 0;
 }
 
-int main(int argc, char **argv) {
+int main(int argc, char** argv) {
     int provided = 0;
     MPI_Init_thread(&argc, &argv, MPI_THREAD_MULTIPLE, &provided);
     int rank = 0;

@@ -32,10 +32,9 @@
 #ifndef WQ_WQ_H
 #define WQ_WQ_H
 
+#include <mpi.h>
 #include <stddef.h>
 #include <stdint.h>
-
-#include <mpi.h>
 
 #ifdef __cplusplus
 extern "C" {
@@ -58,18 +57,18 @@ typedef enum wq_status {
 } wq_status;
 
 /** The sentence explaining the last status other than WQ_OK returned on this thread ("" if none). */
-const char *wq_error_message(void);
+const char* wq_error_message(void);
 /** The name of a status ("WQ_OK", "WQ_ERR_NULL", ...; "unknown status" for any other value). */
-const char *wq_status_name(int status);
+const char* wq_status_name(int status);
 
 /* ---------------------------------------------------------------------------------------------- */
 /** A run's options, set by name (below). Not shared between threads while being set. */
 typedef struct wq_options wq_options;
 
 /** Makes options with every default (master_worker, chunk policy awf-c, ...). */
-int wq_options_create(wq_options **options);
+int wq_options_create(wq_options** options);
 /** Frees options made by wq_options_create(). */
-int wq_options_destroy(wq_options *options);
+int wq_options_destroy(wq_options* options);
 /**
  * Sets the option `name` to `value`, both text, with the path tracer's flag names and values
  * (README, "Option names"): "strategy" (static_block, static_cyclic, random, master_worker,
@@ -81,12 +80,12 @@ int wq_options_destroy(wq_options *options);
  * "fingerprint". An unknown name is WQ_ERR_UNKNOWN_OPTION, a value it does not take
  * WQ_ERR_BAD_VALUE; the options are then unchanged.
  */
-int wq_options_set(wq_options *options, const char *name, const char *value);
+int wq_options_set(wq_options* options, const char* name, const char* value);
 /**
  * The value of option `name` as text, in `buffer` of `size` bytes (NUL-terminated); `*length`, if
  * not NULL, receives its length. WQ_ERR_ARGUMENT if it does not fit (then `*length` says how long it is).
  */
-int wq_options_get(const wq_options *options, const char *name, char *buffer, size_t size, size_t *length);
+int wq_options_get(const wq_options* options, const char* name, char* buffer, size_t size, size_t* length);
 
 /* ---------------------------------------------------------------------------------------------- */
 /** What a run measured: complete on rank 0, only the rank's own entry elsewhere. */
@@ -94,36 +93,36 @@ typedef struct wq_report wq_report;
 
 /** One rank's share of a run (wq::RankStats). Fixed layout: the Fortran module mirrors it. */
 typedef struct wq_rank_stats {
-    int32_t rank;                   /**< The rank. */
-    int32_t reserved;               /**< Padding, 0. */
-    uint64_t items;                 /**< Items it computed. */
-    uint64_t chunks;                /**< Ranges it computed. */
-    double busy_s;                  /**< Time between being given ranges and reporting them done. */
-    double idle_s;                  /**< The rest of its wall time. */
-    double wall_s;                  /**< Its wall time in the run. */
-    double cpu_s;                   /**< CPU time of its process during the run. */
-    uint64_t messages;              /**< Messages it sent. */
-    uint64_t result_bytes;          /**< Result bytes it sent. */
-    uint64_t peak_rss_bytes;        /**< Its process's peak resident set. */
-    uint64_t reissued_items;        /**< Items it was handed again because another rank held them. */
-    uint64_t duplicate_items;       /**< Rank 0: this rank's results dropped as second copies. */
+    int32_t rank;             /**< The rank. */
+    int32_t reserved;         /**< Padding, 0. */
+    uint64_t items;           /**< Items it computed. */
+    uint64_t chunks;          /**< Ranges it computed. */
+    double busy_s;            /**< Time between being given ranges and reporting them done. */
+    double idle_s;            /**< The rest of its wall time. */
+    double wall_s;            /**< Its wall time in the run. */
+    double cpu_s;             /**< CPU time of its process during the run. */
+    uint64_t messages;        /**< Messages it sent. */
+    uint64_t result_bytes;    /**< Result bytes it sent. */
+    uint64_t peak_rss_bytes;  /**< Its process's peak resident set. */
+    uint64_t reissued_items;  /**< Items it was handed again because another rank held them. */
+    uint64_t duplicate_items; /**< Rank 0: this rank's results dropped as second copies. */
 } wq_rank_stats;
 
 /** Frees a report. */
-int wq_report_destroy(wq_report *report);
+int wq_report_destroy(wq_report* report);
 /** The number of entries of wq_report_rank(): every rank on rank 0, 1 elsewhere. */
-int wq_report_ranks(const wq_report *report, int *count);
+int wq_report_ranks(const wq_report* report, int* count);
 /** Entry `index` (0..count-1; on rank 0 the rank itself) into `*stats`. */
-int wq_report_rank(const wq_report *report, int index, wq_rank_stats *stats);
+int wq_report_rank(const wq_report* report, int index, wq_rank_stats* stats);
 /** The run's wall time in seconds (rank 0: the coordinator's). */
-int wq_report_wall_s(const wq_report *report, double *seconds);
+int wq_report_wall_s(const wq_report* report, double* seconds);
 /** Rank 0: how many failures were retried, and how many items came from a resumed checkpoint. */
-int wq_report_retries(const wq_report *report, size_t *retries);
-int wq_report_replayed_items(const wq_report *report, size_t *items);
+int wq_report_retries(const wq_report* report, size_t* retries);
+int wq_report_replayed_items(const wq_report* report, size_t* items);
 /** Rank 0, with option "trace": the run's events as a Chrome trace (for ui.perfetto.dev) in `path`. */
-int wq_report_write_trace(const wq_report *report, const char *path);
+int wq_report_write_trace(const wq_report* report, const char* path);
 /** Rank 0, with option "costs" (or "trace"): "item,rank,seconds" lines in `path`, one per item. */
-int wq_report_write_costs(const wq_report *report, const char *path);
+int wq_report_write_costs(const wq_report* report, const char* path);
 
 /* ---------------------------------------------------------------------------------------------- */
 /**
@@ -133,12 +132,12 @@ int wq_report_write_costs(const wq_report *report, const char *path);
  * the run ends with WQ_ERR_FAILED on rank 0 and WQ_ERR_ABORTED elsewhere. May be called on ranges
  * of any size, one item at a time on rank 0 when its coordinator runs inline.
  */
-typedef int (*wq_body)(size_t first, size_t count, void *results, void *user);
+typedef int (*wq_body)(size_t first, size_t count, void* results, void* user);
 /**
  * Rank 0's sink: the results of items first..first+count-1 (result_bytes each, in item order), as
  * they arrive, each item exactly once. Returns 0, or non-zero to abort the run (WQ_ERR_FAILED).
  */
-typedef int (*wq_sink)(size_t first, size_t count, const void *results, void *user);
+typedef int (*wq_sink)(size_t first, size_t count, const void* results, void* user);
 
 /**
  * Runs `body` over items 0..items-1 on the ranks of `comm`; rank 0's `output` (items * result_bytes
@@ -146,11 +145,11 @@ typedef int (*wq_sink)(size_t first, size_t count, const void *results, void *us
  * slot. `options` may be NULL (defaults). `report`, if not NULL, receives a report to free with
  * wq_report_destroy() (also when the run fails, if it got that far; else NULL).
  */
-int wq_map(MPI_Comm comm, size_t items, size_t result_bytes, wq_body body, void *user, void *output,
-           const wq_options *options, wq_report **report);
+int wq_map(MPI_Comm comm, size_t items, size_t result_bytes, wq_body body, void* user, void* output,
+           const wq_options* options, wq_report** report);
 /** Like wq_map(), but rank 0's results go to `sink` (called with `sink_user`) as they arrive. */
-int wq_map_to(MPI_Comm comm, size_t items, size_t result_bytes, wq_body body, void *user, wq_sink sink,
-              void *sink_user, const wq_options *options, wq_report **report);
+int wq_map_to(MPI_Comm comm, size_t items, size_t result_bytes, wq_body body, void* user, wq_sink sink,
+              void* sink_user, const wq_options* options, wq_report** report);
 
 /* ---------------------------------------------------------------------------------------------- */
 /** A loop in pull style (wq::Loop): begin, then next/done for every range, then finish. */
@@ -163,36 +162,36 @@ typedef struct wq_loop wq_loop;
  * `output` must be NULL. On WQ_OK `*loop` is the new loop, else NULL (WQ_ERR_CONFIG on every rank
  * for bad options).
  */
-int wq_loop_begin(MPI_Comm comm, size_t items, size_t result_bytes, void *output, const wq_options *options,
-                  wq_loop **loop);
+int wq_loop_begin(MPI_Comm comm, size_t items, size_t result_bytes, void* output, const wq_options* options,
+                  wq_loop** loop);
 /** Like wq_loop_begin(), but rank 0's results go to `sink` as they arrive. */
-int wq_loop_begin_to(MPI_Comm comm, size_t items, size_t result_bytes, wq_sink sink, void *sink_user,
-                     const wq_options *options, wq_loop **loop);
+int wq_loop_begin_to(MPI_Comm comm, size_t items, size_t result_bytes, wq_sink sink, void* sink_user,
+                     const wq_options* options, wq_loop** loop);
 /**
  * The next range for this rank: WQ_OK with `*count` > 0 for items *first..*first+*count-1, or
  * WQ_OK with `*count` 0 once this rank's share is over; the run's error status (WQ_ERR_FAILED,
  * WQ_ERR_ABORTED, ...) if it failed. Waits without spinning. A range may be one given to another
  * rank before (retries, re-issue): its results must not depend on which rank computes it.
  */
-int wq_loop_next(wq_loop *loop, size_t *first, size_t *count);
+int wq_loop_next(wq_loop* loop, size_t* first, size_t* count);
 /** Reports the range wq_loop_next() gave computed, with its results (NULL if the loop has none). */
-int wq_loop_done(wq_loop *loop, size_t first, size_t count, const void *results);
+int wq_loop_done(wq_loop* loop, size_t first, size_t count, const void* results);
 /** Reports the range failed with `message` (may be NULL): retried elsewhere, or the run's error. */
-int wq_loop_fail(wq_loop *loop, size_t first, size_t count, const char *message);
+int wq_loop_fail(wq_loop* loop, size_t first, size_t count, const char* message);
 /**
  * Ends the loop (collective), once wq_loop_next() gave `*count` 0 or an error; returns the run's
  * status. `report`, if not NULL, receives its report (NULL if the run failed).
  */
-int wq_loop_finish(wq_loop *loop, wq_report **report);
+int wq_loop_finish(wq_loop* loop, wq_report** report);
 /** Frees a loop. One not finished fails every range it would be given, so the other ranks do not hang. */
-int wq_loop_destroy(wq_loop *loop);
+int wq_loop_destroy(wq_loop* loop);
 
 /* ---------------------------------------------------------------------------------------------- */
 /* For the Fortran module: the same calls with a Fortran communicator handle (MPI_Comm_c2f). */
-int wq_map_f(MPI_Fint comm, size_t items, size_t result_bytes, wq_body body, void *user, void *output,
-             const wq_options *options, wq_report **report);
-int wq_loop_begin_f(MPI_Fint comm, size_t items, size_t result_bytes, void *output, const wq_options *options,
-                    wq_loop **loop);
+int wq_map_f(MPI_Fint comm, size_t items, size_t result_bytes, wq_body body, void* user, void* output,
+             const wq_options* options, wq_report** report);
+int wq_loop_begin_f(MPI_Fint comm, size_t items, size_t result_bytes, void* output, const wq_options* options,
+                    wq_loop** loop);
 
 #ifdef __cplusplus
 }
