@@ -39,13 +39,6 @@ add_library(wq
   src/chunk/af.cpp
 )
 add_library(wq::wq ALIAS wq)
-# wq::Loop's fiber under AddressSanitizer: Boost.Context tells ASan of its stack switches only in its
-# ucontext implementation (header-only), so an instrumented build uses that one; compiled alone, as
-# no other source includes Boost.Context.
-if(WQ_SANITIZE MATCHES "address")
-  set_source_files_properties(src/loop/loop.cpp PROPERTIES COMPILE_DEFINITIONS "BOOST_USE_UCONTEXT;BOOST_USE_ASAN"
-                                                           SKIP_UNITY_BUILD_INCLUSION ON)
-endif()
 # xxHash, header-only (XXH_INLINE_ALL), for the resume journal's checksums: nothing to link, so
 # consumers of the installed library need nothing of it.
 find_path(WQ_XXHASH_INCLUDE_DIR xxhash.h REQUIRED)
