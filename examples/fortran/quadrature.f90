@@ -137,6 +137,7 @@ program quadrature
     end if
     write (output_unit, '(a,es24.16,a,f0.3,a)') 'wq_quadrature_f: sum ', sum(integrals), ' in ', wall_s, ' s'
   end if
+  deallocate(integrals)
   call MPI_Finalize()
 
 end program quadrature

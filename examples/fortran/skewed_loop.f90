@@ -112,6 +112,7 @@ program skewed_loop
   end if
   call wq_report_destroy(report)
   call wq_options_destroy(options)
+  deallocate(results, chunk)
   call MPI_Finalize()
 
 contains

@@ -167,6 +167,7 @@ program fortran_api_test
   call expect(ierr == merge(WQ_ERR_FAILED, WQ_ERR_ABORTED, rank == 0), 'a failing bind(c) body fails the map')
   call wq_options_destroy(options)
 
+  deallocate(out, chunk)
   call MPI_Allreduce(failures, total, 1, MPI_INTEGER, MPI_SUM, MPI_COMM_WORLD)
   if (rank == 0) write (output_unit, '(a,i0,a)') 'fortran_api_test: ', total, ' failed checks'
   call MPI_Finalize()

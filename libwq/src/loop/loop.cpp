@@ -6,7 +6,12 @@
 #include <utility>
 
 #include <boost/context/fiber.hpp>
+#include <boost/context/preallocated.hpp>
 #include <boost/context/protected_fixedsize_stack.hpp>
+
+#if defined(__SANITIZE_ADDRESS__)
+#include <sanitizer/common_interface_defs.h>
+#endif
 
 #include <wq/detail/clock.hpp>
 #include <wq/detail/engine.hpp>
@@ -14,6 +19,30 @@
 #include <wq/loop.hpp>
 
 namespace wq {
+namespace detail {
+
+// AddressSanitizer must be told of every switch between stacks, or it takes the other stack's frames
+// for overflows and use after return; Boost.Context's fcontext implementation (Debian's) does not
+// tell it, so the switches below do (sanitizer/common_interface_defs.h: start before each switch,
+// finish after it on the other stack).
+struct FiberStack {
+    const void* bottom = nullptr;
+    std::size_t size = 0;
+};
+#if defined(__SANITIZE_ADDRESS__)
+inline void start_switch(void** fake_stack, FiberStack to) {
+    __sanitizer_start_switch_fiber(fake_stack, to.bottom, to.size);
+}
+inline void finish_switch(void* fake_stack, FiberStack* from) {
+    __sanitizer_finish_switch_fiber(fake_stack, from ? &from->bottom : nullptr, from ? &from->size : nullptr);
+}
+#else
+inline void start_switch(void** /*fake_stack*/, FiberStack /*to*/) {}
+inline void finish_switch(void* /*fake_stack*/, FiberStack* /*from*/) {}
+#endif
+
+}  // namespace detail
+
 namespace {
 
 namespace ctx = boost::context;
@@ -58,9 +87,21 @@ struct Loop::State {
     RunReport report;
 
     // Caller side: lets the engine run until it offers a range, takes an answer, or ends.
-    void resume_engine() { engine = std::move(engine).resume(); }
+    void resume_engine() {
+        void* fake_stack = nullptr;
+        detail::start_switch(&fake_stack, engine_stack);
+        engine = std::move(engine).resume();
+        detail::finish_switch(fake_stack, nullptr);
+    }
     // Engine side: lets the caller run until it answers (or asks for the next range).
-    void resume_caller() { caller = std::move(caller).resume(); }
+    void resume_caller() {
+        void* fake_stack = nullptr;
+        detail::start_switch(&fake_stack, caller_stack);
+        caller = std::move(caller).resume();
+        detail::finish_switch(fake_stack, &caller_stack);
+    }
+    detail::FiberStack engine_stack;  // for AddressSanitizer's view of the switches
+    detail::FiberStack caller_stack;
 
     // The compute function of run_erased: each sub-range goes to the caller through next(), and
     // what it answers to the sink. Sub-ranges are as large as the sink allows in one call (one item
@@ -99,21 +140,26 @@ struct Loop::State {
     }
 
     void start_engine() {
-        engine = ctx::fiber(
-            std::allocator_arg, ctx::protected_fixedsize_stack(kEngineStackBytes), [this](ctx::fiber&& from) {
-                caller = std::move(from);
-                try {
-                    report =
-                        detail::run_erased(*transport, items, compute, deliver, options,
-                                           "wq::Loop, " + std::to_string(item_bytes) + " bytes per item");
-                } catch (const ctx::detail::forced_unwind&) {
-                    throw;  // the fiber is being destroyed: let Boost.Context unwind it
-                } catch (...) {
-                    error = std::current_exception();
-                }
-                engine_over = true;
-                return std::move(caller);
-            });
+        ctx::protected_fixedsize_stack allocator(kEngineStackBytes);
+        const ctx::stack_context stack = allocator.allocate();
+        engine_stack = {static_cast<const char*>(stack.sp) - stack.size, stack.size};
+        engine = ctx::fiber(std::allocator_arg, ctx::preallocated(stack.sp, stack.size, stack), allocator,
+                            [this](ctx::fiber&& from) {
+                                detail::finish_switch(nullptr, &caller_stack);
+                                caller = std::move(from);
+                                try {
+                                    report = detail::run_erased(
+                                        *transport, items, compute, deliver, options,
+                                        "wq::Loop, " + std::to_string(item_bytes) + " bytes per item");
+                                } catch (const ctx::detail::forced_unwind&) {
+                                    throw;  // the fiber is being destroyed: let Boost.Context unwind it
+                                } catch (...) {
+                                    error = std::current_exception();
+                                }
+                                engine_over = true;
+                                detail::start_switch(nullptr, caller_stack);  // for good: this stack is done
+                                return std::move(caller);
+                            });
         resume_engine();  // the handshake and the strategy's first step: begin() reports a ConfigError
     }
 
