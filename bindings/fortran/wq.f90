@@ -381,7 +381,9 @@ contains
     call fail_int64(loop, int(first, int64), int(count, int64), message, ierr)
   end subroutine fail_int32
 
-  !> Ends the loop (collective) once wq_next returned .false.; frees it, and gives its report if asked.
+  !> Ends the loop (collective) once wq_next returned .false., and gives its report if asked (none
+  !> if the run failed). Frees the loop, unless the call came too early (WQ_ERR_STATE: a range is
+  !> still out, or wq_next has not said the end), which leaves it as it was.
   subroutine wq_loop_finish(loop, report, ierr)
     type(wq_loop), intent(inout) :: loop
     type(wq_report), intent(out), optional :: report
@@ -390,7 +392,7 @@ contains
     integer(c_int) :: status, freed
     made = c_null_ptr
     status = c_loop_finish(loop%handle, made)
-    if (status == WQ_OK) then
+    if (status /= WQ_ERR_STATE .and. status /= WQ_ERR_NULL) then
       freed = c_loop_destroy(loop%handle)
       loop%handle = c_null_ptr
     end if

@@ -80,7 +80,7 @@ program skewed_loop
     if (ierr == WQ_OK) then
       call wq_loop_finish(loop, report, ierr)
     else
-      call wq_loop_destroy(loop)
+      call wq_loop_destroy(loop)  ! after a failed run: wq_loop_finish would return the same status
     end if
   end if
   if (ierr /= WQ_OK) then

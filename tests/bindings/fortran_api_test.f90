@@ -161,7 +161,7 @@ program fortran_api_test
   if (rank == 0) call expect(index(wq_error_message(), 'this range is cursed') > 0, 'rank 0 has the range''s message')
   call wq_loop_finish(loop, ierr=ierr)
   call expect(ierr == merge(WQ_ERR_FAILED, WQ_ERR_ABORTED, rank == 0), 'wq_loop_finish returns the run''s status')
-  call wq_loop_destroy(loop)
+  call expect(.not. c_associated(loop%handle), 'wq_loop_finish frees a loop whose run failed')
   call wq_map(MPI_COMM_WORLD, int(n, int64), failing_body, result_bytes=8, output=c_loc(out), options=options, &
               ierr=ierr)
   call expect(ierr == merge(WQ_ERR_FAILED, WQ_ERR_ABORTED, rank == 0), 'a failing bind(c) body fails the map')
