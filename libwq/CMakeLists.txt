@@ -35,6 +35,8 @@ add_library(wq
   src/chunk/fac2.cpp
   src/chunk/wf.cpp
   src/chunk/awf.cpp
+  src/chunk/awf_time_step.cpp
+  src/chunk/mfsc.cpp
   src/chunk/af.cpp
 )
 add_library(wq::wq ALIAS wq)

@@ -13,14 +13,17 @@
 
 #include <wq/chunk/af.hpp>
 #include <wq/chunk/awf.hpp>
+#include <wq/chunk/awf_time_step.hpp>
 #include <wq/chunk/fac2.hpp>
 #include <wq/chunk/fixed.hpp>
 #include <wq/chunk/gss.hpp>
+#include <wq/chunk/mfsc.hpp>
 #include <wq/chunk/ss.hpp>
 #include <wq/chunk/tss.hpp>
 #include <wq/chunk/wf.hpp>
 #include <wq/chunk_policy.hpp>
 #include <wq/error.hpp>
+#include <wq/loop.hpp>
 
 namespace {
 
@@ -127,8 +130,8 @@ std::string wf_spec(int workers) {
 }
 
 std::vector<std::string> every_spec(int workers) {
-    return {"ss",   "fixed:1",        "fixed:7", "fsc:1000", "gss", "tss",
-            "fac2", wf_spec(workers), "awf-b",   "awf-c",    "af"};
+    return {"ss",    "fixed:1", "fixed:7", "fsc:1000", "mfsc",  "gss",  "tss", "fac2",
+            wf_spec(workers), "awf", "awf-b", "awf-c", "awf-d", "awf-e", "af"};
 }
 
 // The message of the ConfigError that make_chunk_policy(spec, workers) throws, or "" if none.
@@ -362,6 +365,165 @@ TEST(AwfTest, weights_converge_towards_measured_rates) {
     }
 }
 
+// --- AWF-D, AWF-E ---------------------------------------------------------------------------------------
+
+// A report of `items` items computed in `busy_s` that took `elapsed_s` from grant to report.
+ChunkReport timed_report(int worker, std::size_t items, double busy_s, double elapsed_s) {
+    ChunkReport r = report(worker, items, busy_s / static_cast<double>(items), 0.0);
+    r.elapsed_s = elapsed_s;
+    return r;
+}
+
+TEST(AwfTest, d_and_e_count_the_total_time_b_and_c_the_compute_time) {
+    using wq::chunk::AwfVariant;
+    const ChunkReport r = timed_report(0, 10, 1.0, 3.0);
+    EXPECT_EQ(wq::chunk::awf_chunk_time_s(AwfVariant::batch, r), 1.0);
+    EXPECT_EQ(wq::chunk::awf_chunk_time_s(AwfVariant::chunk, r), 1.0);
+    EXPECT_EQ(wq::chunk::awf_chunk_time_s(AwfVariant::batch_elapsed, r), 3.0);
+    EXPECT_EQ(wq::chunk::awf_chunk_time_s(AwfVariant::chunk_elapsed, r), 3.0);
+    // Not measured (0), or shorter than the compute time (another clock): the compute time.
+    EXPECT_EQ(wq::chunk::awf_chunk_time_s(AwfVariant::chunk_elapsed, timed_report(0, 10, 1.0, 0.0)), 1.0);
+    EXPECT_EQ(wq::chunk::awf_chunk_time_s(AwfVariant::batch_elapsed, timed_report(0, 10, 1.0, 0.5)), 1.0);
+}
+
+TEST(AwfTest, awf_e_shrinks_the_chunks_of_a_worker_with_overhead) {
+    // Both compute 100 items in 0.1 s; worker 1's chunks take 0.3 s in all (its messages are slow):
+    // AWF-E's rates 1000 and 333.3 items/s give weights 1.5 and 0.5, AWF-C's stay 1 and 1.
+    const std::size_t total = 1'000'000;
+    for (const char* spec : {"awf-c", "awf-e"}) {
+        const auto policy = wq::make_chunk_policy(spec, 2);
+        std::size_t remaining = total;
+        remaining -= policy->next(request(total, remaining, 2, 0));
+        remaining -= policy->next(request(total, remaining, 2, 1));
+        policy->record(timed_report(0, 100, 0.1, 0.1));
+        policy->record(timed_report(1, 100, 0.1, 0.3));
+        const std::size_t size0 = policy->next(request(total, remaining, 2, 0));
+        const std::size_t size1 = policy->next(request(total, remaining, 2, 1));
+        const double r = static_cast<double>(remaining);
+        if (std::string(spec) == "awf-c") {
+            EXPECT_EQ(size0, size1);
+        } else {
+            EXPECT_EQ(size0, static_cast<std::size_t>(std::ceil(1.5 * r / 4.0)));  // ceil(w R / (2P))
+            EXPECT_EQ(size1, static_cast<std::size_t>(std::ceil(0.5 * r / 4.0)));
+        }
+    }
+}
+
+TEST(AwfTest, awf_d_updates_weights_only_when_a_batch_starts) {
+    wq::chunk::AwfPolicy policy(wq::chunk::AwfVariant::batch_elapsed, 2);
+    EXPECT_EQ(policy.name(), "awf-d");
+    const std::size_t total = 1'000'000;
+    std::size_t remaining = total;
+    remaining -= policy.next(request(total, remaining, 2, 0));
+    policy.record(timed_report(0, 100, 0.1, 0.1));
+    policy.record(timed_report(1, 100, 0.1, 0.3));
+    const std::size_t b = policy.next(request(total, remaining, 2, 1));  // still batch 1: weight 1
+    remaining -= b;
+    EXPECT_EQ(b, 250'000u);
+    const std::size_t slow_in_batch_2 = policy.next(request(total, remaining, 2, 1));
+    EXPECT_EQ(slow_in_batch_2, 62'500u);  // ceil(0.5 * 500000 / 4)
+}
+
+// --- AWF (weights carried between the time steps of a loop) --------------------------------------------
+
+TEST(AwfTimeStepTest, steps_are_weighted_by_their_index) {
+    // Step 1: worker 0 10 items in 1 s, worker 1 10 items in 2 s; step 2: both 10 items in 1 s.
+    // pi_0 = (1*1 + 2*1) / (1*10 + 2*10) = 0.1 s, pi_1 = (1*2 + 2*1) / 30 = 2/15 s: rates 10 and 7.5,
+    // weights 2 * (10, 7.5) / 17.5 = (8/7, 6/7).
+    wq::chunk::AwfTimeSteps history;
+    history.records.resize(2);
+    history.step_time_s = {1.0, 2.0};
+    history.step_items = {10.0, 10.0};
+    wq::chunk::awf_end_step(history);
+    history.step_time_s = {1.0, 1.0};
+    history.step_items = {10.0, 10.0};
+    wq::chunk::awf_end_step(history);
+    EXPECT_EQ(history.steps, 2u);
+    const std::vector<double> weights = wq::chunk::awf_step_weights(history);
+    EXPECT_NEAR(weights[0], 8.0 / 7.0, 1e-12);
+    EXPECT_NEAR(weights[1], 6.0 / 7.0, 1e-12);
+    // An empty step is not a step.
+    wq::chunk::awf_end_step(history);
+    EXPECT_EQ(history.steps, 2u);
+}
+
+TEST(AwfTimeStepTest, first_step_is_fac2_and_weights_hold_within_a_step) {
+    EXPECT_EQ(sizes_round_robin("awf", 12'345, 7), sizes_round_robin("fac2", 12'345, 7));
+    // Reports within the step do not move its weights.
+    wq::chunk::AwfTimeStepPolicy policy(2);
+    const std::size_t total = 100'000;
+    std::size_t remaining = total;
+    remaining -= policy.next(request(total, remaining, 2, 0));
+    feed_twice_as_fast(policy, 5);
+    EXPECT_EQ(policy.next(request(total, remaining, 2, 1)), 25'000u);
+    EXPECT_EQ(policy.weights(), (std::vector<double>{1.0, 1.0}));
+}
+
+TEST(AwfTimeStepTest, the_next_call_of_the_loop_uses_the_weights_of_this_one) {
+    // Call 1 of the loop: worker 1 twice as fast. Call 2: weights 2/3 and 4/3, so the chunks of
+    // weighted factoring with weights 1 : 2, whatever call 2 reports.
+    wq::LoopHistory loop;
+    const std::size_t total = 10'000;
+    {
+        const auto step1 = wq::make_chunk_policy("awf", 2);
+        step1->attach(loop);
+        EXPECT_EQ(sizes_round_robin(*step1, total, 2), sizes_round_robin("fac2", total, 2));
+        feed_twice_as_fast(*step1, 4);
+    }
+    const auto step2 = wq::make_chunk_policy("awf", 2);
+    step2->attach(loop);
+    EXPECT_EQ(loop.awf.steps, 1u);
+    const auto& weights = dynamic_cast<wq::chunk::AwfTimeStepPolicy&>(*step2).weights();
+    EXPECT_NEAR(weights[0], 2.0 / 3.0, 1e-12);
+    EXPECT_NEAR(weights[1], 4.0 / 3.0, 1e-12);
+    EXPECT_EQ(sizes_round_robin(*step2, total, 2), sizes_round_robin("wf:1,2", total, 2));
+}
+
+TEST(AwfTimeStepTest, a_loop_history_of_another_worker_count_starts_afresh) {
+    wq::LoopHistory loop;
+    {
+        const auto step1 = wq::make_chunk_policy("awf", 2);
+        step1->attach(loop);
+        feed_twice_as_fast(*step1, 2);
+    }
+    const auto other = wq::make_chunk_policy("awf", 3);
+    other->attach(loop);
+    EXPECT_EQ(loop.awf.steps, 0u);
+    EXPECT_EQ(sizes_round_robin(*other, 5000, 3), sizes_round_robin("fac2", 5000, 3));
+}
+
+// --- mFSC -----------------------------------------------------------------------------------------------
+
+TEST(MfscTest, formula_on_hand_computed_cases) {
+    // k = round(T ln 2 / ln T), T = ceil(N / P).
+    EXPECT_EQ(wq::chunk::mfsc_chunk(1000, 4), 31u);          // T = 250: 173.29 / 5.5215 = 31.38
+    EXPECT_EQ(wq::chunk::mfsc_chunk(1'000'000, 8), 7383u);   // T = 125000: 86643.4 / 11.7361 = 7382.6
+    EXPECT_EQ(wq::chunk::mfsc_chunk(100, 1), 15u);           // T = 100: 69.31 / 4.6052 = 15.05
+    EXPECT_EQ(wq::chunk::mfsc_chunk(10, 4), 2u);             // T = 3: 2.079 / 1.0986 = 1.89
+    EXPECT_EQ(wq::chunk::mfsc_chunk(8, 4), 2u);              // T = 2: exactly 2
+    EXPECT_EQ(wq::chunk::mfsc_chunk(3, 4), 1u);              // T = 1
+    EXPECT_EQ(wq::chunk::mfsc_chunk(0, 4), 1u);
+}
+
+TEST(MfscTest, takes_about_as_many_chunks_as_fac2) {
+    for (const std::size_t total : {10'000, 1'000'000}) {
+        for (const int workers : {2, 8, 64}) {
+            const double mfsc = static_cast<double>(run_to_completion("mfsc", total, workers, Feedback::none));
+            const double fac2 = static_cast<double>(run_to_completion("fac2", total, workers, Feedback::none));
+            EXPECT_NEAR(mfsc / fac2, 1.0, 0.25) << "N=" << total << " P=" << workers;
+        }
+    }
+}
+
+TEST(MfscTest, every_chunk_but_the_last_is_k) {
+    const std::vector<std::size_t> sizes = sizes_round_robin("mfsc", 1000, 4);
+    ASSERT_EQ(sizes.size(), 33u);  // 32 chunks of 31, then 8
+    for (std::size_t i = 0; i + 1 < sizes.size(); ++i) {
+        EXPECT_EQ(sizes[i], 31u);
+    }
+    EXPECT_EQ(sizes.back(), 8u);
+}
+
 // --- AF -------------------------------------------------------------------------------------------------
 
 TEST(AfTest, formula_on_a_hand_computed_case) {
@@ -501,13 +663,17 @@ TEST(ChunkPolicyRunTest, wf_sums_to_n) { check_every_size("wf", Feedback::none);
 TEST(ChunkPolicyRunTest, awf_b_sums_to_n) { check_every_size("awf-b", Feedback::immediate); }
 TEST(ChunkPolicyRunTest, awf_c_sums_to_n) { check_every_size("awf-c", Feedback::immediate); }
 TEST(ChunkPolicyRunTest, af_sums_to_n) { check_every_size("af", Feedback::immediate); }
+TEST(ChunkPolicyRunTest, mfsc_sums_to_n) { check_every_size("mfsc", Feedback::none); }
+TEST(ChunkPolicyRunTest, awf_sums_to_n) { check_every_size("awf", Feedback::immediate); }
+TEST(ChunkPolicyRunTest, awf_d_sums_to_n) { check_every_size("awf-d", Feedback::immediate); }
+TEST(ChunkPolicyRunTest, awf_e_sums_to_n) { check_every_size("awf-e", Feedback::immediate); }
 TEST(ChunkPolicyRunTest, adaptive_sum_to_n_with_delayed_reports) {
-    for (const char* name : {"awf-b", "awf-c", "af"}) {
+    for (const char* name : {"awf", "awf-b", "awf-c", "awf-d", "awf-e", "af"}) {
         check_every_size(name, Feedback::delayed);
     }
 }
 TEST(ChunkPolicyRunTest, adaptive_sum_to_n_with_zero_time_reports) {
-    for (const char* name : {"awf-b", "awf-c", "af"}) {
+    for (const char* name : {"awf", "awf-b", "awf-c", "awf-d", "awf-e", "af"}) {
         check_every_size(name, Feedback::zero_time);
     }
 }
@@ -526,7 +692,8 @@ TEST(ChunkPolicyRunTest, adaptive_without_reports_fall_back_to_factoring) {
 
 TEST(ChunkPolicyRunTest, huge_n_takes_few_chunks) {
     const std::size_t total = 1'000'000'000'000;  // 1e12
-    for (const char* spec : {"gss", "tss", "fac2", "wf:1,2,3,4", "awf-b", "awf-c", "af"}) {
+    for (const char* spec :
+         {"mfsc", "gss", "tss", "fac2", "wf:1,2,3,4", "awf", "awf-b", "awf-c", "awf-d", "awf-e", "af"}) {
         const std::size_t chunks = run_to_completion(spec, total, 4, Feedback::immediate);
         EXPECT_LT(chunks, 1000u) << spec;
     }
@@ -545,7 +712,7 @@ TEST(ChunkPolicyRunTest, fac2_chunk_count_is_p_log_n) {
 }
 
 TEST(ChunkPolicyRunTest, a_new_run_starts_afresh) {
-    for (const std::string spec : {"tss", "fac2", "wf:1,2,3", "awf-b", "awf-c", "af"}) {
+    for (const std::string spec : {"tss", "fac2", "wf:1,2,3", "awf", "awf-b", "awf-c", "awf-d", "awf-e", "af"}) {
         const auto policy = wq::make_chunk_policy(spec, 3);
         const std::vector<std::size_t> first = sizes_round_robin(*policy, 5000, 3);
         policy->record(report(1, 100, 1e-3, 1e-4));  // a stray report must not leak into the next run
@@ -569,6 +736,10 @@ TEST(ChunkPolicySpecTest, accepted_forms_and_canonical_names) {
     EXPECT_EQ(wq::make_chunk_policy("awf-b", 2)->name(), "awf-b");
     EXPECT_EQ(wq::make_chunk_policy("awf-c", 2)->name(), "awf-c");
     EXPECT_EQ(wq::make_chunk_policy("af", 2)->name(), "af");
+    EXPECT_EQ(wq::make_chunk_policy("mfsc", 2)->name(), "mfsc");
+    EXPECT_EQ(wq::make_chunk_policy("awf", 2)->name(), "awf");
+    EXPECT_EQ(wq::make_chunk_policy("awf-d", 2)->name(), "awf-d");
+    EXPECT_EQ(wq::make_chunk_policy("awf-e", 2)->name(), "awf-e");
 }
 
 TEST(ChunkPolicySpecTest, names_round_trip) {
@@ -582,7 +753,8 @@ TEST(ChunkPolicySpecTest, default_and_listed_names_are_accepted) {
     EXPECT_EQ(wq::make_chunk_policy(wq::default_chunk_policy, 4)->name(), wq::default_chunk_policy);
     const std::vector<std::string> names = wq::chunk_policy_names();
     for (const char* expected :
-         {"ss", "fixed:K", "gss", "tss", "fac2", "wf:W0,W1,...", "awf-b", "awf-c", "af"}) {
+         {"ss", "fixed:K", "mfsc", "gss", "tss", "fac2", "wf:W0,W1,...", "awf", "awf-b", "awf-c", "awf-d",
+          "awf-e", "af"}) {
         EXPECT_NE(std::find(names.begin(), names.end(), expected), names.end()) << expected;
     }
 }
@@ -598,7 +770,9 @@ TEST(ChunkPolicySpecTest, malformed_specs_throw_naming_the_spec) {
                                    "ss:1",     "tss:",     "fac2:2",
                                    "awf-b:1",  "af:x",     "bogus",
                                    "",         "GSS",      " gss",
-                                   "gss ",     "awf",      ":"}) {
+                                   "gss ",     "awf-",     ":",
+                                   "mfsc:4",   "awf:1",    "awf-e:2",
+                                   "awf-f"}) {
         const std::string message = config_error(spec, 2);
         EXPECT_NE(message, "") << "accepted '" << spec << "'";
         EXPECT_NE(message.find("'" + spec + "'"), std::string::npos) << message;
@@ -614,8 +788,8 @@ TEST(ChunkPolicySpecTest, messages_say_what_is_wrong) {
     EXPECT_EQ(config_error("gss:3", 2), "chunk policy 'gss:3': 'gss' takes no parameter");
     EXPECT_EQ(
         config_error("bogus", 2),
-        "unknown chunk policy 'bogus' (expected one of: ss, fixed:K, gss, tss, fac2, wf:W0,W1,..., awf-b, "
-        "awf-c, af)");
+        "unknown chunk policy 'bogus' (expected one of: ss, fixed:K, mfsc, gss, tss, fac2, wf:W0,W1,..., awf, "
+        "awf-b, awf-c, awf-d, awf-e, af)");
     EXPECT_NE(config_error("fac2", 0), "");  // no workers
 }
 

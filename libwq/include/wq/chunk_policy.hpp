@@ -28,7 +28,14 @@ struct ChunkReport {
     std::size_t items = 0;       ///< Items in the chunk (> 0).
     double busy_s = 0.0;         ///< Compute time spent on the chunk, in seconds.
     double sum_sq_item_s = 0.0;  ///< Sum of the squared per-item times (for the variance), s^2.
+    /// The chunk's total time as the master saw it: from handing the chunk out to the arrival of its
+    /// report, so the compute time plus the scheduling overhead (the grant's and the results' travel,
+    /// the wait behind the worker's earlier chunk, the master's own delay in answering), in seconds. 0
+    /// where it was not measured (a group's batch master); AWF-D and AWF-E then use busy_s.
+    double elapsed_s = 0.0;
 };
+
+struct LoopHistory;
 
 /// A chunk-size policy. next() must return a size in [1, remaining_items]. Not thread-safe: the master
 /// calls it from one thread.
@@ -39,12 +46,18 @@ public:
     [[nodiscard]] virtual std::size_t next(const ChunkRequest& request) = 0;
     /// Feedback on a finished chunk; the default ignores it (non-adaptive policies).
     virtual void record(const ChunkReport& /*report*/) {}
+    /// Called by rank 0's master once, before the first next() of a run, when Options::loop is set:
+    /// the policy may read what earlier calls of the same loop left there and update it (AWF's
+    /// weights, wq/chunk/awf_time_step.hpp). The default ignores it. The policy may keep the reference
+    /// for the run.
+    virtual void attach(LoopHistory& /*loop*/) {}
     /// The canonical name of the policy with its parameters, e.g. "fixed:4" or "wf:1,2".
     [[nodiscard]] virtual std::string name() const = 0;
 };
 
-/// Makes a policy from its specification: "ss", "fixed:K" (also "fsc:K"), "gss", "tss", "fac2",
-/// "wf:W0,W1,..." (one positive weight per worker), "awf-b", "awf-c", "af". Throws wq::ConfigError
+/// Makes a policy from its specification: "ss", "fixed:K" (also "fsc:K"), "mfsc", "gss", "tss", "fac2",
+/// "wf:W0,W1,..." (one positive weight per worker), "awf" (weights carried across the calls of a loop,
+/// Options::loop), "awf-b", "awf-c", "awf-d", "awf-e", "af". Throws wq::ConfigError
 /// with one clear sentence for an unknown name or a malformed parameter; `workers` is P (the number of
 /// weights of "wf" must equal it).
 [[nodiscard]] std::unique_ptr<ChunkPolicy> make_chunk_policy(std::string_view spec, int workers);

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -14,6 +15,8 @@
 #include <wq/strategy.hpp>
 
 namespace wq {
+
+struct LoopHistory;
 
 /// Where rank 0's coordinator (the collector of results, the master of master_worker) does its work.
 enum class CoordinatorMode {
@@ -145,6 +148,12 @@ struct Options {
     /// names such ranks; a rank that wakes later learns the run is over and returns without error).
     /// > 0.
     double silent_rank_s = 2.0;
+
+    /// Rank 0 only (not compared across ranks): the memory of the loop this call belongs to, when an
+    /// outer loop (time steps) calls wq::map over the same items again and again (wq/loop.hpp). Pass
+    /// the same history to every call of the loop: chunk policy "awf" carries its weights in it, and
+    /// strategy "auto" the cost map it simulates. Null (the default): every call stands alone.
+    std::shared_ptr<LoopHistory> loop;
 };
 
 }  // namespace wq

@@ -52,6 +52,14 @@ std::vector<double> awf_weights(std::span<const double> rates) {
     return weights;
 }
 
+double awf_chunk_time_s(AwfVariant variant, const ChunkReport& report) noexcept {
+    const bool elapsed = variant == AwfVariant::batch_elapsed || variant == AwfVariant::chunk_elapsed;
+    if (elapsed && std::isfinite(report.elapsed_s) && report.elapsed_s > report.busy_s) {
+        return report.elapsed_s;
+    }
+    return report.busy_s;
+}
+
 AwfPolicy::AwfPolicy(AwfVariant variant, int workers)
     : _variant(variant), _records(worker_count(workers)), _weights(worker_count(workers), 1.0) {}
 
@@ -72,7 +80,7 @@ std::size_t AwfPolicy::next(const ChunkRequest& request) {
         _batches.reset();
     }
     std::size_t base = request.remaining_items;
-    if (_variant == AwfVariant::batch) {
+    if (_variant == AwfVariant::batch || _variant == AwfVariant::batch_elapsed) {
         const FactoringBatches::Step step = _batches.take(request.remaining_items, request.workers);
         if (step.batch_started) {
             update_weights();
@@ -92,9 +100,21 @@ void AwfPolicy::record(const ChunkReport& report) {
         return;
     }
     auto& slot = _records[static_cast<std::size_t>(report.worker)];
-    slot = awf_add(slot, report.items, report.busy_s);
+    slot = awf_add(slot, report.items, awf_chunk_time_s(_variant, report));
 }
 
-std::string AwfPolicy::name() const { return _variant == AwfVariant::batch ? "awf-b" : "awf-c"; }
+std::string AwfPolicy::name() const {
+    switch (_variant) {
+    case AwfVariant::batch:
+        return "awf-b";
+    case AwfVariant::chunk:
+        return "awf-c";
+    case AwfVariant::batch_elapsed:
+        return "awf-d";
+    case AwfVariant::chunk_elapsed:
+        return "awf-e";
+    }
+    return "awf-c";  // unreachable: every variant is named above
+}
 
 }  // namespace wq::chunk

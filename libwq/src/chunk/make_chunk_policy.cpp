@@ -8,9 +8,11 @@
 
 #include <wq/chunk/af.hpp>
 #include <wq/chunk/awf.hpp>
+#include <wq/chunk/awf_time_step.hpp>
 #include <wq/chunk/fac2.hpp>
 #include <wq/chunk/fixed.hpp>
 #include <wq/chunk/gss.hpp>
+#include <wq/chunk/mfsc.hpp>
 #include <wq/chunk/ss.hpp>
 #include <wq/chunk/tss.hpp>
 #include <wq/chunk/wf.hpp>
@@ -117,8 +119,9 @@ std::unique_ptr<ChunkPolicy> make_chunk_policy(std::string_view spec, int worker
     }
 
     // The remaining rules take no parameter: "gss:3" is a mistake, not "gss".
-    const bool known = name == "ss" || name == "gss" || name == "tss" || name == "fac2" || name == "awf-b" ||
-                       name == "awf-c" || name == "af";
+    const bool known = name == "ss" || name == "mfsc" || name == "gss" || name == "tss" || name == "fac2" ||
+                       name == "awf" || name == "awf-b" || name == "awf-c" || name == "awf-d" ||
+                       name == "awf-e" || name == "af";
     if (!known) {
         fail_unknown(spec);
     }
@@ -127,6 +130,9 @@ std::unique_ptr<ChunkPolicy> make_chunk_policy(std::string_view spec, int worker
     }
     if (name == "ss") {
         return std::make_unique<chunk::SsPolicy>();
+    }
+    if (name == "mfsc") {
+        return std::make_unique<chunk::MfscPolicy>();
     }
     if (name == "gss") {
         return std::make_unique<chunk::GssPolicy>();
@@ -137,17 +143,27 @@ std::unique_ptr<ChunkPolicy> make_chunk_policy(std::string_view spec, int worker
     if (name == "fac2") {
         return std::make_unique<chunk::Fac2Policy>();
     }
+    if (name == "awf") {
+        return std::make_unique<chunk::AwfTimeStepPolicy>(workers);
+    }
     if (name == "awf-b") {
         return std::make_unique<chunk::AwfPolicy>(chunk::AwfVariant::batch, workers);
     }
     if (name == "awf-c") {
         return std::make_unique<chunk::AwfPolicy>(chunk::AwfVariant::chunk, workers);
     }
+    if (name == "awf-d") {
+        return std::make_unique<chunk::AwfPolicy>(chunk::AwfVariant::batch_elapsed, workers);
+    }
+    if (name == "awf-e") {
+        return std::make_unique<chunk::AwfPolicy>(chunk::AwfVariant::chunk_elapsed, workers);
+    }
     return std::make_unique<chunk::AfPolicy>(workers);
 }
 
 std::vector<std::string> chunk_policy_names() {
-    return {"ss", "fixed:K", "gss", "tss", "fac2", "wf:W0,W1,...", "awf-b", "awf-c", "af"};
+    return {"ss",    "fixed:K", "mfsc",  "gss",   "tss",   "fac2", "wf:W0,W1,...",
+            "awf",   "awf-b",   "awf-c", "awf-d", "awf-e", "af"};
 }
 
 }  // namespace wq

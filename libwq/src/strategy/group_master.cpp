@@ -47,6 +47,7 @@
 #include <vector>
 
 #include <wq/chunk/wf.hpp>
+#include <wq/loop.hpp>
 
 namespace wq::detail {
 namespace {
@@ -93,6 +94,8 @@ public:
     void start(CoordinatorContext& context) override {
         _groups = Groups{context.options().group_size, context.size()};
         _policy = context.options().chunk.make(context.size());
+        if (context.options().loop)
+            _policy->attach(*context.options().loop);  // rank 0's policy learns for the whole loop
         _started.assign(static_cast<std::size_t>(_groups.group_of(context.size() - 1) + 1), false);
     }
 

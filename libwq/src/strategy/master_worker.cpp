@@ -23,8 +23,12 @@
 #include "master_worker.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <deque>
 #include <vector>
+
+#include <wq/detail/clock.hpp>
+#include <wq/loop.hpp>
 
 #include "group_master.hpp"
 
@@ -42,6 +46,8 @@ class Master final : public CoordinatorRole {
 public:
     void start(CoordinatorContext& context) override {
         _policy = context.options().chunk.make(context.size());
+        if (context.options().loop)
+            _policy->attach(*context.options().loop);
         _in_hand.resize(static_cast<std::size_t>(context.size()));
     }
 
@@ -66,31 +72,41 @@ private:
             if (in_hand.empty())
                 throw ProtocolError("master_worker: worker " + std::to_string(worker) +
                                     " finished a chunk it never got");
+            const Grant oldest = in_hand.front();
             in_hand.pop_front();
-            _policy->record(ChunkReport{worker, ask.last.items, ask.last.busy_s, ask.last.sum_sq_item_s});
+            // The chunk's total time as seen from here, for AWF-D and AWF-E: compute plus overhead.
+            const double elapsed_s = std::chrono::duration<double>(Clock::now() - oldest.granted).count();
+            _policy->record(
+                ChunkReport{worker, ask.last.items, ask.last.busy_s, ask.last.sum_sq_item_s, elapsed_s});
         }
         const std::size_t remaining = context.items() - _next;
         if (remaining == 0) {
             context.send_to_worker(worker, Tag::mw_chunk, ChunkGrant{Range{}}.encode());
             return;
         }
-        const bool holds_a_sized_chunk = std::find(in_hand.begin(), in_hand.end(), true) != in_hand.end();
+        const bool holds_a_sized_chunk =
+            std::any_of(in_hand.begin(), in_hand.end(), [](const Grant& grant) { return grant.sized; });
         std::size_t count = 1;
         if (!holds_a_sized_chunk) {
             const ChunkRequest request{context.items(), remaining, context.size(), worker};
             count = std::clamp<std::size_t>(_policy->next(request), 1, remaining);
         }
-        in_hand.push_back(!holds_a_sized_chunk);
+        in_hand.push_back(Grant{!holds_a_sized_chunk, Clock::now()});
         const Range chunk{_next, count};
         context.send_to_worker(worker, Tag::mw_chunk, ChunkGrant{chunk}.encode());
         context.trace(TraceKind::assign, chunk, 0, context.layout().rank_of(worker));
         _next += count;
     }
 
+    // A chunk handed out and not yet finished.
+    struct Grant {
+        bool sized = false;       // sized by the policy (else a single item answering a prefetch)
+        Clock::time_point granted;  // when it was handed out
+    };
+
     std::unique_ptr<ChunkPolicy> _policy;
-    std::size_t _next = 0;  // first item not yet handed out
-    std::vector<std::deque<bool>>
-        _in_hand;  // by worker: its chunks not yet finished, true if sized by the policy
+    std::size_t _next = 0;                       // first item not yet handed out
+    std::vector<std::deque<Grant>> _in_hand;     // by worker: its chunks not yet finished, oldest first
 };
 
 // Rank 0's part, as the options say: the single master, or the master of groups

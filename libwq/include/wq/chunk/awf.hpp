@@ -1,7 +1,7 @@
 #pragma once
 /// @file
-/// Adaptive weighted factoring, AWF-B and AWF-C: weighted factoring whose weights are measured during
-/// the run instead of given.
+/// Adaptive weighted factoring, AWF-B, AWF-C, AWF-D and AWF-E: weighted factoring whose weights are
+/// measured during the run instead of given.
 ///
 /// R. L. Cariño and I. Banicescu, "Dynamic load balancing with adaptive factoring methods in scientific
 /// applications", The Journal of Supercomputing 44(1), 2008, pp. 41-63. (AWF itself: I. Banicescu,
@@ -22,8 +22,16 @@
 /// Where the paper is silent we choose: a worker that has not reported yet, or whose reports all took
 /// zero time (so its speed is unknown, not infinite), is given the mean rate of the workers that have
 /// been measured, which makes its weight exactly 1; with no worker measured all weights are 1 and the
-/// rule is FAC2. t_ij is the chunk's compute time (ChunkReport::busy_s), as in AWF-B/C; the paper's
-/// AWF-D/E variants, which add the scheduling overhead, are not implemented.
+/// rule is FAC2.
+///
+/// AWF-D and AWF-E are AWF-B and AWF-C with t_ij the chunk's total time instead of its compute time:
+/// the paper's "chunk times", which add the scheduling overhead, so that a worker whose requests and
+/// results travel slowly (a remote node, a congested master) gets smaller chunks even where it computes
+/// as fast as the others. libwq's master measures it (ChunkReport::elapsed_s) from handing the chunk out
+/// to the arrival of its report; where that was not measured, the compute time stands in. (DLS4LB times
+/// it on the worker, from receiving the chunk to finishing it; libwq's worker holds its next chunk
+/// while it computes, so the master's view is the one that contains the overhead.) The original AWF,
+/// whose weights change only between the time steps of an outer loop, is wq/chunk/awf_time_step.hpp.
 
 #include <cstddef>
 #include <span>
@@ -58,21 +66,27 @@ struct AwfRecord {
 
 /// Which of the paper's variants an AwfPolicy is.
 enum class AwfVariant {
-    batch,  ///< AWF-B: weights and R updated when a batch starts.
-    chunk,  ///< AWF-C: weights and R updated at every request.
+    batch,          ///< AWF-B: weights and R updated when a batch starts; compute times.
+    chunk,          ///< AWF-C: weights and R updated at every request; compute times.
+    batch_elapsed,  ///< AWF-D: as AWF-B, with the chunks' total times (ChunkReport::elapsed_s).
+    chunk_elapsed,  ///< AWF-E: as AWF-C, with the chunks' total times.
 };
 
-/// Policies "awf-b" and "awf-c". The first request of a run (remaining_items == total_items) starts
+/// The time AWF counts for a chunk of `variant`: busy_s for AWF-B/C; for AWF-D/E elapsed_s, or busy_s
+/// where elapsed_s was not measured (0) or is shorter (clocks of two processes).
+[[nodiscard]] double awf_chunk_time_s(AwfVariant variant, const ChunkReport& report) noexcept;
+
+/// Policies "awf-b", "awf-c", "awf-d" and "awf-e". The first request of a run (remaining_items == total_items) starts
 /// afresh: equal weights, no measurements.
 class AwfPolicy final : public ChunkPolicy {
 public:
-    /// @param variant AWF-B or AWF-C; @param workers P >= 1 (asserted); requests must carry the same P.
+    /// @param variant which of the four; @param workers P >= 1 (asserted); requests must carry the same P.
     AwfPolicy(AwfVariant variant, int workers);
     /// ceil(w_i * R / (2P)) (see the file comment), in [1, remaining_items].
     [[nodiscard]] std::size_t next(const ChunkRequest& request) override;
     /// Adds the chunk to its worker's record; the weights change at the next update point.
     void record(const ChunkReport& report) override;
-    /// "awf-b" or "awf-c".
+    /// "awf-b", "awf-c", "awf-d" or "awf-e".
     [[nodiscard]] std::string name() const override;
     /// The weights in use (sum P), as of the last update.
     [[nodiscard]] const std::vector<double>& weights() const noexcept { return _weights; }
