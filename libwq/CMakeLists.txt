@@ -4,6 +4,7 @@ find_package(Boost 1.74 REQUIRED COMPONENTS mpi serialization)
 find_package(Threads REQUIRED)
 
 add_library(wq
+  src/core/auto_strategy.cpp
   src/core/broadcast.cpp
   src/core/clock.cpp
   src/core/engine.cpp
@@ -58,7 +59,7 @@ include(CMakePackageConfigHelpers)
 if(WQ_SIMGRID_ENABLED)
   install(DIRECTORY include/wq DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 else()  # the SimGrid transport's header is of no use without wq::sim
-  install(DIRECTORY include/wq DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} PATTERN sim_transport.hpp EXCLUDE)
+  install(DIRECTORY include/wq DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} PATTERN sim_transport.hpp EXCLUDE PATTERN sim_choose.hpp EXCLUDE)
 endif()
 install(TARGETS wq EXPORT wqTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
@@ -74,6 +75,7 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/wqConfigVersion.cma
 if(WQ_SIMGRID_ENABLED)
   add_library(wq_sim
     src/sim/platform.cpp
+    src/sim/choose.cpp
     src/sim/run.cpp
     src/sim/sim_transport.cpp
     src/sim/world.cpp)

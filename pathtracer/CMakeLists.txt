@@ -69,6 +69,10 @@ function(pt_add_renderer suffix arch_flags)
   add_executable(pathtracer${suffix} ${PT_APP_SOURCES})
   target_link_libraries(pathtracer${suffix} PRIVATE pt_wq${suffix} ${core} wq::wq nlohmann_json::nlohmann_json
                                                     Boost::program_options OpenMP::OpenMP_CXX $<BUILD_INTERFACE:wq_warnings>)
+  if(TARGET wq_sim)  # --strategy auto simulates with wq::sim where SimGrid was found
+    target_link_libraries(pathtracer${suffix} PRIVATE wq::sim)
+    target_compile_definitions(pathtracer${suffix} PRIVATE PT_WITH_SIM=1)
+  endif()
 endfunction()
 
 # One instruction-set level per build, never chosen at run time (cmake/PtArch.cmake): the packet

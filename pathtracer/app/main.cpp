@@ -10,7 +10,9 @@
 #include <cstdint>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <iostream>
+#include <memory>
 #include <new>
 #include <optional>
 #include <string>
@@ -34,7 +36,12 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <wq/auto_strategy.hpp>
 #include <wq/chunk_policy.hpp>
+#include <wq/loop.hpp>
+#ifdef PT_WITH_SIM
+#include <wq/sim_choose.hpp>
+#endif
 #include <wq/error.hpp>
 #include <wq/mpi_threading.hpp>
 #include <wq/mpi_transport.hpp>
@@ -99,6 +106,14 @@ bool report_problems(const boost::mpi::communicator& world, const std::vector<st
         return true;
     }
     return false;
+}
+
+/// The strategy for the summary line: with auto, what it chose ("auto: master_worker/gss").
+std::string strategy_label(const pt::app::Options& options, const wq::RunReport& report) {
+    if (report.chosen_strategy.empty())
+        return options.strategy;
+    return options.strategy + ": " + report.chosen_strategy +
+           (report.chosen_chunk.empty() ? "" : "/" + report.chosen_chunk);
 }
 
 /// Ranks sharing this node, for the default thread count.
@@ -223,7 +238,8 @@ void emit_animation_outputs(const pt::app::Options& options, const Animation& an
         std::fprintf(
             stderr,
             "pathtracer: %s, %d frames of %dx%d at %d spp, %s on %d rank%s x %d thread%s, in %.3f s\n",
-            wrote.c_str(), *options.frames, s.width, s.height, pt::effective_spp(s), options.strategy.c_str(),
+            wrote.c_str(), *options.frames, s.width, s.height, pt::effective_spp(s),
+            strategy_label(options, report).c_str(),
             ranks, ranks == 1 ? "" : "s", threads, threads == 1 ? "" : "s", report.wall_s);
     }
 }
@@ -245,7 +261,7 @@ void emit_outputs(const pt::app::Options& options, const pt::Framebuffer& image,
         const pt::RenderSettings& s = options.render;
         std::fprintf(stderr, "pathtracer: %s %dx%d at %d spp, %s on %d rank%s x %d thread%s, in %.3f s\n",
                      options.output ? ("wrote '" + options.output->string() + "',").c_str() : "rendered",
-                     s.width, s.height, pt::effective_spp(s), options.strategy.c_str(), ranks,
+                     s.width, s.height, pt::effective_spp(s), strategy_label(options, report).c_str(), ranks,
                      ranks == 1 ? "" : "s", threads, threads == 1 ? "" : "s", report.wall_s);
     }
 }
@@ -285,8 +301,15 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
                     pt::app::check_writable(*parsed->stats);
                 if (parsed->trace)
                     pt::app::check_writable(*parsed->trace);
-                if (parsed->costs)
+                if (parsed->costs) {
+                    // With auto, an existing cost file is the map the choice simulates; it is
+                    // rewritten with this run's costs after the render.
+                    if (parsed->strategy == wq::auto_strategy_name && std::filesystem::exists(*parsed->costs)) {
+                        wq.loop = std::make_shared<wq::LoopHistory>();
+                        wq.loop->costs = pt::app::read_costs_csv(*parsed->costs);
+                    }
                     pt::app::check_writable(*parsed->costs);
+                }
                 if (parsed->checkpoint)
                     pt::app::check_checkpoint(*parsed->checkpoint, parsed->resume);
             }
@@ -428,6 +451,9 @@ int main(int argc, char** argv) {
                                            boost::mpi::threading::multiple);
     boost::mpi::environment env(argc, argv, level);
     const boost::mpi::communicator world;
+#ifdef PT_WITH_SIM
+    wq::sim::enable_auto_strategy();  // --strategy auto simulates its candidates with wq::sim
+#endif
     try {
         return run(world, argc, argv);
     } catch (const std::bad_alloc&) {

@@ -16,6 +16,7 @@
 #include <pt/image_io.hpp>
 #include <unistd.h>
 
+#include <wq/auto_strategy.hpp>
 #include <wq/error.hpp>
 #include <wq/mpi_threading.hpp>
 #include <wq/options.hpp>
@@ -65,9 +66,12 @@ po::options_description describe() {
         "path at a time, for comparison); the image's bits are the same");
     add("strategy", po::value<std::string>()->value_name("NAME"),
         "how rows are spread over MPI ranks: serial, static_block, static_cyclic, random, master_worker, "
-        "work_stealing or adaptive (default master_worker)");
+        "work_stealing, adaptive, or auto: chosen by simulating every strategy and chunk policy on the "
+        "--costs file of an earlier run (which is then rewritten with this run's costs; without one, "
+        "the default) (default master_worker)");
     add("chunk", po::value<std::string>()->value_name("POLICY"),
-        "master_worker's chunk policy: ss, fixed:K, gss, tss, fac2, wf:W0,W1,..., awf-b, awf-c or af "
+        "master_worker's chunk policy: ss, fixed:K, mfsc, gss, tss, fac2, wf:W0,W1,..., awf, awf-b, awf-c, "
+        "awf-d, awf-e or af "
         "(default awf-c)");
     add("prefetch", po::value<int>()->value_name("N"),
         "chunk requests a master_worker worker keeps in flight while it computes (default 1)");
@@ -97,7 +101,8 @@ po::options_description describe() {
         "chunk of rows on each rank, plus requests, steals and reassignments (not with --strategy serial)");
     add("costs", po::value<std::string>()->value_name("FILE.csv"),
         "write 'item,rank,seconds': each row's render time and the rank that rendered it, sorted by row "
-        "(with --frames, item = frame * height + row; not with --strategy serial)");
+        "(with --frames, item = frame * height + row; not with --strategy serial); with --strategy auto, "
+        "read it first if it exists: the cost map the choice simulates");
     add("checkpoint", po::value<std::string>()->value_name("FILE"),
         "journal every row as it arrives at rank 0 (flushed every second), so that a killed render can be "
         "continued with --resume; FILE must not exist yet (or be empty) unless --resume is given");
@@ -281,13 +286,14 @@ Options parse_options(int argc, const char* const* argv) {
     }
     if (vm.count("strategy") != 0) {
         options.strategy = vm["strategy"].as<std::string>();
-        bool known = options.strategy == "serial";
+        bool known = options.strategy == "serial" || options.strategy == wq::auto_strategy_name;
         for (const auto& name : wq::strategy_names())
             known = known || name == options.strategy;
         if (!known) {
             std::string names = "serial";
             for (const auto& name : wq::strategy_names())
                 names += ", " + name;
+            names += ", auto";
             throw UsageError("Unknown --strategy '" + options.strategy + "' (expected one of: " + names +
                              ").");
         }
@@ -297,8 +303,8 @@ Options parse_options(int argc, const char* const* argv) {
     options.prefetch = checked_int(vm, "prefetch", options.prefetch, 0, 64);
     options.grain = checked_int(vm, "grain", options.grain, 1, kMaxImageSide);
     options.group_size = checked_int(vm, "group-size", options.group_size, 0, kMaxGroupSize);
-    if (options.group_size > 1 && options.strategy != "master_worker")
-        throw UsageError("--group-size needs --strategy master_worker, whose master it splits.");
+    if (options.group_size > 1 && options.strategy != "master_worker" && options.strategy != "auto")
+        throw UsageError("--group-size needs --strategy master_worker (or auto), whose master it splits.");
     if (vm.count("seed") != 0)
         options.seed = vm["seed"].as<std::uint64_t>();
     if (vm.count("coordinator") != 0) {

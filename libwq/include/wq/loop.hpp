@@ -35,8 +35,6 @@ struct LoopHistory {
     std::vector<ItemCost> costs;
     /// Policy "awf": the weighted sums of the time steps so far and the current step's.
     chunk::AwfTimeSteps awf;
-    /// Calls made with this history on this rank so far (counted when a call returns).
-    std::size_t calls = 0;
 };
 
 }  // namespace wq

@@ -44,8 +44,8 @@ enum class CoordinatorMode {
 /// The options of one run. Every rank must pass the same values (except where noted); libwq checks
 /// that they agree before any work starts and throws wq::ConfigError on every rank if they do not.
 struct Options {
-    /// The strategy (a StrategyKind or a name). master_worker is the default because it balances any
-    /// cost profile without knowing it in advance.
+    /// The strategy (a StrategyKind or a name, or "auto": chosen by simulation, wq/auto_strategy.hpp).
+    /// master_worker is the default because it balances any cost profile without knowing it in advance.
     Strategy strategy;
     /// The chunk policy of master_worker (a specification, see make_chunk_policy(), or a policy of your
     /// own); the other strategies ignore it.
@@ -154,6 +154,11 @@ struct Options {
     /// the same history to every call of the loop: chunk policy "awf" carries its weights in it, and
     /// strategy "auto" the cost map it simulates. Null (the default): every call stands alone.
     std::shared_ptr<LoopHistory> loop;
+    /// Strategy "auto" only (wq/auto_strategy.hpp), rank 0 only: the most time choosing may take, as a
+    /// fraction of the run's predicted length (the cost map's total over the ranks' speeds). If the
+    /// simulations would take longer, fewer candidates are simulated, or none and the default is used,
+    /// with a warning. In (0, 1].
+    double auto_budget = 0.01;
 };
 
 }  // namespace wq

@@ -79,6 +79,10 @@ struct Config {
     double speed_spread = 0.0;
     /// The seed of the speed spread.
     std::uint64_t seed = 1;
+    /// The default cluster's host speeds as factors of nominal_flops, one per rank (host r runs at
+    /// nominal_flops x host_speeds[r]), each > 0 and finite; when not empty it replaces speed_spread.
+    /// For a machine whose ranks' speeds were measured (strategy "auto", wq/sim_choose.hpp).
+    std::vector<double> host_speeds;
     /// Per-message CPU costs.
     MessageCost message;
     /// The costs of libwq's waits.

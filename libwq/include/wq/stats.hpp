@@ -47,6 +47,15 @@ struct RetriedItem {
     std::string error;     ///< What it said.
 };
 
+/// One candidate of strategy "auto" (wq/auto_strategy.hpp) and what the simulation predicted for it.
+struct CandidatePrediction {
+    std::string strategy;  ///< The strategy's name.
+    std::string chunk;     ///< Its chunk policy (master_worker), else empty.
+    /// The simulated makespan in seconds; NaN if it was not simulated (`note` says why).
+    double predicted_makespan_s = 0.0;
+    std::string note;  ///< Why it was not simulated or failed; empty otherwise.
+};
+
 /// The outcome of a run. Complete on rank 0; other ranks hold only their own entry in `ranks` and
 /// nothing in `events` and `costs`.
 struct RunReport {
@@ -79,6 +88,16 @@ struct RunReport {
     /// longer than Options::silent_rank_s after every result was in (their entries in `ranks` hold
     /// what rank 0 saw of them). Empty in a run every rank finished.
     std::vector<int> left_behind;
+
+    /// With strategy "auto" (wq/auto_strategy.hpp), on every rank: the strategy the run used.
+    std::string chosen_strategy;
+    /// With strategy "auto", on every rank: the chunk policy the run used (master_worker), else empty.
+    std::string chosen_chunk;
+    /// With strategy "auto", on rank 0: every candidate and its predicted makespan, in the order
+    /// simulated (empty when nothing was simulated).
+    std::vector<CandidatePrediction> candidates;
+    /// With strategy "auto", on rank 0: why this choice (or why the default), as printed on stderr.
+    std::string auto_note;
 };
 
 }  // namespace wq

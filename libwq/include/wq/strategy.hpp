@@ -44,6 +44,9 @@ public:
 
     /// The kind, or nothing if the name is not one of strategy_names().
     [[nodiscard]] std::optional<StrategyKind> kind() const noexcept { return _kind; }
+    /// Whether this is "auto": the strategy chosen by simulation when the run starts
+    /// (wq/auto_strategy.hpp). kind() is then empty.
+    [[nodiscard]] bool is_auto() const noexcept { return _name == "auto"; }
     /// The name, as given or as strategy_name() spells the kind.
     [[nodiscard]] const std::string& name() const noexcept { return _name; }
 

@@ -16,6 +16,8 @@ namespace sg4 = simgrid::s4u;
 namespace wq::sim {
 
 double speed_factor(const Config& config, int rank) {
+    if (!config.host_speeds.empty())
+        return config.host_speeds[static_cast<std::size_t>(rank)];
     const std::uint64_t bits =
         detail::splitmix64(config.seed ^ detail::splitmix64(static_cast<std::uint64_t>(rank)));
     const double u = static_cast<double>(bits >> 11U) * 0x1.0p-53;  // [0, 1)

@@ -13,8 +13,8 @@ namespace wq::sim {
 /// the host of each of `ranks` ranks. Throws SimulationError if a file has no hosts.
 std::vector<simgrid::s4u::Host*> build_platform(const Config& config, int ranks);
 
-/// The speed factor of host `rank` of the default cluster: 1 + spread x u, u uniform in [-1, 1)
-/// drawn from (seed, rank).
+/// The speed factor of host `rank` of the default cluster: Config::host_speeds[rank] if given, else
+/// 1 + spread x u, u uniform in [-1, 1) drawn from (seed, rank).
 double speed_factor(const Config& config, int rank);
 
 }  // namespace wq::sim

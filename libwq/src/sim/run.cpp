@@ -45,6 +45,11 @@ void validate(const Config& config, int ranks) {
     check(config.bandwidth_Bps > 0.0 && std::isfinite(config.bandwidth_Bps), "the bandwidth must be > 0");
     check(config.nominal_flops > 0.0 && std::isfinite(config.nominal_flops), "the nominal speed must be > 0");
     check(config.speed_spread >= 0.0 && config.speed_spread < 1.0, "the speed spread must be in [0, 1)");
+    check(config.host_speeds.empty() || config.host_speeds.size() == static_cast<std::size_t>(ranks),
+          "host_speeds needs one speed per rank (" + std::to_string(ranks) + "), not " +
+              std::to_string(config.host_speeds.size()));
+    for (const double speed : config.host_speeds)
+        check(speed > 0.0 && std::isfinite(speed), "every host speed must be > 0 and finite");
     const MessageCost& m = config.message;
     check(m.send_s >= 0.0 && m.receive_s >= 0.0 && m.per_byte_s >= 0.0 && m.probe_s >= 0.0,
           "message costs must be >= 0");
