@@ -105,11 +105,20 @@ target_include_directories(messages_test PRIVATE ${PROJECT_SOURCE_DIR}/libwq/src
 target_link_libraries(messages_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
 gtest_discover_tests(messages_test DISCOVERY_TIMEOUT 60)
 
+# Strategy auto without a simulator: speeds from a cost map, the default and why, a chooser's answer.
+add_executable(auto_strategy_test auto_strategy_test.cpp)
+target_link_libraries(auto_strategy_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
+gtest_discover_tests(auto_strategy_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS inprocess)
+
 # libwq over SimGrid (wq::sim), only where SimGrid is found (WQ_WITH_SIMGRID). Label simgrid.
 if(WQ_SIMGRID_ENABLED)
   add_executable(sim_transport_test sim_transport_test.cpp)
   target_link_libraries(sim_transport_test PRIVATE wq::sim GTest::gtest_main wq_warnings)
   gtest_discover_tests(sim_transport_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS simgrid)
+  # Strategy auto's simulator: the candidates, the shortest prediction chosen, the time budget.
+  add_executable(sim_choose_test sim_choose_test.cpp)
+  target_link_libraries(sim_choose_test PRIVATE wq::sim GTest::gtest_main wq_warnings)
+  gtest_discover_tests(sim_choose_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS simgrid)
 endif()
 
 # wq_simulate's command line: bad input is one sentence and exit status 2; two runs print the same
