@@ -137,6 +137,7 @@ wq::Options wq_options(const pt::app::Options& options, int ranks) {
     wq.grain = static_cast<std::size_t>(options.grain);
     wq.group_size = options.group_size;
     wq.seed = options.seed;
+    wq.auto_budget = options.auto_budget;
     wq.coordinator = wq::parse_coordinator_mode(options.coordinator);
     wq.trace = options.trace.has_value();
     wq.record_costs = options.costs.has_value();

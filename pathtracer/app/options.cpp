@@ -69,6 +69,9 @@ po::options_description describe() {
         "work_stealing, adaptive, or auto: chosen by simulating every strategy and chunk policy on the "
         "--costs file of an earlier run (which is then rewritten with this run's costs; without one, "
         "the default) (default master_worker)");
+    add("auto-budget", po::value<double>()->value_name("FRACTION"),
+        "with --strategy auto: the most time the choice may spend simulating, as a fraction of the "
+        "render's predicted time (more than 0, at most 1; default 0.01)");
     add("chunk", po::value<std::string>()->value_name("POLICY"),
         "master_worker's chunk policy: ss, fixed:K, mfsc, gss, tss, fac2, wf:W0,W1,..., awf, awf-b, awf-c, "
         "awf-d, awf-e or af "
@@ -357,6 +360,13 @@ Options parse_options(int argc, const char* const* argv) {
         throw UsageError("--resume needs --checkpoint FILE, the render to continue.");
     if (options.strategy == "serial" && options.checkpoint)
         throw UsageError("--checkpoint needs a libwq strategy; --strategy serial renders without one.");
+    if (vm.count("auto-budget") != 0) {
+        if (options.strategy != wq::auto_strategy_name)
+            throw UsageError("--auto-budget needs --strategy auto, whose simulations it limits.");
+        options.auto_budget = vm["auto-budget"].as<double>();
+        if (!(options.auto_budget > 0.0 && options.auto_budget <= 1.0))
+            throw UsageError("--auto-budget must be more than 0 and at most 1.");
+    }
     if (vm.count("checkpoint-interval") != 0) {
         options.checkpoint_interval_s = vm["checkpoint-interval"].as<double>();
         if (!(options.checkpoint_interval_s > 0.0 && options.checkpoint_interval_s <= 3600.0))

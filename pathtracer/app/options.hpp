@@ -51,6 +51,7 @@ struct Options {
     // Resume after a killed job (libwq's journal, Options::journal).
     std::optional<std::filesystem::path> checkpoint;  ///< Journal of delivered rows; none = no journal.
     bool resume = false;                              ///< Continue the render --checkpoint holds.
+    double auto_budget = 0.01;           ///< --auto-budget: strategy auto's share of the run for choosing.
     double checkpoint_interval_s = 1.0;  ///< Hidden --checkpoint-interval: flush at most this late.
     /// Hidden --progress-interval: progress on stderr as plain lines at most this often, even when
     /// stderr is not a terminal or the render is short (for tests). None: a bar on a terminal, else a

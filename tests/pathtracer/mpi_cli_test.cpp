@@ -2,6 +2,8 @@
 // between ranks end every rank with status 2 and one sentence, write nothing, and never hang.
 
 #include <algorithm>
+#include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -148,6 +150,51 @@ TEST(MpiCli, master_worker_in_groups_of_2_prints_the_serial_checksum) {
     const auto err = pathtracer_lines(mixed.err);
     ASSERT_FALSE(err.empty()) << mixed.err;
     EXPECT_NE(err[0].find("group size"), std::string::npos) << err[0];
+}
+
+}  // namespace
+
+namespace {
+
+// --strategy auto --costs F: the first run has no map (the default, and F written), the second
+// simulates on F (or says why not), and both print the serial checksum at 1-3 ranks; a malformed F
+// is one sentence and status 2.
+TEST(MpiCli, strategy_auto_with_a_cost_file_prints_the_serial_checksum) {
+    const pt_test::TempDir dir;
+    const auto render = [&](int ranks, std::vector<std::string> args) {
+        std::vector<std::string> block = {"-np",     std::to_string(ranks), PATHTRACER_EXE, "--width", "48",
+                                          "--height", "32", "--spp", "8", "--threads", "1", "--checksum"};
+        block.insert(block.end(), args.begin(), args.end());
+        return mpirun({block}, dir.path());
+    };
+    const pt_test::Outcome serial = render(1, {"--strategy", "serial"});
+    ASSERT_EQ(serial.status, 0) << serial.err;
+    const auto expected = pt_test::lines(serial.out);
+    for (int ranks = 1; ranks <= 3; ++ranks) {
+        const std::string costs = "costs" + std::to_string(ranks) + ".csv";
+        const pt_test::Outcome first = render(ranks, {"--strategy", "auto", "--costs", costs});
+        EXPECT_EQ(first.status, 0) << first.err;
+        EXPECT_EQ(pt_test::lines(first.out), expected) << ranks << " ranks";
+        EXPECT_NE(first.err.find("no cost map"), std::string::npos) << first.err;
+        ASSERT_TRUE(std::filesystem::exists(dir.path() / costs));
+        const pt_test::Outcome second =
+            render(ranks, {"--strategy", "auto", "--costs", costs, "--auto-budget", "1"});
+        EXPECT_EQ(second.status, 0) << second.err;
+        EXPECT_EQ(pt_test::lines(second.out), expected) << ranks << " ranks";
+        // Whether the simulations fit the budget depends on the machine's load; either way it says.
+        const bool chose = second.err.find("strategy auto chose") != std::string::npos;
+        const bool skipped = second.err.find("strategy auto skipped") != std::string::npos;
+        EXPECT_TRUE(chose || skipped) << second.err;
+        EXPECT_NE(second.err.find("auto: "), std::string::npos) << second.err;  // the summary names the choice
+    }
+    std::ofstream(dir.path() / "bad.csv") << "item,rank,seconds\n0,0,0.1\n2,0,0.1\n";
+    const pt_test::Outcome bad = render(2, {"--strategy", "auto", "--costs", "bad.csv"});
+    EXPECT_EQ(bad.status, 2) << bad.err;
+    const auto err = pathtracer_lines(bad.err);
+    ASSERT_FALSE(err.empty()) << bad.err;
+    EXPECT_NE(err[0].find("no line for item 1"), std::string::npos) << err[0];
+    const pt_test::Outcome budget = render(1, {"--auto-budget", "0.5"});
+    EXPECT_EQ(budget.status, 2) << budget.err;
 }
 
 }  // namespace
