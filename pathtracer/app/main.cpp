@@ -240,8 +240,8 @@ void emit_animation_outputs(const pt::app::Options& options, const Animation& an
             stderr,
             "pathtracer: %s, %d frames of %dx%d at %d spp, %s on %d rank%s x %d thread%s, in %.3f s\n",
             wrote.c_str(), *options.frames, s.width, s.height, pt::effective_spp(s),
-            strategy_label(options, report).c_str(),
-            ranks, ranks == 1 ? "" : "s", threads, threads == 1 ? "" : "s", report.wall_s);
+            strategy_label(options, report).c_str(), ranks, ranks == 1 ? "" : "s", threads,
+            threads == 1 ? "" : "s", report.wall_s);
     }
 }
 
@@ -305,7 +305,8 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
                 if (parsed->costs) {
                     // With auto, an existing cost file is the map the choice simulates; it is
                     // rewritten with this run's costs after the render.
-                    if (parsed->strategy == wq::auto_strategy_name && std::filesystem::exists(*parsed->costs)) {
+                    if (parsed->strategy == wq::auto_strategy_name &&
+                        std::filesystem::exists(*parsed->costs)) {
                         wq.loop = std::make_shared<wq::LoopHistory>();
                         wq.loop->costs = pt::app::read_costs_csv(*parsed->costs);
                     }

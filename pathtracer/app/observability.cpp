@@ -6,9 +6,9 @@
 #include <fstream>
 #include <sstream>
 
-#include "options.hpp"
-
 #include <wq/trace.hpp>
+
+#include "options.hpp"
 
 namespace pt::app {
 
@@ -67,8 +67,8 @@ std::vector<wq::ItemCost> read_costs_csv(const std::filesystem::path& path) {
     }
     for (std::size_t item = 0; item < seen.size(); ++item) {
         if (!seen[item])
-            throw UsageError("The cost file " + path.string() + " has no line for item " + std::to_string(item) +
-                             ".");
+            throw UsageError("The cost file " + path.string() + " has no line for item " +
+                             std::to_string(item) + ".");
     }
     return costs;
 }

@@ -146,9 +146,8 @@ TEST(AutoStrategy, a_failing_or_confused_chooser_gives_the_default) {
     options.loop = std::make_shared<wq::LoopHistory>();
     options.loop->costs.assign(100, wq::ItemCost{1, 2e-3});
     {
-        const ChooserScope scope([](const wq::AutoProblem&) -> wq::AutoChoice {
-            throw std::runtime_error("no engine");
-        });
+        const ChooserScope scope(
+            [](const wq::AutoProblem&) -> wq::AutoChoice { throw std::runtime_error("no engine"); });
         const wq::RunReport report = run_auto(2, 100, options);
         EXPECT_EQ(report.chosen_strategy, "master_worker");
         EXPECT_NE(report.auto_note.find("no engine"), std::string::npos) << report.auto_note;

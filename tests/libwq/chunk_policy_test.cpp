@@ -130,8 +130,8 @@ std::string wf_spec(int workers) {
 }
 
 std::vector<std::string> every_spec(int workers) {
-    return {"ss",    "fixed:1", "fixed:7", "fsc:1000", "mfsc",  "gss",  "tss", "fac2",
-            wf_spec(workers), "awf", "awf-b", "awf-c", "awf-d", "awf-e", "af"};
+    return {"ss",  "fixed:1", "fixed:7", "fsc:1000", "mfsc",  "gss", "tss", "fac2", wf_spec(workers),
+            "awf", "awf-b",   "awf-c",   "awf-d",    "awf-e", "af"};
 }
 
 // The message of the ConfigError that make_chunk_policy(spec, workers) throws, or "" if none.
@@ -496,20 +496,22 @@ TEST(AwfTimeStepTest, a_loop_history_of_another_worker_count_starts_afresh) {
 
 TEST(MfscTest, formula_on_hand_computed_cases) {
     // k = round(T ln 2 / ln T), T = ceil(N / P).
-    EXPECT_EQ(wq::chunk::mfsc_chunk(1000, 4), 31u);          // T = 250: 173.29 / 5.5215 = 31.38
-    EXPECT_EQ(wq::chunk::mfsc_chunk(1'000'000, 8), 7383u);   // T = 125000: 86643.4 / 11.7361 = 7382.6
-    EXPECT_EQ(wq::chunk::mfsc_chunk(100, 1), 15u);           // T = 100: 69.31 / 4.6052 = 15.05
-    EXPECT_EQ(wq::chunk::mfsc_chunk(10, 4), 2u);             // T = 3: 2.079 / 1.0986 = 1.89
-    EXPECT_EQ(wq::chunk::mfsc_chunk(8, 4), 2u);              // T = 2: exactly 2
-    EXPECT_EQ(wq::chunk::mfsc_chunk(3, 4), 1u);              // T = 1
+    EXPECT_EQ(wq::chunk::mfsc_chunk(1000, 4), 31u);         // T = 250: 173.29 / 5.5215 = 31.38
+    EXPECT_EQ(wq::chunk::mfsc_chunk(1'000'000, 8), 7383u);  // T = 125000: 86643.4 / 11.7361 = 7382.6
+    EXPECT_EQ(wq::chunk::mfsc_chunk(100, 1), 15u);          // T = 100: 69.31 / 4.6052 = 15.05
+    EXPECT_EQ(wq::chunk::mfsc_chunk(10, 4), 2u);            // T = 3: 2.079 / 1.0986 = 1.89
+    EXPECT_EQ(wq::chunk::mfsc_chunk(8, 4), 2u);             // T = 2: exactly 2
+    EXPECT_EQ(wq::chunk::mfsc_chunk(3, 4), 1u);             // T = 1
     EXPECT_EQ(wq::chunk::mfsc_chunk(0, 4), 1u);
 }
 
 TEST(MfscTest, takes_about_as_many_chunks_as_fac2) {
     for (const std::size_t total : {10'000, 1'000'000}) {
         for (const int workers : {2, 8, 64}) {
-            const double mfsc = static_cast<double>(run_to_completion("mfsc", total, workers, Feedback::none));
-            const double fac2 = static_cast<double>(run_to_completion("fac2", total, workers, Feedback::none));
+            const double mfsc =
+                static_cast<double>(run_to_completion("mfsc", total, workers, Feedback::none));
+            const double fac2 =
+                static_cast<double>(run_to_completion("fac2", total, workers, Feedback::none));
             EXPECT_NEAR(mfsc / fac2, 1.0, 0.25) << "N=" << total << " P=" << workers;
         }
     }
@@ -712,7 +714,8 @@ TEST(ChunkPolicyRunTest, fac2_chunk_count_is_p_log_n) {
 }
 
 TEST(ChunkPolicyRunTest, a_new_run_starts_afresh) {
-    for (const std::string spec : {"tss", "fac2", "wf:1,2,3", "awf", "awf-b", "awf-c", "awf-d", "awf-e", "af"}) {
+    for (const std::string spec :
+         {"tss", "fac2", "wf:1,2,3", "awf", "awf-b", "awf-c", "awf-d", "awf-e", "af"}) {
         const auto policy = wq::make_chunk_policy(spec, 3);
         const std::vector<std::size_t> first = sizes_round_robin(*policy, 5000, 3);
         policy->record(report(1, 100, 1e-3, 1e-4));  // a stray report must not leak into the next run
@@ -752,9 +755,8 @@ TEST(ChunkPolicySpecTest, names_round_trip) {
 TEST(ChunkPolicySpecTest, default_and_listed_names_are_accepted) {
     EXPECT_EQ(wq::make_chunk_policy(wq::default_chunk_policy, 4)->name(), wq::default_chunk_policy);
     const std::vector<std::string> names = wq::chunk_policy_names();
-    for (const char* expected :
-         {"ss", "fixed:K", "mfsc", "gss", "tss", "fac2", "wf:W0,W1,...", "awf", "awf-b", "awf-c", "awf-d",
-          "awf-e", "af"}) {
+    for (const char* expected : {"ss", "fixed:K", "mfsc", "gss", "tss", "fac2", "wf:W0,W1,...", "awf",
+                                 "awf-b", "awf-c", "awf-d", "awf-e", "af"}) {
         EXPECT_NE(std::find(names.begin(), names.end(), expected), names.end()) << expected;
     }
 }
@@ -786,10 +788,10 @@ TEST(ChunkPolicySpecTest, messages_say_what_is_wrong) {
     EXPECT_EQ(config_error("wf:0,1", 2),
               "chunk policy 'wf:0,1': weight 1 ('0') is not a positive finite number");
     EXPECT_EQ(config_error("gss:3", 2), "chunk policy 'gss:3': 'gss' takes no parameter");
-    EXPECT_EQ(
-        config_error("bogus", 2),
-        "unknown chunk policy 'bogus' (expected one of: ss, fixed:K, mfsc, gss, tss, fac2, wf:W0,W1,..., awf, "
-        "awf-b, awf-c, awf-d, awf-e, af)");
+    EXPECT_EQ(config_error("bogus", 2),
+              "unknown chunk policy 'bogus' (expected one of: ss, fixed:K, mfsc, gss, tss, fac2, "
+              "wf:W0,W1,..., awf, "
+              "awf-b, awf-c, awf-d, awf-e, af)");
     EXPECT_NE(config_error("fac2", 0), "");  // no workers
 }
 

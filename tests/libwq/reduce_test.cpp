@@ -43,7 +43,8 @@ using wq::test::Case;
 using wq::test::case_name;
 
 std::vector<Case> all_cases() {
-    return wq::test::strategy_cases({"ss", "fixed:7", "mfsc", "gss", "tss", "fac2", "awf", "awf-b", "awf-d", "awf-e", "af"});
+    return wq::test::strategy_cases(
+        {"ss", "fixed:7", "mfsc", "gss", "tss", "fac2", "awf", "awf-b", "awf-d", "awf-e", "af"});
 }
 
 // Where the coordinator runs, and whether the transport allows a second thread.

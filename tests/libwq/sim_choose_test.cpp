@@ -37,8 +37,9 @@ TEST(SimChoose, candidates_start_with_the_default_and_cover_every_strategy) {
     EXPECT_EQ(equal.front().strategy, "master_worker");
     EXPECT_EQ(equal.front().chunk, std::string(wq::default_chunk_policy));
     for (const std::string& strategy : wq::strategy_names()) {
-        EXPECT_TRUE(std::any_of(equal.begin(), equal.end(), [&](const auto& c) { return c.strategy == strategy; }))
-            << strategy;
+        EXPECT_TRUE(std::any_of(equal.begin(), equal.end(), [&](const auto& c) {
+            return c.strategy == strategy;
+        })) << strategy;
     }
     for (const char* chunk : {"ss", "mfsc", "gss", "tss", "fac2", "awf-b", "awf-c", "awf-d", "awf-e", "af"}) {
         EXPECT_TRUE(std::any_of(equal.begin(), equal.end(), [&](const auto& c) { return c.chunk == chunk; }))
@@ -47,7 +48,8 @@ TEST(SimChoose, candidates_start_with_the_default_and_cover_every_strategy) {
     // Unequal speeds add weighted factoring with those weights; groups leave only master_worker.
     problem.rank_speeds = {1.5, 0.5};
     const std::vector<wq::sim::Candidate> unequal = wq::sim::auto_candidates(problem);
-    EXPECT_TRUE(std::any_of(unequal.begin(), unequal.end(), [](const auto& c) { return c.chunk == "wf:1.5,0.5"; }));
+    EXPECT_TRUE(
+        std::any_of(unequal.begin(), unequal.end(), [](const auto& c) { return c.chunk == "wf:1.5,0.5"; }));
     problem.options.group_size = 2;
     for (const auto& c : wq::sim::auto_candidates(problem))
         EXPECT_EQ(c.strategy, "master_worker");
@@ -66,7 +68,8 @@ TEST(SimChoose, picks_the_shortest_prediction) {
             block = c.predicted_makespan_s;
     }
     const auto chosen = std::find_if(choice.candidates.begin(), choice.candidates.end(), [&](const auto& c) {
-        return c.strategy == choice.strategy && c.chunk == (choice.strategy == "master_worker" ? choice.chunk : "");
+        return c.strategy == choice.strategy &&
+               c.chunk == (choice.strategy == "master_worker" ? choice.chunk : "");
     });
     ASSERT_NE(chosen, choice.candidates.end());
     EXPECT_EQ(chosen->predicted_makespan_s, best);

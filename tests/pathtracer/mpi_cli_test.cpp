@@ -162,8 +162,18 @@ namespace {
 TEST(MpiCli, strategy_auto_with_a_cost_file_prints_the_serial_checksum) {
     const pt_test::TempDir dir;
     const auto render = [&](int ranks, std::vector<std::string> args) {
-        std::vector<std::string> block = {"-np",     std::to_string(ranks), PATHTRACER_EXE, "--width", "48",
-                                          "--height", "32", "--spp", "8", "--threads", "1", "--checksum"};
+        std::vector<std::string> block = {"-np",
+                                          std::to_string(ranks),
+                                          PATHTRACER_EXE,
+                                          "--width",
+                                          "128",
+                                          "--height",
+                                          "96",
+                                          "--spp",
+                                          "16",
+                                          "--threads",
+                                          "1",
+                                          "--checksum"};
         block.insert(block.end(), args.begin(), args.end());
         return mpirun({block}, dir.path());
     };
@@ -185,7 +195,8 @@ TEST(MpiCli, strategy_auto_with_a_cost_file_prints_the_serial_checksum) {
         const bool chose = second.err.find("strategy auto chose") != std::string::npos;
         const bool skipped = second.err.find("strategy auto skipped") != std::string::npos;
         EXPECT_TRUE(chose || skipped) << second.err;
-        EXPECT_NE(second.err.find("auto: "), std::string::npos) << second.err;  // the summary names the choice
+        EXPECT_NE(second.err.find("auto: "), std::string::npos)
+            << second.err;  // the summary names the choice
     }
     std::ofstream(dir.path() / "bad.csv") << "item,rank,seconds\n0,0,0.1\n2,0,0.1\n";
     const pt_test::Outcome bad = render(2, {"--strategy", "auto", "--costs", "bad.csv"});

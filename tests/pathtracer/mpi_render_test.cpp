@@ -81,8 +81,8 @@ std::vector<std::string> policies_for(const std::string& strategy, int ranks) {
         weights += ',';
         weights += std::to_string(r + 1);
     }
-    return {"ss",    "fixed:4", "mfsc",  "gss",   "tss",   "fac2", weights,
-            "awf",   "awf-b",   "awf-c", "awf-d", "awf-e", "af"};
+    return {"ss",  "fixed:4", "mfsc",  "gss",   "tss",   "fac2", weights,
+            "awf", "awf-b",   "awf-c", "awf-d", "awf-e", "af"};
 }
 
 TEST(MpiRender, every_strategy_and_chunk_policy_gives_the_serial_image) {

@@ -9,12 +9,12 @@
 ///
 /// `options.strategy = "auto"` (or `--strategy auto`). Rank 0 takes the cost map from the loop's
 /// history (Options::loop, LoopHistory::costs: what the last call of the same loop recorded, or what
-/// the application loaded there from a cost file of an earlier run). It estimates each rank's speed from the map where the map was
-/// measured on as many ranks (estimate_rank_speeds()), turns the costs into costs at speed 1, and asks
-/// the installed StrategyChooser, which simulates the candidates (wq::sim's, wq/sim_choose.hpp: SimGrid
-/// runs of the very same strategy code) and picks the shortest predicted makespan. Every rank then runs
-/// with the choice. Rank 0 says which and why on stderr and in RunReport (chosen_strategy,
-/// chosen_chunk, candidates, auto_note).
+/// the application loaded there from a cost file of an earlier run). It estimates each rank's speed from the
+/// map where the map was measured on as many ranks (estimate_rank_speeds()), turns the costs into costs at
+/// speed 1, and asks the installed StrategyChooser, which simulates the candidates (wq::sim's,
+/// wq/sim_choose.hpp: SimGrid runs of the very same strategy code) and picks the shortest predicted makespan.
+/// Every rank then runs with the choice. Rank 0 says which and why on stderr and in RunReport
+/// (chosen_strategy, chosen_chunk, candidates, auto_note).
 ///
 /// Without a cost map (a first call), without a chooser (libwq built without SimGrid, or
 /// wq::sim::enable_auto_strategy() not called), inside a simulation, or when the simulations would take
@@ -39,12 +39,12 @@ inline constexpr std::string_view auto_strategy_name = "auto";
 
 /// What a StrategyChooser is asked to decide.
 struct AutoProblem {
-    std::size_t items = 0;             ///< N.
-    int ranks = 1;                     ///< The job's rank count.
-    std::vector<double> item_s;        ///< Each item's cost in seconds on a rank of speed 1 (size N).
-    std::vector<double> rank_speeds;   ///< Each rank's relative speed (size `ranks`, mean 1).
-    Options options;                   ///< The caller's options (strategy "auto"); the knobs to keep.
-    double budget_s = 0.0;             ///< The most wall time the choice may take.
+    std::size_t items = 0;            ///< N.
+    int ranks = 1;                    ///< The job's rank count.
+    std::vector<double> item_s;       ///< Each item's cost in seconds on a rank of speed 1 (size N).
+    std::vector<double> rank_speeds;  ///< Each rank's relative speed (size `ranks`, mean 1).
+    Options options;                  ///< The caller's options (strategy "auto"); the knobs to keep.
+    double budget_s = 0.0;            ///< The most wall time the choice may take.
 };
 
 /// A chooser's answer.

@@ -12,9 +12,9 @@
 #include <utility>
 #include <vector>
 
+#include <wq/detail/auto_run.hpp>
 #include <wq/detail/clock.hpp>
 #include <wq/detail/codec.hpp>
-#include <wq/detail/auto_run.hpp>
 #include <wq/detail/engine.hpp>
 #include <wq/error.hpp>
 #include <wq/options.hpp>
@@ -218,7 +218,8 @@ requires(ItemBody<Body> || RangeBody<Body>) RunReport
         detail::decode_results<R>(
             bytes, range.count, [&](std::size_t k, R&& result) { sink(range.first + k, std::move(result)); });
     };
-    return detail::run_resolving_auto(transport, items, compute, deliver, options, detail::encoding_name<R>());
+    return detail::run_resolving_auto(transport, items, compute, deliver, options,
+                                      detail::encoding_name<R>());
 }
 
 /// Like map_to(), but collects the results: rank 0 gets all `items` results in index order, the other
@@ -247,7 +248,8 @@ requires(ItemBody<Body> || RangeBody<Body>) RunReport
                                           detail::PieceSink& pieces) {
         detail::compute_without_results(body, range, timing, pieces);
     };
-    return detail::run_resolving_auto(transport, items, compute, detail::DeliverFn{}, options, "none (for_each)");
+    return detail::run_resolving_auto(transport, items, compute, detail::DeliverFn{}, options,
+                                      "none (for_each)");
 }
 
 }  // namespace wq

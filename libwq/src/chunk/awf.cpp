@@ -105,14 +105,14 @@ void AwfPolicy::record(const ChunkReport& report) {
 
 std::string AwfPolicy::name() const {
     switch (_variant) {
-    case AwfVariant::batch:
-        return "awf-b";
-    case AwfVariant::chunk:
-        return "awf-c";
-    case AwfVariant::batch_elapsed:
-        return "awf-d";
-    case AwfVariant::chunk_elapsed:
-        return "awf-e";
+        case AwfVariant::batch:
+            return "awf-b";
+        case AwfVariant::chunk:
+            return "awf-c";
+        case AwfVariant::batch_elapsed:
+            return "awf-d";
+        case AwfVariant::chunk_elapsed:
+            return "awf-e";
     }
     return "awf-c";  // unreachable: every variant is named above
 }

@@ -162,8 +162,8 @@ std::unique_ptr<ChunkPolicy> make_chunk_policy(std::string_view spec, int worker
 }
 
 std::vector<std::string> chunk_policy_names() {
-    return {"ss",    "fixed:K", "mfsc",  "gss",   "tss",   "fac2", "wf:W0,W1,...",
-            "awf",   "awf-b",   "awf-c", "awf-d", "awf-e", "af"};
+    return {"ss",  "fixed:K", "mfsc",  "gss",   "tss",   "fac2", "wf:W0,W1,...",
+            "awf", "awf-b",   "awf-c", "awf-d", "awf-e", "af"};
 }
 
 }  // namespace wq

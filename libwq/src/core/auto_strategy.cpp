@@ -181,9 +181,11 @@ Decision decide(int ranks, std::size_t items, const Options& options) {
         double total_s = 0.0;
         for (std::size_t i = 0; i < items; ++i) {
             const ItemCost& cost = (*costs)[i];
-            const double speed =
-                cost.rank >= 0 && cost.rank < map_ranks ? map_speeds[static_cast<std::size_t>(cost.rank)] : 1.0;
-            problem.item_s[i] = std::isfinite(cost.seconds) && cost.seconds > 0.0 ? cost.seconds * speed : 0.0;
+            const double speed = cost.rank >= 0 && cost.rank < map_ranks
+                                     ? map_speeds[static_cast<std::size_t>(cost.rank)]
+                                     : 1.0;
+            problem.item_s[i] =
+                std::isfinite(cost.seconds) && cost.seconds > 0.0 ? cost.seconds * speed : 0.0;
             total_s += problem.item_s[i];
         }
         const double speed_sum = std::accumulate(problem.rank_speeds.begin(), problem.rank_speeds.end(), 0.0);
@@ -217,7 +219,8 @@ Bytes encode_decision(const Decision& d) {
 
 Decision decode_decision(const Bytes& bytes) {
     std::string text(bytes.size(), '\0');
-    std::transform(bytes.begin(), bytes.end(), text.begin(), [](std::byte b) { return static_cast<char>(b); });
+    std::transform(bytes.begin(), bytes.end(), text.begin(),
+                   [](std::byte b) { return static_cast<char>(b); });
     const std::size_t a = text.find('\n');
     const std::size_t b = a == std::string::npos ? a : text.find('\n', a + 1);
     if (b == std::string::npos)
@@ -232,11 +235,13 @@ Decision decode_decision(const Bytes& bytes) {
 }  // namespace
 
 RunReport run_resolving_auto(Transport& transport, std::size_t items, const ComputeFn& compute,
-                             const DeliverFn& deliver, const Options& options, std::string_view result_encoding) {
+                             const DeliverFn& deliver, const Options& options,
+                             std::string_view result_encoding) {
     if (!options.strategy.is_auto())
         return run_erased(transport, items, compute, deliver, options, result_encoding);
     if (!(options.auto_budget > 0.0 && options.auto_budget <= 1.0))
-        throw ConfigError("Options::auto_budget must be in (0, 1], not " + std::to_string(options.auto_budget));
+        throw ConfigError("Options::auto_budget must be in (0, 1], not " +
+                          std::to_string(options.auto_budget));
 
     Decision decision;
     Bytes shared;

@@ -63,7 +63,8 @@ std::vector<Candidate> auto_candidates(const AutoProblem& problem) {
     std::vector<Candidate> candidates;
     const std::string fallback_chunk = problem.options.chunk.name();
     candidates.push_back({master_worker(), fallback_chunk});
-    std::vector<std::string> policies{"awf-c", "awf-b", "awf-d", "awf-e", "af", "fac2", "gss", "tss", "mfsc", "ss"};
+    std::vector<std::string> policies{"awf-c", "awf-b", "awf-d", "awf-e", "af",
+                                      "fac2",  "gss",   "tss",   "mfsc",  "ss"};
     const bool unequal = std::any_of(problem.rank_speeds.begin(), problem.rank_speeds.end(), [&](double s) {
         return std::abs(s - problem.rank_speeds.front()) > 1e-3 * problem.rank_speeds.front();
     });
@@ -81,8 +82,9 @@ std::vector<Candidate> auto_candidates(const AutoProblem& problem) {
             candidates.push_back({master_worker(), policy});
     // Groups of workers exist only for master_worker: with Options::group_size the others are out.
     if (problem.options.group_size <= 1) {
-        for (const StrategyKind kind : {StrategyKind::static_block, StrategyKind::static_cyclic, StrategyKind::random,
-                                        StrategyKind::work_stealing, StrategyKind::adaptive})
+        for (const StrategyKind kind :
+             {StrategyKind::static_block, StrategyKind::static_cyclic, StrategyKind::random,
+              StrategyKind::work_stealing, StrategyKind::adaptive})
             candidates.push_back({std::string(strategy_name(kind)), ""});
     }
     // The default first (it wins ties), the rest from the cheapest to simulate.
@@ -113,7 +115,8 @@ double simulate_candidate(const AutoProblem& problem, const Candidate& candidate
         options.group_size = 0;
     if (candidate.strategy == strategy_name(StrategyKind::static_block)) {
         // Its grain only streams results; one call per block keeps the simulation short.
-        options.grain = std::max<std::size_t>(options.grain, problem.items / static_cast<std::size_t>(problem.ranks) + 1);
+        options.grain =
+            std::max<std::size_t>(options.grain, problem.items / static_cast<std::size_t>(problem.ranks) + 1);
     }
     Config config = machine;
     config.host_speeds = problem.rank_speeds;
@@ -134,7 +137,9 @@ double simulate_candidate(const AutoProblem& problem, const Candidate& candidate
 AutoChoice choose_strategy(const AutoProblem& problem, const Config& machine) {
     using clock = std::chrono::steady_clock;
     const auto start = clock::now();
-    const auto spent_s = [&] { return std::chrono::duration<double>(clock::now() - start).count(); };
+    const auto spent_s = [&] {
+        return std::chrono::duration<double>(clock::now() - start).count();
+    };
     const std::vector<Candidate> candidates = auto_candidates(problem);
     const double ideal_s = problem.budget_s / std::max(problem.options.auto_budget, 1e-12);
 
@@ -150,7 +155,8 @@ AutoChoice choose_strategy(const AutoProblem& problem, const Config& machine) {
         CandidatePrediction prediction{c.strategy, c.chunk, std::numeric_limits<double>::quiet_NaN(), ""};
         const double predicted_cost_s = setup_s + per_event_s * events(problem, c);
         if (spent_s() + predicted_cost_s > problem.budget_s) {
-            prediction.note = "not simulated: about " + seconds(predicted_cost_s) + " of simulation, over the budget";
+            prediction.note =
+                "not simulated: about " + seconds(predicted_cost_s) + " of simulation, over the budget";
             ++over_budget;
         } else {
             const auto begin = clock::now();
@@ -175,13 +181,14 @@ AutoChoice choose_strategy(const AutoProblem& problem, const Config& machine) {
         choice.strategy = fallback.strategy;
         choice.chunk = fallback.chunk;
         const double first_cost_s = setup_s + per_event_s * events(problem, fallback);
-        choice.why = "strategy auto skipped the simulation: " +
-                     (simulated == 0 && over_budget > 0
-                          ? "one candidate would take about " + seconds(first_cost_s) + ", over the budget of " +
-                                seconds(problem.budget_s) + " (" + percent(problem.options.auto_budget) +
-                                " of the predicted " + seconds(ideal_s) + " run)"
-                          : std::string("every simulation failed (") + choice.candidates.front().note + ")") +
-                     "; using the default, " + describe(fallback);
+        choice.why =
+            "strategy auto skipped the simulation: " +
+            (simulated == 0 && over_budget > 0
+                 ? "one candidate would take about " + seconds(first_cost_s) + ", over the budget of " +
+                       seconds(problem.budget_s) + " (" + percent(problem.options.auto_budget) +
+                       " of the predicted " + seconds(ideal_s) + " run)"
+                 : std::string("every simulation failed (") + choice.candidates.front().note + ")") +
+            "; using the default, " + describe(fallback);
         return choice;
     }
     const Candidate& chosen = candidates[best];

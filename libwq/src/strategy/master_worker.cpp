@@ -100,13 +100,13 @@ private:
 
     // A chunk handed out and not yet finished.
     struct Grant {
-        bool sized = false;       // sized by the policy (else a single item answering a prefetch)
+        bool sized = false;         // sized by the policy (else a single item answering a prefetch)
         Clock::time_point granted;  // when it was handed out
     };
 
     std::unique_ptr<ChunkPolicy> _policy;
-    std::size_t _next = 0;                       // first item not yet handed out
-    std::vector<std::deque<Grant>> _in_hand;     // by worker: its chunks not yet finished, oldest first
+    std::size_t _next = 0;                    // first item not yet handed out
+    std::vector<std::deque<Grant>> _in_hand;  // by worker: its chunks not yet finished, oldest first
 };
 
 // Rank 0's part, as the options say: the single master, or the master of groups

@@ -76,8 +76,8 @@ enum class AwfVariant {
 /// where elapsed_s was not measured (0) or is shorter (clocks of two processes).
 [[nodiscard]] double awf_chunk_time_s(AwfVariant variant, const ChunkReport& report) noexcept;
 
-/// Policies "awf-b", "awf-c", "awf-d" and "awf-e". The first request of a run (remaining_items == total_items) starts
-/// afresh: equal weights, no measurements.
+/// Policies "awf-b", "awf-c", "awf-d" and "awf-e". The first request of a run (remaining_items ==
+/// total_items) starts afresh: equal weights, no measurements.
 class AwfPolicy final : public ChunkPolicy {
 public:
     /// @param variant which of the four; @param workers P >= 1 (asserted); requests must carry the same P.

@@ -31,10 +31,10 @@ namespace wq::chunk {
 
 /// What AWF carries from one time step to the next.
 struct AwfTimeSteps {
-    std::size_t steps = 0;             ///< Time steps folded into `records` so far.
-    std::vector<AwfRecord> records;    ///< By worker: the step-index-weighted sums of finished steps.
-    std::vector<double> step_time_s;   ///< By worker: its compute time in the current step so far.
-    std::vector<double> step_items;    ///< By worker: its items in the current step so far.
+    std::size_t steps = 0;            ///< Time steps folded into `records` so far.
+    std::vector<AwfRecord> records;   ///< By worker: the step-index-weighted sums of finished steps.
+    std::vector<double> step_time_s;  ///< By worker: its compute time in the current step so far.
+    std::vector<double> step_items;   ///< By worker: its items in the current step so far.
 };
 
 /// Ends the current step: adds each worker's sums of the step to its record with weight s = steps + 1,

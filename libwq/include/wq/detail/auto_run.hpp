@@ -13,6 +13,7 @@ namespace wq::detail {
 /// shared with every rank before the run; any other strategy goes straight to run_erased().
 /// Collective, with run_erased()'s guarantees.
 RunReport run_resolving_auto(Transport& transport, std::size_t items, const ComputeFn& compute,
-                             const DeliverFn& deliver, const Options& options, std::string_view result_encoding);
+                             const DeliverFn& deliver, const Options& options,
+                             std::string_view result_encoding);
 
 }  // namespace wq::detail
