@@ -19,8 +19,10 @@
 #include <malloc.h>
 #include <nlohmann/json.hpp>
 
+#include <wq/auto_strategy.hpp>
 #include <wq/error.hpp>
 #include <wq/run.hpp>
+#include <wq/sim_choose.hpp>
 #include <wq/sim_transport.hpp>
 
 #include "item_costs.hpp"
@@ -58,7 +60,7 @@ struct Outcome {
     wq::RunReport report;  // rank 0's
 };
 
-Outcome simulate(const Options& options, const std::vector<double>& costs) {
+Outcome simulate(const Options& options, const std::vector<double>& costs, const wq::Options& run) {
     Outcome outcome;
     const std::size_t result_bytes = options.result_bytes;
     outcome.sim = wq::sim::run(options.sim, options.ranks, [&](wq::Transport& transport, int rank) {
@@ -68,7 +70,7 @@ Outcome simulate(const Options& options, const std::vector<double>& costs) {
                 wq::sim::compute(costs[item]);
                 return std::vector<std::uint8_t>(result_bytes);
             },
-            [](std::size_t, std::vector<std::uint8_t>&&) {}, options.wq);
+            [](std::size_t, std::vector<std::uint8_t>&&) {}, run);
         if (rank == 0)
             outcome.report = std::move(report);
     });
@@ -124,6 +126,66 @@ nlohmann::json results_json(const Options& options, const std::vector<double>& c
     return json;
 }
 
+// --strategy auto, as a loop's second call: the first call (the default) records the costs, the chooser
+// simulates every candidate on them with the rank speeds estimated from that map, and the choice runs
+// on the true machine. Returns the choice's outcome; adds what happened to `json`.
+Outcome simulate_auto(Options& options, const std::vector<double>& costs, nlohmann::json& auto_json) {
+    wq::Options first = options.wq;
+    first.strategy = wq::StrategyKind::master_worker;
+    first.record_costs = true;
+    const Outcome default_run = simulate(options, costs, first);
+
+    wq::AutoProblem problem;
+    problem.items = costs.size();
+    problem.ranks = options.ranks;
+    problem.options = options.wq;
+    const std::vector<wq::ItemCost>& measured = default_run.report.costs;
+    problem.rank_speeds = wq::estimate_rank_speeds(measured, options.ranks);
+    problem.item_s.resize(measured.size());
+    for (std::size_t i = 0; i < measured.size(); ++i)
+        problem.item_s[i] =
+            measured[i].seconds * problem.rank_speeds[static_cast<std::size_t>(measured[i].rank)];
+    problem.budget_s = 1e9;  // simulated runs: there is no real run to keep the choice under 1 % of
+    wq::sim::Config machine = options.sim;
+    machine.speed_spread = 0.0;  // the chooser knows only the speeds it estimated
+    const auto start = std::chrono::steady_clock::now();
+    const wq::AutoChoice choice = wq::sim::choose_strategy(problem, machine);
+    const double choose_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+    wq::Options chosen = options.wq;
+    chosen.strategy = choice.strategy;
+    if (!choice.chunk.empty())
+        chosen.chunk = choice.chunk;
+    const Outcome outcome = simulate(options, costs, chosen);
+    options.strategy = choice.strategy;
+    options.chunk = choice.chunk.empty() ? std::string("-") : choice.chunk;
+
+    double predicted_s = 0.0;
+    double predicted_default_s = 0.0;
+    nlohmann::json candidates = nlohmann::json::array();
+    for (const wq::CandidatePrediction& c : choice.candidates) {
+        candidates.push_back(
+            {{"strategy", c.strategy}, {"chunk", c.chunk}, {"predicted_makespan_s", c.predicted_makespan_s}});
+        if (c.strategy == choice.strategy && (c.chunk == choice.chunk || c.strategy != "master_worker"))
+            predicted_s = c.predicted_makespan_s;
+    }
+    predicted_default_s = choice.candidates.empty() ? 0.0 : choice.candidates.front().predicted_makespan_s;
+    auto_json = {
+        {"why", choice.why},
+        {"default_makespan_s", default_run.sim.makespan_s},
+        {"predicted_default_makespan_s", predicted_default_s},
+        {"predicted_makespan_s", predicted_s},
+        {"makespan_s", outcome.sim.makespan_s},
+        // How much shorter than the default, as a fraction of the default's makespan.
+        {"predicted_gain", predicted_default_s > 0.0 ? 1.0 - predicted_s / predicted_default_s : 0.0},
+        {"gain",
+         default_run.sim.makespan_s > 0.0 ? 1.0 - outcome.sim.makespan_s / default_run.sim.makespan_s : 0.0},
+        {"choose_real_s", choose_s},
+        {"estimated_speeds", to_json(spread_of(problem.rank_speeds))},
+        {"candidates", candidates}};
+    return outcome;
+}
+
 // --ranks-csv: where each rank's time went, for a look at leaders against members.
 void write_ranks_csv(const std::string& path, const Outcome& outcome) {
     std::ofstream out(path);
@@ -171,7 +233,7 @@ int main(int argc, char** argv) {
     (void)mallopt(M_MMAP_THRESHOLD, 256 << 20);
     (void)mallopt(M_TRIM_THRESHOLD, 512 << 20);
     try {
-        const std::optional<Options> options = wq_simulate::parse_options(argc, argv);
+        std::optional<Options> options = wq_simulate::parse_options(argc, argv);
         if (!options)
             return 0;
         const std::vector<double> costs = options->costs_file
@@ -179,15 +241,29 @@ int main(int argc, char** argv) {
                                               : wq_simulate::model_costs(options->cost_model, options->items,
                                                                          options->seed, options->tiles);
         const auto start = std::chrono::steady_clock::now();
-        const Outcome outcome = simulate(*options, costs);
+        nlohmann::json auto_json;
+        const Outcome outcome = options->wq.strategy.is_auto() ? simulate_auto(*options, costs, auto_json)
+                                                               : simulate(*options, costs, options->wq);
         const double real_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        const nlohmann::json json = results_json(*options, costs, outcome);
+        nlohmann::json json = results_json(*options, costs, outcome);
+        if (!auto_json.is_null())
+            json["auto"] = auto_json;
         if (options->ranks_csv)
             write_ranks_csv(*options->ranks_csv, outcome);
         if (options->json)
             std::cout << json.dump() << '\n';
         else
             print_text(json, real_s);
+        if (!auto_json.is_null() && !options->json) {
+            std::printf("auto: %s\n", auto_json["why"].get<std::string>().c_str());
+            std::printf(
+                "auto: the default's makespan %.6f s (predicted %.6f s), the choice's %.6f s "
+                "(predicted %.6f s): %.2f %% shorter (predicted %.2f %%)\n",
+                auto_json["default_makespan_s"].get<double>(),
+                auto_json["predicted_default_makespan_s"].get<double>(),
+                auto_json["makespan_s"].get<double>(), auto_json["predicted_makespan_s"].get<double>(),
+                100.0 * auto_json["gain"].get<double>(), 100.0 * auto_json["predicted_gain"].get<double>());
+        }
         return 0;
     } catch (const wq_simulate::UsageError& e) {
         std::cerr << "wq_simulate: " << e.what() << '\n';

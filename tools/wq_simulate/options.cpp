@@ -9,6 +9,7 @@
 
 #include <boost/program_options.hpp>
 
+#include <wq/auto_strategy.hpp>
 #include <wq/chunk_policy.hpp>
 #include <wq/error.hpp>
 #include <wq/strategy.hpp>
@@ -27,10 +28,13 @@ po::options_description describe() {
     add("help", "print this help and exit");
     add("ranks", po::value<int>()->value_name("P"), "simulated ranks, one per host (1 to 65536; default 4)");
     add("strategy", po::value<std::string>()->value_name("NAME"),
-        "static_block, static_cyclic, random, master_worker, work_stealing or adaptive (default "
+        "static_block, static_cyclic, random, master_worker, work_stealing, adaptive, or auto: a first "
+        "run of the default records the costs, strategy auto chooses on them (speeds estimated from "
+        "the map), the choice runs, and its makespan is compared with the prediction (default "
         "master_worker)");
     add("chunk", po::value<std::string>()->value_name("POLICY"),
-        "master_worker's chunk policy: ss, fixed:K, gss, tss, fac2, wf:W0,W1,..., awf-b, awf-c or af "
+        "master_worker's chunk policy: ss, fixed:K, mfsc, gss, tss, fac2, wf:W0,W1,..., awf, awf-b, awf-c, "
+        "awf-d, awf-e or af "
         "(default awf-c)");
     add("prefetch", po::value<int>()->value_name("N"), "master_worker's requests in flight (default 1)");
     add("grain", po::value<int>()->value_name("N"), "static_block's items per call (default 1)");
@@ -134,7 +138,9 @@ std::optional<Options> parse_options(int argc, const char* const* argv) {
     options.coordinator = get(vm, "coordinator", options.coordinator);
     options.seed = get(vm, "seed", options.seed);
     try {
-        options.wq.strategy = wq::parse_strategy(options.strategy);
+        options.wq.strategy = options.strategy == wq::auto_strategy_name
+                                  ? wq::Strategy(options.strategy)
+                                  : wq::Strategy(wq::parse_strategy(options.strategy));
         options.wq.coordinator = wq::parse_coordinator_mode(options.coordinator);
         (void)wq::make_chunk_policy(options.chunk, options.ranks);
     } catch (const wq::ConfigError& e) {
@@ -151,8 +157,9 @@ std::optional<Options> parse_options(int argc, const char* const* argv) {
     options.wq.group_size = get(vm, "group-size", 0);
     if (options.wq.group_size < 0)
         throw UsageError("--group-size must be >= 0.");
-    if (options.wq.group_size > 1 && options.wq.strategy != wq::StrategyKind::master_worker)
-        throw UsageError("--group-size needs --strategy master_worker, whose master it splits.");
+    if (options.wq.group_size > 1 && options.wq.strategy != wq::StrategyKind::master_worker &&
+        !options.wq.strategy.is_auto())
+        throw UsageError("--group-size needs --strategy master_worker (or auto), whose master it splits.");
     options.wq.seed = options.seed;
     if (options.wq.coordinator == wq::CoordinatorMode::dedicated && options.ranks < 2)
         throw UsageError("--coordinator dedicated needs at least 2 ranks.");
@@ -179,6 +186,10 @@ std::optional<Options> parse_options(int argc, const char* const* argv) {
     wq::sim::Config& sim = options.sim;
     if (vm.count("platform") != 0) {
         sim.platform_file = vm["platform"].as<std::string>();
+        if (options.wq.strategy.is_auto())
+            throw UsageError(
+                "--strategy auto simulates several runs, and only the first simulation of a "
+                "process can load --platform; use the default cluster.");
         std::error_code error;
         if (!std::filesystem::is_regular_file(sim.platform_file, error))
             throw UsageError("the platform file " + sim.platform_file + " is not a readable file.");

@@ -67,12 +67,13 @@ void set_strategy_chooser(StrategyChooser chooser);
 [[nodiscard]] bool has_strategy_chooser() noexcept;
 
 /// Each rank's speed relative to the mean (mean 1), estimated from a cost map in which every item was
-/// computed once, by the rank `costs[i].rank`: neighbouring items cost about the same (rows of an
-/// image, cells of a mesh), so the ratio of the times of two neighbours computed on different ranks
-/// measures the ratio of those ranks' speeds. The geometric mean of these ratios over every pair of
-/// neighbours on ranks r and q estimates s_q / s_r; the speeds are then the least-squares solution in
-/// log space. Ranks without such neighbours (or without items) get the mean. `ranks` >= 1; entries
-/// with a rank outside [0, ranks) or a non-positive time are ignored.
+/// computed once, by the rank `costs[i].rank`. Item i took t_i = c_i / s_r on its rank r; its work c_i
+/// is estimated as the mean work of the items within 16 of it that other ranks computed (their times
+/// times their ranks' speeds), and s_r moves halfway (in log space) to the geometric mean of c_i / t_i
+/// over r's items; twelve rounds, from all speeds 1 (O(32 x 12 x N)). This needs no model of the costs: neighbouring items of a smooth map (rows of an
+/// image) cost about the same, and independent costs average out over the window. Ranks without
+/// items near another rank's get the mean. `ranks` >= 1; entries with a rank outside [0, ranks) or a
+/// non-positive time are ignored.
 [[nodiscard]] std::vector<double> estimate_rank_speeds(std::span<const ItemCost> costs, int ranks);
 
 }  // namespace wq

@@ -57,58 +57,53 @@ std::vector<double> estimate_rank_speeds(std::span<const ItemCost> costs, int ra
         return cost.rank >= 0 && static_cast<std::size_t>(cost.rank) < p && std::isfinite(cost.seconds) &&
                cost.seconds > 0.0;
     };
-    // One equation x_q - x_r = log(t_a / t_b) per pair of neighbours a (on rank r), b (on rank q),
-    // x = log(speed): a rank twice as fast takes half the time for the same work.
-    struct Equation {
-        std::size_t r, q;
-        double d;
-    };
-    std::vector<Equation> equations;
-    for (std::size_t i = 0; i + 1 < costs.size(); ++i) {
-        const ItemCost& a = costs[i];
-        const ItemCost& b = costs[i + 1];
-        if (usable(a) && usable(b) && a.rank != b.rank)
-            equations.push_back({static_cast<std::size_t>(a.rank), static_cast<std::size_t>(b.rank),
-                                 std::log(a.seconds / b.seconds)});
-    }
-    // Least squares by Gauss-Seidel sweeps: each x_k the mean of what its equations say it is. The
-    // sum of squares is convex, each sweep lowers it, and a few hundred sweeps settle P <= 10^4.
-    std::vector<std::vector<std::pair<std::size_t, double>>> by_rank(p);  // (other rank, x_k - x_other)
-    for (const Equation& e : equations) {
-        by_rank[e.q].emplace_back(e.r, e.d);
-        by_rank[e.r].emplace_back(e.q, -e.d);
-    }
-    std::vector<double> x(p, 0.0);
-    for (int sweep = 0; sweep < 300; ++sweep) {
-        double change = 0.0;
-        for (std::size_t k = 0; k < p; ++k) {
-            if (by_rank[k].empty())
-                continue;
-            double sum = 0.0;
-            for (const auto& [other, d] : by_rank[k])
-                sum += x[other] + d;
-            const double next = sum / static_cast<double>(by_rank[k].size());
-            change = std::max(change, std::abs(next - x[k]));
-            x[k] = next;
-        }
-        if (change < 1e-12)
-            break;
-    }
-    // Ranks without neighbours on other ranks count at the mean of the others.
+    // Item i on rank r took t_i = c_i / s_r. Its work c_i is estimated from the items around it that
+    // other ranks computed, at the speeds estimated so far; s_r is then the geometric mean of
+    // c_i / t_i over r's items. Each round moves the speeds halfway (in log space) to that estimate:
+    // a full step oscillates (two ranks: each one's estimate rests on the other's, and their ratio
+    // would flip between 1 and the square of the truth), a half step converges.
+    constexpr std::size_t window = 16;
+    constexpr int rounds = 12;
     std::vector<double> speeds(p, 1.0);
-    double measured_sum = 0.0;
-    std::size_t measured = 0;
-    for (std::size_t k = 0; k < p; ++k) {
-        if (!by_rank[k].empty()) {
-            speeds[k] = std::exp(x[k]);
-            measured_sum += speeds[k];
-            ++measured;
+    std::vector<bool> measured(p, false);
+    for (int round = 0; round < rounds; ++round) {
+        std::vector<double> log_sum(p, 0.0);
+        std::vector<std::size_t> count(p, 0);
+        for (std::size_t i = 0; i < costs.size(); ++i) {
+            if (!usable(costs[i]))
+                continue;
+            const int rank = costs[i].rank;
+            double work_sum = 0.0;
+            std::size_t neighbours = 0;
+            const std::size_t first = i >= window ? i - window : 0;
+            const std::size_t end = std::min(costs.size(), i + window + 1);
+            for (std::size_t j = first; j < end; ++j) {
+                if (usable(costs[j]) && costs[j].rank != rank) {
+                    work_sum += costs[j].seconds * speeds[static_cast<std::size_t>(costs[j].rank)];
+                    ++neighbours;
+                }
+            }
+            if (neighbours == 0)
+                continue;
+            const auto r = static_cast<std::size_t>(rank);
+            log_sum[r] += std::log(work_sum / static_cast<double>(neighbours) / costs[i].seconds);
+            ++count[r];
         }
-    }
-    if (measured > 0) {
-        const double mean = measured_sum / static_cast<double>(measured);
-        for (std::size_t k = 0; k < p; ++k)
-            speeds[k] = by_rank[k].empty() ? 1.0 : speeds[k] / mean;
+        double mean = 0.0;
+        std::size_t known = 0;
+        for (std::size_t r = 0; r < p; ++r) {
+            measured[r] = count[r] > 0;
+            if (measured[r]) {
+                speeds[r] = std::sqrt(speeds[r] * std::exp(log_sum[r] / static_cast<double>(count[r])));
+                mean += speeds[r];
+                ++known;
+            }
+        }
+        // Ranks without neighbours on other ranks count at the mean of the others: 1 after this.
+        for (std::size_t r = 0; r < p; ++r)
+            speeds[r] = measured[r] ? speeds[r] / (mean / static_cast<double>(known)) : 1.0;
+        if (known == 0)
+            break;
     }
     const double total = std::accumulate(speeds.begin(), speeds.end(), 0.0);
     for (double& s : speeds)
@@ -148,6 +143,7 @@ std::string format_s(double seconds) {
 }
 
 Decision decide(int ranks, std::size_t items, const Options& options) {
+    const auto start = std::chrono::steady_clock::now();  // real time: the budget is the real run's
     const std::vector<ItemCost>* costs = options.loop ? &options.loop->costs : nullptr;
     Decision d;
     if (clock_source_override.load(std::memory_order_relaxed) != nullptr) {
@@ -189,7 +185,10 @@ Decision decide(int ranks, std::size_t items, const Options& options) {
             total_s += problem.item_s[i];
         }
         const double speed_sum = std::accumulate(problem.rank_speeds.begin(), problem.rank_speeds.end(), 0.0);
-        problem.budget_s = options.auto_budget * total_s / speed_sum;
+        // The budget covers the whole choice: what the speeds and costs took already counts.
+        const double spent_s =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        problem.budget_s = std::max(0.0, options.auto_budget * total_s / speed_sum - spent_s);
         try {
             AutoChoice choice = installed_chooser()(problem);
             (void)parse_strategy(choice.strategy);  // a chooser's mistake must not reach the handshake

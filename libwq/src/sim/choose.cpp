@@ -141,7 +141,8 @@ AutoChoice choose_strategy(const AutoProblem& problem, const Config& machine) {
         return std::chrono::duration<double>(clock::now() - start).count();
     };
     const std::vector<Candidate> candidates = auto_candidates(problem);
-    const double ideal_s = problem.budget_s / std::max(problem.options.auto_budget, 1e-12);
+    const double ideal_s = std::accumulate(problem.item_s.begin(), problem.item_s.end(), 0.0) /
+                           std::accumulate(problem.rank_speeds.begin(), problem.rank_speeds.end(), 0.0);
 
     AutoChoice choice;
     // Seconds of simulation per event: a guess for the first, then the slowest rate seen.
