@@ -129,7 +129,13 @@ TEST(AutoStrategy, the_loop_records_its_costs_and_the_next_call_uses_them) {
     EXPECT_EQ(asked[0].ranks, 3);
     EXPECT_EQ(asked[0].item_s.size(), 300u);
     ASSERT_EQ(asked[0].rank_speeds.size(), 3u);
-    EXPECT_GT(asked[0].budget_s, 0.0);
+    // 1 % of the predicted run, less what the choice spent before it asked (here, with items of
+    // nanoseconds, that may be all of it).
+    double work_s = 0.0;
+    for (const double s : asked[0].item_s)
+        work_s += s;
+    EXPECT_GE(asked[0].budget_s, 0.0);
+    EXPECT_LE(asked[0].budget_s, 0.01 * work_s / 3.0 + 1e-12);
     EXPECT_EQ(second.chosen_strategy, "static_cyclic");
     EXPECT_EQ(second.chosen_chunk, "");
     EXPECT_EQ(second.auto_note, "test chooser");

@@ -199,7 +199,7 @@ Decision decide(int ranks, std::size_t items, const Options& options) {
             if (d.strategy != strategy_name(StrategyKind::master_worker))
                 d.chunk = options.chunk.name();  // unused; keeps the handshake's comparison simple
         } catch (const std::exception& e) {
-            d = fallback(options, std::string("strategy auto's simulation failed (") + e.what() + ")");
+            d = fallback(options, std::string("strategy auto's chooser failed (") + e.what() + ")");
         }
         if (d.why.empty())
             d.why = "strategy auto chose " + d.strategy + " (the run's ideal is " +
