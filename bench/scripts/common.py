@@ -158,6 +158,7 @@ class Run:
     process_s: float       # the whole command, mpirun start-up included
     foreign_cores: float   # cores used by others during the run (system CPU time minus ours, per second)
     load_before: float     # cores used by others just before it
+    stderr: str = ""       # what the render said (strategy auto's choice)
 
     @property
     def noisy(self):
@@ -193,7 +194,7 @@ def run_pathtracer(exe: Path, image, strategy="serial", chunk=None, ranks=None, 
             sys.exit(f"failed ({done.returncode}): {' '.join(cmd)}\n{done.stderr}")
         checksum = next(l.split()[1] for l in done.stdout.splitlines() if l.startswith("checksum:"))
         stats = json.loads(stats_path.read_text())
-    return Run(render_wall_s(stats), stats, checksum, wall, foreign, load_before)
+    return Run(render_wall_s(stats), stats, checksum, wall, foreign, load_before, done.stderr)
 
 
 def render_wall_s(stats):
