@@ -145,16 +145,31 @@ AutoChoice choose_strategy(const AutoProblem& problem, const Config& machine) {
                            std::accumulate(problem.rank_speeds.begin(), problem.rank_speeds.end(), 0.0);
 
     AutoChoice choice;
-    // Seconds of simulation per event: a guess for the first, then the slowest rate seen.
+    // What a simulation costs: a setup (SimGrid's engine, the platform, the actors: milliseconds,
+    // more on a loaded machine) measured by simulating no items, then a rate per event: a guess for
+    // the first candidate, then the slowest rate seen.
     double per_event_s = 4e-6;
-    const double setup_s = 2e-3 + 2e-5 * static_cast<double>(problem.ranks);
+    double setup_s = 2e-3 + 2e-5 * static_cast<double>(problem.ranks);
+    if (setup_s <= problem.budget_s) {
+        AutoProblem empty = problem;
+        empty.items = 0;
+        empty.item_s.clear();
+        const auto begin = clock::now();
+        try {
+            (void)simulate_candidate(empty, candidates.front(), machine);
+            setup_s = std::chrono::duration<double>(clock::now() - begin).count();
+        } catch (const std::exception&) {
+            // the candidates' own simulations will say what is wrong
+        }
+    }
     std::size_t best = candidates.size();
     std::size_t simulated = 0;
     std::size_t over_budget = 0;
     for (std::size_t k = 0; k < candidates.size(); ++k) {
         const Candidate& c = candidates[k];
         CandidatePrediction prediction{c.strategy, c.chunk, std::numeric_limits<double>::quiet_NaN(), ""};
-        const double predicted_cost_s = setup_s + per_event_s * events(problem, c);
+        // With a margin: a loaded machine makes one simulation slower than the one before.
+        const double predicted_cost_s = 1.5 * (setup_s + per_event_s * events(problem, c));
         if (spent_s() + predicted_cost_s > problem.budget_s) {
             prediction.note =
                 "not simulated: about " + seconds(predicted_cost_s) + " of simulation, over the budget";
@@ -168,7 +183,7 @@ AutoChoice choose_strategy(const AutoProblem& problem, const Config& machine) {
                 prediction.note = std::string("simulation failed: ") + e.what();
             }
             const double took_s = std::chrono::duration<double>(clock::now() - begin).count();
-            per_event_s = std::max(per_event_s, (took_s - setup_s) / events(problem, c));
+            per_event_s = std::max(per_event_s, std::max(0.0, took_s - setup_s) / events(problem, c));
             if (!std::isnan(prediction.predicted_makespan_s) &&
                 (best == candidates.size() ||
                  prediction.predicted_makespan_s < choice.candidates[best].predicted_makespan_s))
