@@ -14,6 +14,8 @@
 #include <utility>
 #include <vector>
 
+#include <time.h>
+
 #include <wq/auto_strategy.hpp>
 #include <wq/detail/auto_run.hpp>
 #include <wq/detail/clock.hpp>
@@ -117,6 +119,13 @@ namespace wq::detail {
 
 namespace {
 
+// This thread's CPU time, in seconds.
+double choice_cpu_s() {
+    timespec now{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
+    return static_cast<double>(now.tv_sec) + 1e-9 * static_cast<double>(now.tv_nsec);
+}
+
 // Rank 0's decision, and what the run records.
 struct Decision {
     std::string strategy;
@@ -143,7 +152,7 @@ std::string format_s(double seconds) {
 }
 
 Decision decide(int ranks, std::size_t items, const Options& options) {
-    const auto start = std::chrono::steady_clock::now();  // real time: the budget is the real run's
+    const double start_cpu_s = choice_cpu_s();  // CPU time, as the chooser counts its budget
     const std::vector<ItemCost>* costs = options.loop ? &options.loop->costs : nullptr;
     Decision d;
     if (clock_source_override.load(std::memory_order_relaxed) != nullptr) {
@@ -186,8 +195,7 @@ Decision decide(int ranks, std::size_t items, const Options& options) {
         }
         const double speed_sum = std::accumulate(problem.rank_speeds.begin(), problem.rank_speeds.end(), 0.0);
         // The budget covers the whole choice: what the speeds and costs took already counts.
-        const double spent_s =
-            std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        const double spent_s = choice_cpu_s() - start_cpu_s;
         problem.budget_s = std::max(0.0, options.auto_budget * total_s / speed_sum - spent_s);
         try {
             AutoChoice choice = installed_chooser()(problem);

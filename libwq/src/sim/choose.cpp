@@ -12,6 +12,8 @@
 #include <string>
 #include <vector>
 
+#include <time.h>
+
 #include <wq/chunk/mfsc.hpp>
 #include <wq/chunk_policy.hpp>
 #include <wq/run.hpp>
@@ -31,6 +33,12 @@ std::string seconds(double s) {
     char text[32];
     std::snprintf(text, sizeof text, "%.4g s", s);
     return text;
+}
+
+double thread_cpu_s() {
+    timespec now{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
+    return static_cast<double>(now.tv_sec) + 1e-9 * static_cast<double>(now.tv_nsec);
 }
 
 std::string percent(double fraction) {
@@ -135,10 +143,16 @@ double simulate_candidate(const AutoProblem& problem, const Candidate& candidate
 }
 
 AutoChoice choose_strategy(const AutoProblem& problem, const Config& machine) {
-    using clock = std::chrono::steady_clock;
-    const auto start = clock::now();
+    // The budget is counted in this thread's CPU time (SimGrid's actors run on it): on a loaded
+    // machine the wall clock also counts the time the scheduler gives to others, which would stretch
+    // the run itself as much and must not cut the choice short.
+    const double start_cpu_s = thread_cpu_s();
+    const auto start = std::chrono::steady_clock::now();
     const auto spent_s = [&] {
-        return std::chrono::duration<double>(clock::now() - start).count();
+        return thread_cpu_s() - start_cpu_s;
+    };
+    const auto wall_s = [&] {
+        return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     };
     const std::vector<Candidate> candidates = auto_candidates(problem);
     const double ideal_s = std::accumulate(problem.item_s.begin(), problem.item_s.end(), 0.0) /
@@ -154,10 +168,10 @@ AutoChoice choose_strategy(const AutoProblem& problem, const Config& machine) {
         AutoProblem empty = problem;
         empty.items = 0;
         empty.item_s.clear();
-        const auto begin = clock::now();
+        const double begin = thread_cpu_s();
         try {
             (void)simulate_candidate(empty, candidates.front(), machine);
-            setup_s = std::chrono::duration<double>(clock::now() - begin).count();
+            setup_s = thread_cpu_s() - begin;
         } catch (const std::exception&) {
             // the candidates' own simulations will say what is wrong
         }
@@ -175,14 +189,14 @@ AutoChoice choose_strategy(const AutoProblem& problem, const Config& machine) {
                 "not simulated: about " + seconds(predicted_cost_s) + " of simulation, over the budget";
             ++over_budget;
         } else {
-            const auto begin = clock::now();
+            const double begin = thread_cpu_s();
             try {
                 prediction.predicted_makespan_s = simulate_candidate(problem, c, machine);
                 ++simulated;
             } catch (const std::exception& e) {
                 prediction.note = std::string("simulation failed: ") + e.what();
             }
-            const double took_s = std::chrono::duration<double>(clock::now() - begin).count();
+            const double took_s = thread_cpu_s() - begin;
             per_event_s = std::max(per_event_s, std::max(0.0, took_s - setup_s) / events(problem, c));
             if (!std::isnan(prediction.predicted_makespan_s) &&
                 (best == candidates.size() ||
@@ -196,15 +210,15 @@ AutoChoice choose_strategy(const AutoProblem& problem, const Config& machine) {
     if (best == candidates.size()) {
         choice.strategy = fallback.strategy;
         choice.chunk = fallback.chunk;
-        const double first_cost_s = setup_s + per_event_s * events(problem, fallback);
-        choice.why =
-            "strategy auto skipped the simulation: " +
-            (simulated == 0 && over_budget > 0
-                 ? "one candidate would take about " + seconds(first_cost_s) + ", over the budget of " +
-                       seconds(problem.budget_s) + " (" + percent(problem.options.auto_budget) +
-                       " of the predicted " + seconds(ideal_s) + " run)"
-                 : std::string("every simulation failed (") + choice.candidates.front().note + ")") +
-            "; using the default, " + describe(fallback);
+        const double first_cost_s = setup_s + per_event_s * events(problem, fallback) + setup_s;
+        choice.why = "strategy auto skipped the simulation: " +
+                     (simulated == 0 && over_budget > 0
+                          ? "simulating one candidate would take about " + seconds(first_cost_s) +
+                                " of CPU with the setup measured, over the budget of " +
+                                seconds(problem.budget_s) + " (" + percent(problem.options.auto_budget) +
+                                " of the predicted " + seconds(ideal_s) + " run)"
+                          : std::string("every simulation failed (") + choice.candidates.front().note + ")") +
+                     "; using the default, " + describe(fallback);
         return choice;
     }
     const Candidate& chosen = candidates[best];
@@ -221,7 +235,8 @@ AutoChoice choose_strategy(const AutoProblem& problem, const Config& machine) {
         why += ", no candidate shorter";
     }
     why += "; " + std::to_string(simulated) + " of " + std::to_string(candidates.size()) +
-           " candidates simulated in " + seconds(spent_s()) + " (budget " + seconds(problem.budget_s) + ")";
+           " candidates simulated in " + seconds(spent_s()) + " of CPU (" + seconds(wall_s()) +
+           " wall; budget " + seconds(problem.budget_s) + ")";
     if (over_budget > 0)
         why += ", " + std::to_string(over_budget) + " left out over the budget";
     choice.why = why;
