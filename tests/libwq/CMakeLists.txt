@@ -139,7 +139,8 @@ if(WQ_SIMGRID_ENABLED)
     "spread_too_large|--speed-spread 1"
     "missing_platform|--platform /nonexistent/platform.xml"
     "unknown_option|--frobnicate"
-    "dedicated_alone|--ranks 1 --coordinator dedicated")
+    "dedicated_alone|--ranks 1 --coordinator dedicated"
+    "auto_with_platform|--strategy auto --platform ${CMAKE_CURRENT_SOURCE_DIR}/sim_two_hosts.xml")
   foreach(case IN LISTS _wq_bad_inputs)
     string(REPLACE "|" ";" parts "${case}")
     list(GET parts 0 name)
@@ -158,6 +159,10 @@ if(WQ_SIMGRID_ENABLED)
   add_test(NAME wq_simulate.platform_file
            COMMAND sh -c "out=$(\"$0\" --platform \"$1\" --ranks 3 --items 300 --strategy static_block --json) && echo \"$out\" && echo \"$out\" | grep -q '\"ranks\":3' && echo \"$out\" | grep -q '\"items\":300'"
                    ${_wq_sim} ${CMAKE_CURRENT_SOURCE_DIR}/sim_two_hosts.xml)
+  # --strategy auto: the default's run, the choice on estimated speeds, the choice's run, in the JSON.
+  add_test(NAME wq_simulate.strategy_auto
+           COMMAND sh -c "out=$(\"$0\" --ranks 8 --items 2000 --strategy auto --cost-model exponential:0.001 --speed-spread 0.5 --json) && echo \"$out\" && echo \"$out\" | grep -q '\"auto\":{' && echo \"$out\" | grep -q '\"predicted_gain\"' && echo \"$out\" | grep -q '\"default_makespan_s\"' && echo \"$out\" | grep -q '\"candidates\":\\[{'"
+                   ${_wq_sim})
   set_tests_properties(wq_simulate.deterministic wq_simulate.reads_a_cost_file wq_simulate.platform_file
-                       PROPERTIES LABELS simgrid TIMEOUT 60)
+                       wq_simulate.strategy_auto PROPERTIES LABELS simgrid TIMEOUT 60)
 endif()
