@@ -8,6 +8,13 @@ target_link_libraries(wq_mandelbrot PRIVATE wq::wq Boost::program_options wq_war
 add_executable(wq_sweep sweep/sweep.cpp)
 target_link_libraries(wq_sweep PRIVATE wq::wq Boost::program_options wq_warnings)
 
+add_executable(wq_time_steps time_steps/time_steps.cpp)
+target_link_libraries(wq_time_steps PRIVATE wq::wq Boost::program_options wq_warnings)
+if(TARGET wq_sim)  # strategy auto simulates with wq::sim where SimGrid was found
+  target_link_libraries(wq_time_steps PRIVATE wq::sim)
+  target_compile_definitions(wq_time_steps PRIVATE WQ_EXAMPLE_WITH_SIM=1)
+endif()
+
 if(WQ_BUILD_TESTS)
   include(WqMpiTest)
   wq_add_mpi_test(NAME example_mandelbrot TARGET wq_mandelbrot RANKS 1 2 3 4 TIMEOUT 120
@@ -15,6 +22,10 @@ if(WQ_BUILD_TESTS)
   wq_add_mpi_test(NAME example_mandelbrot_gss TARGET wq_mandelbrot RANKS 3 TIMEOUT 120
                   ARGS --width 301 --height 199 --strategy master_worker --chunk gss --check)
   wq_add_mpi_test(NAME example_sweep TARGET wq_sweep RANKS 1 2 3 4 TIMEOUT 120 ARGS --points 2000 --check)
+  wq_add_mpi_test(NAME example_time_steps_auto TARGET wq_time_steps RANKS 1 3 TIMEOUT 120
+                  ARGS --cells 300 --steps 3 --strategy auto --check)
+  wq_add_mpi_test(NAME example_time_steps_awf TARGET wq_time_steps RANKS 2 TIMEOUT 120
+                  ARGS --cells 300 --steps 3 --chunk awf --check)
   wq_add_mpi_test(NAME example_sweep_cyclic TARGET wq_sweep RANKS 2 TIMEOUT 120
                   ARGS --points 2000 --strategy static_cyclic --check)
   # Below MPI_THREAD_MULTIPLE the coordinator runs inline on rank 0's thread; or rank 0 only coordinates.

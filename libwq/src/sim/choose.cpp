@@ -162,7 +162,7 @@ AutoChoice choose_strategy(const AutoProblem& problem, const Config& machine) {
     // What a simulation costs: a setup (SimGrid's engine, the platform, the actors: milliseconds,
     // more on a loaded machine) measured by simulating no items, then a rate per event: a guess for
     // the first candidate, then the slowest rate seen.
-    double per_event_s = 4e-6;
+    double per_event_s = 8e-6;
     double setup_s = 2e-3 + 2e-5 * static_cast<double>(problem.ranks);
     if (setup_s <= problem.budget_s) {
         AutoProblem empty = problem;
@@ -179,12 +179,17 @@ AutoChoice choose_strategy(const AutoProblem& problem, const Config& machine) {
     std::size_t best = candidates.size();
     std::size_t simulated = 0;
     std::size_t over_budget = 0;
+    double default_needs_s = 0.0;  // what simulating the default would have taken in all
     for (std::size_t k = 0; k < candidates.size(); ++k) {
         const Candidate& c = candidates[k];
         CandidatePrediction prediction{c.strategy, c.chunk, std::numeric_limits<double>::quiet_NaN(), ""};
-        // With a margin: a loaded machine makes one simulation slower than the one before.
-        const double predicted_cost_s = 1.5 * (setup_s + per_event_s * events(problem, c));
-        if (spent_s() + predicted_cost_s > problem.budget_s) {
+        // With a margin of 2: simulations of a few milliseconds vary that much from one to the next.
+        const double predicted_cost_s = 2.0 * (setup_s + per_event_s * events(problem, c));
+        if (k == 0)
+            default_needs_s = spent_s() + predicted_cost_s;
+        // The others are measured against the default: without it, none is simulated.
+        const bool without_default = k > 0 && std::isnan(choice.candidates.front().predicted_makespan_s);
+        if (without_default || spent_s() + predicted_cost_s > problem.budget_s) {
             prediction.note =
                 "not simulated: about " + seconds(predicted_cost_s) + " of simulation, over the budget";
             ++over_budget;
@@ -210,13 +215,12 @@ AutoChoice choose_strategy(const AutoProblem& problem, const Config& machine) {
     if (best == candidates.size()) {
         choice.strategy = fallback.strategy;
         choice.chunk = fallback.chunk;
-        const double first_cost_s = setup_s + per_event_s * events(problem, fallback) + setup_s;
         choice.why = "strategy auto skipped the simulation: " +
                      (simulated == 0 && over_budget > 0
-                          ? "simulating one candidate would take about " + seconds(first_cost_s) +
-                                " of CPU with the setup measured, over the budget of " +
-                                seconds(problem.budget_s) + " (" + percent(problem.options.auto_budget) +
-                                " of the predicted " + seconds(ideal_s) + " run)"
+                          ? "simulating the default would take about " + seconds(default_needs_s) +
+                                " of CPU, over the budget of " + seconds(problem.budget_s) + " (" +
+                                percent(problem.options.auto_budget) + " of the predicted " +
+                                seconds(ideal_s) + " run)"
                           : std::string("every simulation failed (") + choice.candidates.front().note + ")") +
                      "; using the default, " + describe(fallback);
         return choice;
