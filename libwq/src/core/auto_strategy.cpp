@@ -4,17 +4,17 @@
 // so that libwq builds and runs without SimGrid: there "auto" is the default, with a warning.
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <exception>
 #include <mutex>
 #include <numeric>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <time.h>
 
 #include <wq/auto_strategy.hpp>
 #include <wq/detail/auto_run.hpp>
@@ -64,11 +64,11 @@ std::vector<double> estimate_rank_speeds(std::span<const ItemCost> costs, int ra
     // c_i / t_i over r's items. Each round moves the speeds halfway (in log space) to that estimate:
     // a full step oscillates (two ranks: each one's estimate rests on the other's, and their ratio
     // would flip between 1 and the square of the truth), a half step converges.
-    constexpr std::size_t window = 16;
-    constexpr int rounds = 12;
+    constexpr std::size_t kWindow = 16;
+    constexpr int kRounds = 12;
     std::vector<double> speeds(p, 1.0);
     std::vector<bool> measured(p, false);
-    for (int round = 0; round < rounds; ++round) {
+    for (int round = 0; round < kRounds; ++round) {
         std::vector<double> log_sum(p, 0.0);
         std::vector<std::size_t> count(p, 0);
         for (std::size_t i = 0; i < costs.size(); ++i) {
@@ -77,8 +77,8 @@ std::vector<double> estimate_rank_speeds(std::span<const ItemCost> costs, int ra
             const int rank = costs[i].rank;
             double work_sum = 0.0;
             std::size_t neighbours = 0;
-            const std::size_t first = i >= window ? i - window : 0;
-            const std::size_t end = std::min(costs.size(), i + window + 1);
+            const std::size_t first = i >= kWindow ? i - kWindow : 0;
+            const std::size_t end = std::min(costs.size(), i + kWindow + 1);
             for (std::size_t j = first; j < end; ++j) {
                 if (usable(costs[j]) && costs[j].rank != rank) {
                     work_sum += costs[j].seconds * speeds[static_cast<std::size_t>(costs[j].rank)];
@@ -146,9 +146,9 @@ Decision fallback(const Options& options, std::string why) {
 }
 
 std::string format_s(double seconds) {
-    char text[32];
-    std::snprintf(text, sizeof text, "%.4g s", seconds);
-    return text;
+    std::array<char, 32> text{};
+    std::snprintf(text.data(), text.size(), "%.4g s", seconds);
+    return text.data();
 }
 
 Decision decide(int ranks, std::size_t items, const Options& options) {
@@ -201,7 +201,7 @@ Decision decide(int ranks, std::size_t items, const Options& options) {
             AutoChoice choice = installed_chooser()(problem);
             (void)parse_strategy(choice.strategy);  // a chooser's mistake must not reach the handshake
             d.strategy = std::move(choice.strategy);
-            d.chunk = choice.chunk.empty() ? options.chunk.name() : std::move(choice.chunk);
+            d.chunk = choice.chunk.empty() ? options.chunk.name() : choice.chunk;
             d.candidates = std::move(choice.candidates);
             d.why = std::move(choice.why);
             if (d.strategy != strategy_name(StrategyKind::master_worker))

@@ -4,15 +4,15 @@
 // README's "Strategy auto" (the coordinator inline, the default cluster's network).
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <limits>
 #include <numeric>
 #include <string>
 #include <vector>
-
-#include <time.h>
 
 #include <wq/chunk/mfsc.hpp>
 #include <wq/chunk_policy.hpp>
@@ -30,9 +30,9 @@ std::string describe(const Candidate& c) {
 }
 
 std::string seconds(double s) {
-    char text[32];
-    std::snprintf(text, sizeof text, "%.4g s", s);
-    return text;
+    std::array<char, 32> text{};
+    std::snprintf(text.data(), text.size(), "%.4g s", s);
+    return text.data();
 }
 
 double thread_cpu_s() {
@@ -42,9 +42,9 @@ double thread_cpu_s() {
 }
 
 std::string percent(double fraction) {
-    char text[32];
-    std::snprintf(text, sizeof text, "%.3g %%", 100.0 * fraction);
-    return text;
+    std::array<char, 32> text{};
+    std::snprintf(text.data(), text.size(), "%.3g %%", 100.0 * fraction);
+    return text.data();
 }
 
 // About how many events (body calls and messages) a candidate's simulation handles: what its
@@ -79,9 +79,9 @@ std::vector<Candidate> auto_candidates(const AutoProblem& problem) {
     if (unequal) {
         std::string wf = "wf:";
         for (std::size_t r = 0; r < problem.rank_speeds.size(); ++r) {
-            char weight[32];
-            std::snprintf(weight, sizeof weight, "%s%.4g", r == 0 ? "" : ",", problem.rank_speeds[r]);
-            wf += weight;
+            std::array<char, 32> weight{};
+            std::snprintf(weight.data(), weight.size(), "%s%.4g", r == 0 ? "" : ",", problem.rank_speeds[r]);
+            wf += weight.data();
         }
         policies.push_back(wf);
     }
@@ -232,9 +232,9 @@ AutoChoice choose_strategy(const AutoProblem& problem, const Config& machine) {
     std::string why = "strategy auto chose " + describe(chosen) + ": predicted " + seconds(best_s);
     const double default_s = choice.candidates.front().predicted_makespan_s;
     if (best != 0 && !std::isnan(default_s)) {
-        char gain[64];
-        std::snprintf(gain, sizeof gain, " (%.1f %% longer)", 100.0 * (default_s / best_s - 1.0));
-        why += ", the default " + describe(fallback) + " " + seconds(default_s) + gain;
+        std::array<char, 64> gain{};
+        std::snprintf(gain.data(), gain.size(), " (%.1f %% longer)", 100.0 * (default_s / best_s - 1.0));
+        why += ", the default " + describe(fallback) + " " + seconds(default_s) + gain.data();
     } else if (best == 0) {
         why += ", no candidate shorter";
     }
