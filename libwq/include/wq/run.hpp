@@ -277,9 +277,7 @@ requires(ItemBody<Body> || RangeBody<Body>) RunReport
     Options once = options;
     once.reissue = false;
     if (options.on_progress) {  // the caller's callable itself, not a copy of it
-        once.on_progress = [&options](std::size_t done, std::size_t total) {
-            options.on_progress(done, total);
-        };
+        once.on_progress = [&options](std::size_t done, std::size_t total) { options.on_progress(done, total); };
     }
     return detail::run_resolving_auto(transport, items, compute, detail::DeliverFn{}, once,
                                       "none (for_each)");
