@@ -12,7 +12,9 @@
 #include <cstdint>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <iostream>
+#include <memory>
 #include <new>
 #include <optional>
 #include <string>
@@ -36,7 +38,12 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <wq/auto_strategy.hpp>
 #include <wq/chunk_policy.hpp>
+#include <wq/loop_history.hpp>
+#ifdef PT_WITH_SIM
+#include <wq/sim_choose.hpp>
+#endif
 #include <wq/error.hpp>
 #include <wq/left_behind.hpp>
 #include <wq/mpi_threading.hpp>
@@ -107,6 +114,14 @@ bool report_problems(const boost::mpi::communicator& world, const std::vector<st
     return false;
 }
 
+/// The strategy for the summary line: with auto, what it chose ("auto: master_worker/gss").
+std::string strategy_label(const pt::app::Options& options, const wq::RunReport& report) {
+    if (report.chosen_strategy.empty())
+        return options.strategy;
+    return options.strategy + ": " + report.chosen_strategy +
+           (report.chosen_chunk.empty() ? "" : "/" + report.chosen_chunk);
+}
+
 /// Ranks sharing this node, for the default thread count.
 int ranks_on_this_node(const boost::mpi::communicator& world) {
     MPI_Comm node = MPI_COMM_NULL;
@@ -128,6 +143,7 @@ wq::Options wq_options(const pt::app::Options& options, int ranks) {
     wq.grain = static_cast<std::size_t>(options.grain);
     wq.group_size = options.group_size;
     wq.seed = options.seed;
+    wq.auto_budget = options.auto_budget;
     wq.coordinator = wq::parse_coordinator_mode(options.coordinator);
     wq.trace = options.trace.has_value();
     wq.record_costs = options.costs.has_value();
@@ -231,8 +247,9 @@ void emit_animation_outputs(const pt::app::Options& options, const Animation& an
         std::fprintf(
             stderr,
             "pathtracer: %s, %d frames of %dx%d at %d spp, %s on %d rank%s x %d thread%s, in %.3f s\n",
-            wrote.c_str(), *options.frames, s.width, s.height, pt::effective_spp(s), options.strategy.c_str(),
-            ranks, ranks == 1 ? "" : "s", threads, threads == 1 ? "" : "s", report.wall_s);
+            wrote.c_str(), *options.frames, s.width, s.height, pt::effective_spp(s),
+            strategy_label(options, report).c_str(), ranks, ranks == 1 ? "" : "s", threads,
+            threads == 1 ? "" : "s", report.wall_s);
     }
 }
 
@@ -253,7 +270,7 @@ void emit_outputs(const pt::app::Options& options, const pt::Framebuffer& image,
         const pt::RenderSettings& s = options.render;
         std::fprintf(stderr, "pathtracer: %s %dx%d at %d spp, %s on %d rank%s x %d thread%s, in %.3f s\n",
                      options.output ? ("wrote '" + options.output->string() + "',").c_str() : "rendered",
-                     s.width, s.height, pt::effective_spp(s), options.strategy.c_str(), ranks,
+                     s.width, s.height, pt::effective_spp(s), strategy_label(options, report).c_str(), ranks,
                      ranks == 1 ? "" : "s", threads, threads == 1 ? "" : "s", report.wall_s);
     }
 }
@@ -332,8 +349,16 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
                     pt::app::check_writable(*parsed->stats);
                 if (parsed->trace)
                     pt::app::check_writable(*parsed->trace);
-                if (parsed->costs)
+                if (parsed->costs) {
+                    // With auto, an existing cost file is the map the choice simulates; it is
+                    // rewritten with this run's costs after the render.
+                    if (parsed->strategy == wq::auto_strategy_name &&
+                        std::filesystem::exists(*parsed->costs)) {
+                        wq.loop = std::make_shared<wq::LoopHistory>();
+                        wq.loop->costs = pt::app::read_costs_csv(*parsed->costs);
+                    }
                     pt::app::check_writable(*parsed->costs);
+                }
                 if (parsed->checkpoint)
                     pt::app::check_checkpoint(*parsed->checkpoint, parsed->resume);
             }
@@ -491,6 +516,9 @@ int main(int argc, char** argv) {
                                            boost::mpi::threading::multiple);
     boost::mpi::environment env(argc, argv, level);
     const boost::mpi::communicator world;
+#ifdef PT_WITH_SIM
+    wq::sim::enable_auto_strategy();  // --strategy auto simulates its candidates with wq::sim
+#endif
     try {
         return run(world, argc, argv);
     } catch (const std::bad_alloc&) {

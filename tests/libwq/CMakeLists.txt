@@ -104,6 +104,11 @@ target_include_directories(messages_test PRIVATE ${PROJECT_SOURCE_DIR}/libwq/src
 target_link_libraries(messages_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
 wq_discover_gtests(messages_test DISCOVERY_TIMEOUT 60)
 
+# Strategy auto without a simulator: speeds from a cost map, the default and why, a chooser's answer.
+add_executable(auto_strategy_test auto_strategy_test.cpp)
+target_link_libraries(auto_strategy_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
+wq_discover_gtests(auto_strategy_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120 LABELS inprocess)
+
 # libwq over SimGrid (wq::sim), only where SimGrid is found (WQ_WITH_SIMGRID). Label simgrid.
 # Instrumented (WQ_SANITIZE), SimGrid runs each actor on a thread of its own (contexts/factory:thread):
 # its default contexts switch stacks behind AddressSanitizer's back (reports of stack-use-after-return
@@ -119,6 +124,11 @@ if(WQ_SIMGRID_ENABLED)
   string(REPLACE ";" " " _wq_sim_test_cfg "${_wq_sim_cfg}")
   string(REPLACE "--cfg " "" _wq_sim_test_cfg "${_wq_sim_test_cfg}")
   wq_discover_gtests(sim_transport_test DISCOVERY_TIMEOUT 60
+                     PROPERTIES TIMEOUT 120 LABELS simgrid ENVIRONMENT "WQ_SIM_TEST_CFG=${_wq_sim_test_cfg}")
+  # Strategy auto's simulator: the candidates, the shortest prediction chosen, the time budget.
+  add_executable(sim_choose_test sim_choose_test.cpp)
+  target_link_libraries(sim_choose_test PRIVATE wq::sim GTest::gtest_main wq_warnings)
+  wq_discover_gtests(sim_choose_test DISCOVERY_TIMEOUT 60
                      PROPERTIES TIMEOUT 120 LABELS simgrid ENVIRONMENT "WQ_SIM_TEST_CFG=${_wq_sim_test_cfg}")
 endif()
 
@@ -141,7 +151,8 @@ if(WQ_SIMGRID_ENABLED)
     "spread_too_large|--speed-spread 1"
     "missing_platform|--platform /nonexistent/platform.xml"
     "unknown_option|--frobnicate"
-    "dedicated_alone|--ranks 1 --coordinator dedicated")
+    "dedicated_alone|--ranks 1 --coordinator dedicated"
+    "auto_with_platform|--strategy auto --platform ${CMAKE_CURRENT_SOURCE_DIR}/sim_two_hosts.xml")
   foreach(case IN LISTS _wq_bad_inputs)
     string(REPLACE "|" ";" parts "${case}")
     list(GET parts 0 name)
@@ -160,8 +171,12 @@ if(WQ_SIMGRID_ENABLED)
   add_test(NAME wq_simulate.platform_file
            COMMAND sh -c "out=$(\"$0\" --platform \"$1\" --ranks 3 --items 300 --strategy static_block --json ${_wq_sim_flags}) && echo \"$out\" && echo \"$out\" | grep -q '\"ranks\":3' && echo \"$out\" | grep -q '\"items\":300'"
                    ${_wq_sim} ${CMAKE_CURRENT_SOURCE_DIR}/sim_two_hosts.xml)
+  # --strategy auto: the default's run, the choice on estimated speeds, the choice's run, in the JSON.
+  add_test(NAME wq_simulate.strategy_auto
+           COMMAND sh -c "out=$(\"$0\" --ranks 8 --items 2000 --strategy auto --cost-model exponential:0.001 --speed-spread 0.5 --json) && echo \"$out\" && echo \"$out\" | grep -q '\"auto\":{' && echo \"$out\" | grep -q '\"predicted_gain\"' && echo \"$out\" | grep -q '\"default_makespan_s\"' && echo \"$out\" | grep -q '\"candidates\":\\[{'"
+                   ${_wq_sim})
   set_tests_properties(wq_simulate.deterministic wq_simulate.reads_a_cost_file wq_simulate.platform_file
-                       PROPERTIES LABELS simgrid TIMEOUT 60)
+                       wq_simulate.strategy_auto PROPERTIES LABELS simgrid TIMEOUT 60)
   wq_label_targets(simgrid wq_simulate)
 endif()
 
@@ -169,4 +184,4 @@ endif()
 # groups, a resumed journal, misuse, a loop left in the middle.
 add_executable(loop_test loop_test.cpp)
 target_link_libraries(loop_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
-gtest_discover_tests(loop_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS inprocess)
+wq_discover_gtests(loop_test DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS inprocess)
