@@ -22,3 +22,6 @@ add_subdirectory(install)
 if(WQ_BUILD_PYTHON)
   add_subdirectory(python)
 endif()
+# Jobs across the nodes of an emulated cluster (label `cluster`): run by scripts/test-cluster (root),
+# skipped anywhere else.
+add_subdirectory(cluster)
