@@ -9,6 +9,7 @@
 #include <functional>
 #include <cstddef>
 #include <set>
+#include <utility>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -92,14 +93,16 @@ TEST_P(ClusterRetryTest, the_first_item_of_each_rank_off_rank_0s_node_fails_and_
     for (std::size_t item = 0; item < kItems; ++item)
         ASSERT_EQ(values[item], value_of(item)) << "item " << item;
     ASSERT_EQ(static_cast<int>(report.retries.size()), failures);
-    std::set<std::size_t> retried_items;
+    // An item may fail on two ranks (its retry can land on another rank's first item), never twice
+    // on one: a retry goes to another rank than the one that failed.
+    std::set<std::pair<std::size_t, int>> item_and_rank;
     for (const wq::RetriedItem& retried : report.retries) {
         EXPECT_TRUE(flaky_ranks.contains(retried.rank)) << "item " << retried.item << " failed on rank "
                                                         << retried.rank << ", which is on rank 0's node";
         EXPECT_NE(retried.error.find("scratch disk of"), std::string::npos) << retried.error;
-        retried_items.insert(retried.item);
+        EXPECT_TRUE(item_and_rank.emplace(retried.item, retried.rank).second)
+            << "item " << retried.item << " failed twice on rank " << retried.rank;
     }
-    EXPECT_EQ(retried_items.size(), report.retries.size()) << "an item failed twice";
 }
 
 INSTANTIATE_TEST_SUITE_P(EveryStrategy, ClusterRetryTest, testing::ValuesIn(wq::test::strategy_cases({"ss", "fac2"})),
