@@ -62,7 +62,7 @@ function(pt_add_renderer suffix arch_flags)
                                         nlohmann_json::nlohmann_json tinyobjloader::tinyobjloader_double)
 
   # pt_wq: rendering over MPI ranks with libwq (the only part of the path tracer that knows libwq).
-  add_library(pt_wq${suffix} STATIC app/distributed.cpp)
+  add_library(pt_wq${suffix} STATIC app/distributed.cpp app/row_codec.cpp app/image_assembler.cpp)
   target_include_directories(pt_wq${suffix} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/app)
   target_link_libraries(pt_wq${suffix} PUBLIC ${core} wq::wq PRIVATE OpenMP::OpenMP_CXX $<BUILD_INTERFACE:wq_warnings>)
 

@@ -14,11 +14,11 @@ namespace pt::app {
 namespace {
 
 /// Renders items first_frame * height.. of `frames` frames (item = (frame - first_frame) * height +
-/// row) with `settings` on every rank and hands each row to `sink` on rank 0.
+/// row) with `settings` on every rank and hands each row, encoded at `precision`, to `sink` on rank 0.
 void render_items(wq::Transport& transport, const Scene& scene, const RenderSettings& settings,
                   int first_frame, int frames, const wq::Options& options,
-                  const wq::testing::Heterogeneity& heterogeneity, int threads, wq::RunReport& report,
-                  RenderCounts& counts, const RowSink& sink) {
+                  const wq::testing::Heterogeneity& heterogeneity, int threads, RowPrecision precision,
+                  wq::RunReport& report, RenderCounts& counts, const RowSink& sink) {
     const auto width = static_cast<std::size_t>(settings.width);
     const auto height = static_cast<std::size_t>(settings.height);
 
@@ -62,7 +62,11 @@ void render_items(wq::Transport& transport, const Scene& scene, const RenderSett
             done += rows;
         }
         counts += RenderCounts{samples, rays};  // chunks run one at a time on a rank's worker
-        return out;
+        // Each row leaves the rank at the precision the output needs, with its full-precision digest.
+        std::vector<std::vector<std::uint8_t>> encoded(items.count);
+        for (std::size_t slot = 0; slot < items.count; ++slot)
+            encoded[slot] = encode_row(out[slot], precision);
+        return encoded;
     };
     report = wq::map_to(transport, static_cast<std::size_t>(frames) * height,
                         wq::testing::with_heterogeneity(render_chunk, heterogeneity, transport.rank()), sink,
@@ -83,25 +87,38 @@ std::optional<Framebuffer> render_distributed(wq::Transport& transport, const Sc
                                               const RenderSettings& settings, const wq::Options& options,
                                               const wq::testing::Heterogeneity& heterogeneity, int threads,
                                               wq::RunReport& report, RenderCounts& counts) {
-    std::optional<Framebuffer> image;
-    if (transport.rank() == 0) {
-        image.emplace(settings.width, settings.height);
-    }
-    const auto store_row = [&](std::size_t row, std::vector<Vec3>&& pixels) {
-        std::copy(pixels.begin(), pixels.end(), image->row(static_cast<int>(row)).begin());
+    std::optional<ImageAssembler> rows = render_distributed_rows(
+        transport, scene, settings, options, heterogeneity, threads, RowPrecision::linear64, report, counts);
+    if (!rows)
+        return std::nullopt;
+    return rows->linear();
+}
+
+std::optional<ImageAssembler> render_distributed_rows(wq::Transport& transport, const Scene& scene,
+                                                      const RenderSettings& settings,
+                                                      const wq::Options& options,
+                                                      const wq::testing::Heterogeneity& heterogeneity,
+                                                      int threads, RowPrecision precision,
+                                                      wq::RunReport& report, RenderCounts& counts) {
+    std::optional<ImageAssembler> image;
+    if (transport.rank() == 0)
+        image.emplace(settings.width, settings.height, precision);
+    const auto store_row = [&](std::size_t row, std::vector<std::uint8_t>&& encoded) {
+        image->add_row(static_cast<int>(row), encoded);
     };
     // One frame: settings.frame's.
-    render_items(transport, scene, settings, settings.frame, 1, options, heterogeneity, threads, report,
-                 counts, store_row);
+    render_items(transport, scene, settings, settings.frame, 1, options, heterogeneity, threads, precision,
+                 report, counts, store_row);
     return image;
 }
 
 void render_frames_distributed(wq::Transport& transport, const Scene& scene, const RenderSettings& settings,
                                int frames, const wq::Options& options,
                                const wq::testing::Heterogeneity& heterogeneity, int threads,
-                               wq::RunReport& report, RenderCounts& counts, const RowSink& sink) {
-    render_items(transport, scene, settings, 0, frames, options, heterogeneity, threads, report, counts,
-                 sink);
+                               RowPrecision precision, wq::RunReport& report, RenderCounts& counts,
+                               const RowSink& sink) {
+    render_items(transport, scene, settings, 0, frames, options, heterogeneity, threads, precision, report,
+                 counts, sink);
 }
 
 }  // namespace pt::app

@@ -1,6 +1,7 @@
 #pragma once
-// Rank 0's side of an animation: rows of any frame arrive in any order; a frame's buffer is made at
-// its first row, and written and freed at its last, so memory holds only the frames in flight.
+// Rank 0's side of an animation: rows of any frame arrive in any order, encoded at the precision the
+// frames' files need (row_codec.hpp); a frame's buffer is made at its first row, and written and
+// freed at its last, so memory holds only the frames in flight.
 
 #include <cstddef>
 #include <cstdint>
@@ -9,10 +10,9 @@
 #include <span>
 #include <vector>
 
-#include <pt/framebuffer.hpp>
-#include <pt/vec3.hpp>
-
+#include "image_assembler.hpp"
 #include "output_pattern.hpp"
+#include "row_codec.hpp"
 
 namespace pt::app {
 
@@ -21,13 +21,18 @@ namespace pt::app {
 class FrameWriter {
 public:
     /// A writer for `frames` frames of `width` x `height`; writes frame k to output->path(k), in the
-    /// format its extension names, or nothing without a pattern.
+    /// format its extension names, or nothing without a pattern. Rows come at row_precision() (that of
+    /// the pattern's format, or digest alone without one).
     FrameWriter(int width, int height, int frames, std::optional<OutputPattern> output);
 
-    /// Row `item % height` of frame `item / height`. Each item once; rows may come in any order. A
-    /// frame complete with this row is written (through a temporary file renamed into place, so no
-    /// half-written frame is ever seen) and its buffer freed. Throws pt::ImageError if the write fails.
-    void add_row(std::size_t item, std::span<const Vec3> pixels);
+    /// The precision add_row() wants.
+    [[nodiscard]] RowPrecision row_precision() const { return _precision; }
+
+    /// Row `item % height` of frame `item / height`, as encode_row() made it at row_precision(). Each
+    /// item once; rows may come in any order. A frame complete with this row is written (through a
+    /// temporary file renamed into place, so no half-written frame is ever seen) and its buffer freed.
+    /// Throws pt::ImageError if the write fails.
+    void add_row(std::size_t item, std::span<const std::uint8_t> encoded);
 
     /// Where the frames go, if anywhere.
     [[nodiscard]] const std::optional<OutputPattern>& output() const { return _output; }
@@ -37,19 +42,20 @@ public:
     [[nodiscard]] std::size_t frames() const { return _checksums.size(); }
     /// The most frames that were held at once (begun, not yet complete).
     [[nodiscard]] std::size_t frames_in_flight_max() const { return _in_flight_max; }
-    /// The XXH64 checksum of each frame's linear framebuffer (pt::checksum), in frame order; complete
+    /// The checksum of each frame's linear framebuffer (pt::checksum), in frame order; complete
     /// once frames_done() == frames().
     [[nodiscard]] const std::vector<std::uint64_t>& checksums() const { return _checksums; }
 
 private:
     struct InFlight {
-        Framebuffer image;
+        ImageAssembler image;
         int rows_missing;
     };
 
     int _width;
     int _height;
     std::optional<OutputPattern> _output;
+    RowPrecision _precision;
     std::map<std::size_t, InFlight> _in_flight;  // by frame
     std::size_t _in_flight_max = 0;
     std::size_t _frames_done = 0;

@@ -43,10 +43,12 @@
 
 #include "distributed.hpp"
 #include "frame_writer.hpp"
+#include "image_assembler.hpp"
 #include "observability.hpp"
 #include "options.hpp"
 #include "output_pattern.hpp"
 #include "progress.hpp"
+#include "row_codec.hpp"
 #include "stats_json.hpp"
 #include "video.hpp"
 
@@ -111,6 +113,20 @@ int ranks_on_this_node(const boost::mpi::communicator& world) {
     return size;
 }
 
+/// The precision the rows must travel at for what rank 0 writes: that of the still's --output, of the
+/// frames' pattern, PNG frames for --video alone, or digests alone for --checksum without an image.
+pt::app::RowPrecision row_precision_of(const pt::app::Options& options) {
+    try {
+        if (!options.animated())
+            return pt::app::row_precision_for(options.output);
+        if (options.frame_output)
+            return pt::app::row_precision_for(options.frame_output->path(0));
+        return options.video ? pt::app::RowPrecision::display8 : pt::app::RowPrecision::digest;
+    } catch (const pt::ImageError& e) {
+        throw pt::app::UsageError(e.what());
+    }
+}
+
 /// libwq's options from the command line's; throws UsageError for what needs the rank count.
 wq::Options wq_options(const pt::app::Options& options, int ranks) {
     wq::Options wq;
@@ -142,6 +158,8 @@ wq::Options wq_options(const pt::app::Options& options, int ranks) {
     // The kernel is left out: it changes no bit of the image, so ranks may differ in it.
     wq.fingerprint = std::to_string(s.width) + "x" + std::to_string(s.height) + " spp " +
                      std::to_string(s.spp) + (s.integrator == pt::Integrator::nee ? " nee" : " path");
+    // Rows of another precision are other results: a checkpoint made for a PNG cannot finish a PFM.
+    wq.fingerprint += " rows " + pt::app::to_string(row_precision_of(options));
     if (options.animated())
         wq.fingerprint += " frames " + std::to_string(*options.frames);
     else if (s.frame != 0)
@@ -228,11 +246,27 @@ void emit_animation_outputs(const pt::app::Options& options, const Animation& an
     }
 }
 
+/// A still at rank 0: the serial render's framebuffer, or the rows that came from the ranks.
+struct StillImage {
+    std::optional<pt::Framebuffer> rendered;         // --strategy serial
+    std::optional<pt::app::ImageAssembler> arrived;  // any other strategy
+
+    void write(const std::filesystem::path& path) const {
+        if (rendered)
+            pt::write_image(*rendered, path);
+        else
+            arrived->write(path);
+    }
+    [[nodiscard]] std::uint64_t checksum() const {
+        return rendered ? pt::checksum(*rendered) : arrived->checksum();
+    }
+};
+
 /// Writes what rank 0 was asked to write.
-void emit_outputs(const pt::app::Options& options, const pt::Framebuffer& image, const wq::RunReport& report,
+void emit_outputs(const pt::app::Options& options, const StillImage& image, const wq::RunReport& report,
                   const std::vector<pt::RenderCounts>& counts, int ranks, int threads) {
     if (options.output)
-        pt::write_image(image, *options.output);
+        image.write(*options.output);
     if (options.stats)
         pt::write_text_file(*options.stats, pt::app::stats_json(report, counts));
     if (options.trace)
@@ -240,7 +274,7 @@ void emit_outputs(const pt::app::Options& options, const pt::Framebuffer& image,
     if (options.costs)
         pt::write_text_file(*options.costs, pt::app::costs_csv(report));
     if (options.checksum)
-        std::cout << "checksum: " << pt::to_hex(pt::checksum(image)) << std::endl;
+        std::cout << "checksum: " << pt::to_hex(image.checksum()) << std::endl;
     if (!options.quiet) {
         const pt::RenderSettings& s = options.render;
         std::fprintf(stderr, "pathtracer: %s %dx%d at %d spp, %s on %d rank%s x %d thread%s, in %.3f s\n",
@@ -316,7 +350,7 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
     const int threads = options.threads_given ? options.threads
                                               : std::max(1, omp_get_num_procs() / ranks_on_this_node(world));
 
-    std::optional<pt::Framebuffer> image;
+    StillImage image;
     wq::RunReport report;
     pt::RenderCounts counts;  // this rank's
     if (options.strategy == "serial") {
@@ -335,10 +369,10 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
                         frames->add_row(
                             static_cast<std::size_t>(k) * static_cast<std::size_t>(frame.height()) +
                                 static_cast<std::size_t>(row),
-                            frame.row(row));
+                            pt::app::encode_row(frame.row(row), frames->row_precision()));
                 }
             } else {
-                image = pt::render(scene, options.render, threads, counts);
+                image.rendered = pt::render(scene, options.render, threads, counts);
             }
             wq::RankStats stats;
             stats.cpu_s = process_cpu_s() - cpu_at_start_s;
@@ -369,13 +403,15 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
             wq::MpiTransport transport(world);
             if (options.animated()) {
                 pt::app::render_frames_distributed(
-                    transport, scene, options.render, *options.frames, wq, heterogeneity, threads, report,
-                    counts, [frames](std::size_t item, std::vector<pt::Vec3>&& pixels) {
-                        frames->add_row(item, pixels);
+                    transport, scene, options.render, *options.frames, wq, heterogeneity, threads,
+                    row_precision_of(options), report, counts,
+                    [frames](std::size_t item, std::vector<std::uint8_t>&& encoded) {
+                        frames->add_row(item, encoded);
                     });
             } else {
-                image = pt::app::render_distributed(transport, scene, options.render, wq, heterogeneity,
-                                                    threads, report, counts);
+                image.arrived =
+                    pt::app::render_distributed_rows(transport, scene, options.render, wq, heterogeneity,
+                                                     threads, row_precision_of(options), report, counts);
             }
             if (progress)
                 progress->finish();
@@ -409,7 +445,7 @@ int run(const boost::mpi::communicator& world, int argc, char** argv) {
             if (options.animated())
                 emit_animation_outputs(options, animation, report, all_counts, world.size(), threads);
             else
-                emit_outputs(options, *image, report, all_counts, world.size(), threads);
+                emit_outputs(options, image, report, all_counts, world.size(), threads);
         } catch (const pt::Error& e) {
             print_error(e.what());
             return kExitFailure;

@@ -10,8 +10,17 @@
 
 namespace pt {
 
+std::uint64_t row_digest(std::span<const Vec3> row) { return XXH64(row.data(), row.size_bytes(), 0); }
+
+std::uint64_t combine_row_digests(std::span<const std::uint64_t> digests) {
+    return XXH64(digests.data(), digests.size_bytes(), 0);
+}
+
 std::uint64_t checksum(const Framebuffer& framebuffer) {
-    return XXH64(framebuffer.data(), framebuffer.size() * sizeof(Vec3), 0);
+    std::vector<std::uint64_t> digests(static_cast<std::size_t>(framebuffer.height()));
+    for (int y = 0; y < framebuffer.height(); ++y)
+        digests[static_cast<std::size_t>(y)] = row_digest(framebuffer.row(y));
+    return combine_row_digests(digests);
 }
 
 std::uint64_t checksum(const Scene& scene) {

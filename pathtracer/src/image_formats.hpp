@@ -8,17 +8,15 @@
 #include <vector>
 
 #include <pt/framebuffer.hpp>
+#include <pt/image_io.hpp>
 
 namespace pt::detail {
 
-/// The image as 8-bit display RGB (to_display_byte), top row first, 3 bytes per pixel.
-std::vector<std::uint8_t> to_display_rgb(const Framebuffer& framebuffer);
-
 /// Writes an 8-bit RGB PNG.
-void write_png(std::FILE* file, const Framebuffer& framebuffer);
+void write_png(std::FILE* file, const DisplayImage& image);
 
 /// Writes a binary P6 PPM.
-void write_ppm(std::FILE* file, const Framebuffer& framebuffer);
+void write_ppm(std::FILE* file, const DisplayImage& image);
 
 /// Writes a little-endian RGB PFM.
 void write_pfm(std::FILE* file, const Framebuffer& framebuffer);

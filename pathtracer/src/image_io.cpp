@@ -133,16 +133,16 @@ std::uint8_t to_display_byte(double value) {
     return static_cast<std::uint8_t>(static_cast<int>(scaled));
 }
 
-std::vector<std::uint8_t> detail::to_display_rgb(const Framebuffer& framebuffer) {
-    std::vector<std::uint8_t> rgb;
-    rgb.reserve(3 * framebuffer.size());
+DisplayImage to_display_image(const Framebuffer& framebuffer) {
+    DisplayImage image{framebuffer.width(), framebuffer.height(), {}};
+    image.rgb.reserve(3 * framebuffer.size());
     for (std::size_t i = 0; i < framebuffer.size(); ++i) {
         const Vec3& p = framebuffer.data()[i];
-        rgb.push_back(to_display_byte(p.x));
-        rgb.push_back(to_display_byte(p.y));
-        rgb.push_back(to_display_byte(p.z));
+        image.rgb.push_back(to_display_byte(p.x));
+        image.rgb.push_back(to_display_byte(p.y));
+        image.rgb.push_back(to_display_byte(p.z));
     }
-    return rgb;
+    return image;
 }
 
 void write_text_file(const std::filesystem::path& path, std::string_view contents) {
@@ -155,18 +155,35 @@ void write_text_file(const std::filesystem::path& path, std::string_view content
 
 void write_image(const Framebuffer& framebuffer, const std::filesystem::path& path) {
     const ImageFormat format = image_format_for(path);  // before creating any file
+    if (format != ImageFormat::pfm) {
+        write_image(to_display_image(framebuffer), path);
+        return;
+    }
+    TemporaryFile file(path);
+    try {
+        detail::write_pfm(file.stream(), framebuffer);
+    } catch (const ImageError& e) {
+        throw ImageError("Cannot write " + quoted(path) + ": " + e.what());
+    }
+    file.commit();
+}
+
+void write_image(const DisplayImage& image, const std::filesystem::path& path) {
+    const ImageFormat format = image_format_for(path);  // before creating any file
+    if (format == ImageFormat::pfm)
+        throw ImageError("Cannot write " + quoted(path) +
+                         ": a PFM holds linear values, and this image has only display bytes.");
     TemporaryFile file(path);
     try {
         switch (format) {
             case ImageFormat::png:
-                detail::write_png(file.stream(), framebuffer);
+                detail::write_png(file.stream(), image);
                 break;
             case ImageFormat::ppm:
-                detail::write_ppm(file.stream(), framebuffer);
+                detail::write_ppm(file.stream(), image);
                 break;
             case ImageFormat::pfm:
-                detail::write_pfm(file.stream(), framebuffer);
-                break;
+                break;  // refused above
         }
     } catch (const ImageError& e) {
         throw ImageError("Cannot write " + quoted(path) + ": " + e.what());

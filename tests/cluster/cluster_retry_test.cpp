@@ -6,12 +6,12 @@
 
 #include <array>
 #include <cctype>
-#include <functional>
 #include <cstddef>
+#include <functional>
 #include <set>
-#include <utility>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <boost/mpi/collectives.hpp>
@@ -76,7 +76,8 @@ TEST_P(ClusterRetryTest, the_first_item_of_each_rank_off_rank_0s_node_fails_and_
         [&](std::size_t item) {
             if (flaky && !failed_once) {
                 failed_once = true;
-                throw std::runtime_error("scratch disk of " + hosts[static_cast<std::size_t>(rank)] + " is gone");
+                throw std::runtime_error("scratch disk of " + hosts[static_cast<std::size_t>(rank)] +
+                                         " is gone");
             }
             return value_of(item);
         },
@@ -97,15 +98,16 @@ TEST_P(ClusterRetryTest, the_first_item_of_each_rank_off_rank_0s_node_fails_and_
     // on one: a retry goes to another rank than the one that failed.
     std::set<std::pair<std::size_t, int>> item_and_rank;
     for (const wq::RetriedItem& retried : report.retries) {
-        EXPECT_TRUE(flaky_ranks.contains(retried.rank)) << "item " << retried.item << " failed on rank "
-                                                        << retried.rank << ", which is on rank 0's node";
+        EXPECT_TRUE(flaky_ranks.contains(retried.rank))
+            << "item " << retried.item << " failed on rank " << retried.rank << ", which is on rank 0's node";
         EXPECT_NE(retried.error.find("scratch disk of"), std::string::npos) << retried.error;
         EXPECT_TRUE(item_and_rank.emplace(retried.item, retried.rank).second)
             << "item " << retried.item << " failed twice on rank " << retried.rank;
     }
 }
 
-INSTANTIATE_TEST_SUITE_P(EveryStrategy, ClusterRetryTest, testing::ValuesIn(wq::test::strategy_cases({"ss", "fac2"})),
+INSTANTIATE_TEST_SUITE_P(EveryStrategy, ClusterRetryTest,
+                         testing::ValuesIn(wq::test::strategy_cases({"ss", "fac2"})),
                          [](const testing::TestParamInfo<wq::test::Case>& case_info) {
                              std::string name = case_info.param.strategy + "_" + case_info.param.chunk;
                              for (char& c : name) {

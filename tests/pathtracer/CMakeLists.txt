@@ -25,6 +25,8 @@ target_link_libraries(nee_integrator_test PRIVATE pt::pt GTest::gtest_main OpenM
 gtest_discover_tests(nee_integrator_test TEST_PREFIX "pt." PROPERTIES LABELS pathtracer PROCESSORS 2 TIMEOUT 600)
 pt_add_test(render_test)
 pt_add_test(checksum_test)
+# Rows at the output's precision with their digests, and rank 0's image from them (pathtracer/app).
+pt_add_test(row_codec_test pt_wq)
 pt_add_test(image_io_test PNG::PNG)
 pt_add_test(cli_test)
 # The program test spawns the real binary.

@@ -8,10 +8,12 @@
 
 namespace {
 
-TEST(ChecksumTest, is_xxh64_of_the_raw_doubles) {
+TEST(ChecksumTest, is_xxh64_of_the_xxh64s_of_the_rows_raw_doubles) {
     pt::Framebuffer image(3, 2);
     image.at(2, 1) = {0.25, 0.5, 1.0};
-    EXPECT_EQ(pt::checksum(image), XXH64(image.data(), sizeof(double) * 3 * 6, 0));
+    const std::uint64_t rows[2] = {XXH64(image.row(0).data(), sizeof(double) * 3 * 3, 0),
+                                   XXH64(image.row(1).data(), sizeof(double) * 3 * 3, 0)};
+    EXPECT_EQ(pt::checksum(image), XXH64(rows, sizeof rows, 0));
 }
 
 TEST(ChecksumTest, changes_with_a_single_bit) {

@@ -2,6 +2,9 @@
 // between ranks end every rank with status 2 and one sentence, write nothing, and never hang.
 
 #include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 #include <vector>
 
@@ -148,6 +151,52 @@ TEST(MpiCli, master_worker_in_groups_of_2_prints_the_serial_checksum) {
     const auto err = pathtracer_lines(mixed.err);
     ASSERT_FALSE(err.empty()) << mixed.err;
     EXPECT_NE(err[0].find("group size"), std::string::npos) << err[0];
+}
+
+std::string file_bytes(const std::filesystem::path& path) {
+    std::ifstream in(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// Rows travel at the precision of the output (8-bit for PNG and PPM, floats for PFM, a digest alone for
+// --checksum): every strategy at 2 and 3 ranks must still write the serial run's file byte for byte
+// and print its checksum.
+TEST(MpiCli, every_strategy_writes_the_serial_runs_png_ppm_and_pfm_byte_for_byte) {
+    const pt_test::TempDir dir;
+    for (const char* file : {"x.png", "x.ppm", "x.pfm"}) {
+        const std::string serial_file = std::string("serial-") + file;
+        const pt_test::Outcome serial = mpirun(
+            {program(1, {"--checksum", "--strategy", "serial", "--output", serial_file}, "8")}, dir.path());
+        ASSERT_EQ(serial.status, 0) << serial.err;
+        const std::string expected = file_bytes(dir.path() / serial_file);
+        ASSERT_FALSE(expected.empty());
+        for (const char* strategy :
+             {"static_block", "static_cyclic", "random", "master_worker", "work_stealing", "adaptive"}) {
+            const int ranks = std::string(strategy) == "master_worker" ? 2 : 3;
+            const pt_test::Outcome outcome = mpirun(
+                {program(ranks, {"--checksum", "--strategy", strategy, "--output", file, "--quiet"}, "8")},
+                dir.path());
+            EXPECT_EQ(outcome.status, 0) << strategy << "\n" << outcome.err;
+            EXPECT_EQ(outcome.out, serial.out) << strategy << " " << file;
+            EXPECT_TRUE(file_bytes(dir.path() / file) == expected) << strategy << " wrote another " << file;
+            std::filesystem::remove(dir.path() / file);
+        }
+    }
+}
+
+// A checkpoint holds rows at one precision: resuming it for an output that needs another is refused.
+TEST(MpiCli, a_checkpoint_for_a_png_does_not_finish_a_pfm) {
+    const pt_test::TempDir dir;
+    const pt_test::Outcome png =
+        mpirun({program(2, {"--output", "x.png", "--checkpoint", "run.ckpt", "--quiet"})}, dir.path());
+    ASSERT_EQ(png.status, 0) << png.err;
+    const pt_test::Outcome pfm = mpirun(
+        {program(2, {"--output", "x.pfm", "--checkpoint", "run.ckpt", "--resume", "--quiet"})}, dir.path());
+    EXPECT_EQ(pfm.status, 2) << pfm.err;
+    EXPECT_FALSE(std::filesystem::exists(dir.path() / "x.pfm"));
+    const auto err = pathtracer_lines(pfm.err);
+    ASSERT_FALSE(err.empty()) << pfm.err;
+    EXPECT_NE(err[0].find("linear32"), std::string::npos) << err[0];
 }
 
 }  // namespace

@@ -67,7 +67,7 @@ TEST(RenderTest, checksum_is_pinned_across_builds_and_machines) {
     // The determinism contract promises the same bits everywhere (IEEE-754 only, no libm trig, no
     // FMA contraction). A change here means the algorithm, the sampler or the arithmetic changed:
     // update the value only when that was the intent, and say so in the commit.
-    EXPECT_EQ(pt::to_hex(pt::checksum(reference())), "ecb51ba1c5d48659");
+    EXPECT_EQ(pt::to_hex(pt::checksum(reference())), "d92ca70f918f4195");
 }
 
 TEST(RenderTest, explicit_light_sampling_checksum_is_pinned_too) {
@@ -77,7 +77,7 @@ TEST(RenderTest, explicit_light_sampling_checksum_is_pinned_too) {
         pt::RenderSettings settings = kSmall;
         settings.integrator = pt::Integrator::nee;
         settings.kernel = kernel;
-        EXPECT_EQ(pt::to_hex(pt::checksum(pt::render(scene(), settings, 2))), "981e7a07e3735191");
+        EXPECT_EQ(pt::to_hex(pt::checksum(pt::render(scene(), settings, 2))), "1880deb94d3dbbbf");
     }
 }
 

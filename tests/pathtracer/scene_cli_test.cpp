@@ -225,8 +225,8 @@ TEST(SceneCli, the_readmes_checksum_holds_for_the_built_in_box_and_for_cornell_j
                                            "--spp",   "64",  "--checksum", "--quiet"};
     std::vector<std::string> with_file = args;
     with_file.insert(with_file.end(), {"--scene", kScenes + "/cornell.json"});
-    EXPECT_EQ(checksum_line(args), "checksum: dd0aa47e8fcf51f9\n");
-    EXPECT_EQ(checksum_line(with_file), "checksum: dd0aa47e8fcf51f9\n");
+    EXPECT_EQ(checksum_line(args), "checksum: f1fddd1ce1cc2bbc\n");
+    EXPECT_EQ(checksum_line(with_file), "checksum: f1fddd1ce1cc2bbc\n");
 }
 
 TEST(SceneCli, another_scene_gives_another_image) {

@@ -77,16 +77,16 @@ struct Shipped {
 // The shipped scenes, with their checksums at the test size (both kernels give them). A change
 // here means a scene file, the loader or the renderer changed: update only when that was the intent.
 const std::vector<Shipped> kShipped = {
-    {"cornell", 9, 1, "d0af62cc814a1286", "5681b6d5305df985"},
-    {"sky", 9, 4, "a77239352b9c8603", "4041242cd01f0917"},
-    {"nightsky", 12, 5, "47c2267ef1695a44", "71f477a6ee85c3d1"},
-    {"island", 7, 3, "1ff90ce1ec66233a", "c19bac5de5beb90b"},
-    {"vista", 24, 2, "4f0f7b3b0bcdb9a5", "63746b39acadb916"},
-    {"overlap", 3, 1, "dd60bf83ff34a9fa", "dd60bf83ff34a9fa"},
-    {"wada", 7, 1, "f8fc8ffea65559c0", "2bfdfe6fe3dba6bf"},
-    {"wada2", 5, 3, "659bd098c2af0c9c", "659bd098c2af0c9c"},
-    {"forest", 13, 1, "d7b985310f615600", "39eed75802ea7fa7"},
-    {"shapes", 7, 1, "e034cb9ce800d946", "cc660ac1572abbf0"},  // also 2 cylinders and 772 triangles
+    {"cornell", 9, 1, "fd959e68fbcb9302", "cc8d69d1579b0239"},
+    {"sky", 9, 4, "dc7fffa10aeb161c", "f98a4e50d11db778"},
+    {"nightsky", 12, 5, "614cf0a3f3bd9193", "eb9ca19e8dac8e23"},
+    {"island", 7, 3, "84fc0909ba16b677", "e7981dfbdf9cb281"},
+    {"vista", 24, 2, "b1f167ae6c4980ee", "059ef338dd063c96"},
+    {"overlap", 3, 1, "fdfd9d80a870fe86", "fdfd9d80a870fe86"},
+    {"wada", 7, 1, "c5505c617f45f82e", "6c43316f312a8d7c"},
+    {"wada2", 5, 3, "8c65a2a24627d3e5", "8c65a2a24627d3e5"},
+    {"forest", 13, 1, "287244ee7fb20eb7", "bd29ed3a0ba87c01"},
+    {"shapes", 7, 1, "4bbe6a3ccd5ca6cd", "948e8a22f5b9d294"},  // also 2 cylinders and 772 triangles
 };
 
 TEST(SceneFileTest, every_shipped_scene_loads_with_its_spheres_and_lights) {
