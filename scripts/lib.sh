@@ -54,6 +54,10 @@ WQ_LINT_PACKAGES=(clang-tidy clang-format)
 # builds the path tracer against.
 # shellcheck disable=SC2034
 WQ_FUZZ_PACKAGES=(clang-14 libfuzzer-14-dev libomp-14-dev)
+# Only scripts/test-cluster needs these: network namespaces, veth links, tbf caps (ip, tc), and
+# hostnames of their own (unshare).
+# shellcheck disable=SC2034
+WQ_CLUSTER_PACKAGES=(iproute2 util-linux)
 # Only scripts/test-under-load needs this: the CPU hogs beside the suite.
 # shellcheck disable=SC2034
 WQ_LOAD_PACKAGES=(stress-ng)
