@@ -8,7 +8,9 @@ The items: a 3840x2160, 64 spp Cornell box split into rows x tiles, costed from 
 (bench/results/sim/cornell_640x480_64spp_costs.csv: seconds per row of a one-process 640x480 render
 at 64 spp, taken by --make-map). Row r of the big image costs what row r * 480 / 2160 of the map cost,
 times 3840 / 640 for its six times as many pixels; each of its --tiles tiles gets an equal share. A
-tile's result is its pixels' three doubles (24 bytes a pixel), as the path tracer sends them.
+tile's result is what the path tracer's row codec sends for a PNG (pathtracer/app/row_codec.hpp,
+--row-precision display8, the default): an 8-byte digest and 3 bytes a pixel; --row-precision
+linear64 gives the three doubles a pixel (24 bytes, no digest) that it sent before issue 26.
 
 Each configuration (strategy, chunk policy, group size, result size) runs at every rank count of
 --ranks on wq_simulate's default cluster (one one-core host per rank, 10 us, 10 Gb/s, the per-message
@@ -32,7 +34,8 @@ SIM_RESULTS = RESULTS / "sim"
 MAP = SIM_RESULTS / "cornell_640x480_64spp_costs.csv"
 MAP_WIDTH, MAP_HEIGHT, SPP = 640, 480, 64
 WIDTH, HEIGHT = 3840, 2160
-PIXEL_BYTES = 24  # three doubles
+# Bytes of an item's result at each --row-precision: (fixed, per pixel), as row_codec.hpp encodes a row.
+ROW_ENCODING = {"display8": (8, 3), "linear32": (8, 12), "linear64": (0, 24)}
 
 # (label, wq_simulate arguments)
 CONFIGS = [
@@ -138,7 +141,9 @@ def main():
     parser.add_argument("--configs", help="comma-separated labels (default: all)")
     parser.add_argument("--extra", action="append", default=[],
                         help="LABEL=ARGS: one more configuration, wq_simulate arguments separated by spaces")
-    parser.add_argument("--result-bytes", type=int, help="bytes per item (default: the tile's pixels x 24)")
+    parser.add_argument("--result-bytes", type=int, help="bytes per item (default: from --row-precision)")
+    parser.add_argument("--row-precision", choices=sorted(ROW_ENCODING), default="display8",
+                        help="the item's result as the path tracer encodes it (default display8: a PNG's)")
     parser.add_argument("--sim-args", default="--send-overhead 7.5e-7 --receive-overhead 7.5e-7",
                         help="more wq_simulate options for every run (default: the per-message costs "
                              "fitted in docs/SCALING.md)")
@@ -164,7 +169,8 @@ def main():
         configs = [c for c in configs if c[0] in wanted]
     ranks = [int(p) for p in args.ranks.split(",")]
     limits = {label: int(p) for label, _, p in (m.rpartition("=") for m in args.max_ranks)}
-    result_bytes = args.result_bytes if args.result_bytes is not None else WIDTH // args.tiles * PIXEL_BYTES
+    fixed, per_pixel = ROW_ENCODING[args.row_precision]
+    result_bytes = args.result_bytes if args.result_bytes is not None else fixed + WIDTH // args.tiles * per_pixel
 
     SIM_RESULTS.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as tmp:
