@@ -1,16 +1,19 @@
 // Retries across nodes (Options::retries) over MPI on the emulated cluster (scripts/test-cluster):
 // the first item each rank off rank 0's node computes fails, as on a node whose scratch disk is
 // flaky; every strategy must retry those items on other ranks and still deliver every result, and
-// rank 0's report must name exactly the failures, all of them on the other nodes. The test first
-// checks that its ranks span at least two hosts, so it fails if the job ran on one.
+// rank 0's report must name exactly the failures, all of them on the other nodes (with the static
+// strategies, one for each rank there). The test first checks that its ranks span at least two
+// hosts, so it fails if the job ran on one.
 
 #include <array>
 #include <cctype>
+#include <chrono>
 #include <cstddef>
 #include <functional>
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -79,6 +82,7 @@ TEST_P(ClusterRetryTest, the_first_item_of_each_rank_off_rank_0s_node_fails_and_
                 throw std::runtime_error("scratch disk of " + hosts[static_cast<std::size_t>(rank)] +
                                          " is gone");
             }
+            std::this_thread::sleep_for(std::chrono::milliseconds(1));
             return value_of(item);
         },
         options, &report);
@@ -87,7 +91,11 @@ TEST_P(ClusterRetryTest, the_first_item_of_each_rank_off_rank_0s_node_fails_and_
     // failed exactly once.
     const int my_failures = failed_once ? 1 : 0;
     const int failures = boost::mpi::all_reduce(wq::test::world(), my_failures, std::plus<>());
-    EXPECT_GE(failures, 1) << "no rank off rank 0's node computed anything";
+    // The static strategies give every rank its share, so the failures are sure to happen there; a
+    // dynamic strategy may legally let rank 0 take every item (the 1 ms per item makes that unlikely).
+    if (options.strategy == "static_block" || options.strategy == "static_cyclic") {
+        EXPECT_EQ(failures, static_cast<int>(flaky_ranks.size())) << "a flaky rank computed nothing";
+    }
     if (rank != 0)
         return;
     ASSERT_EQ(values.size(), kItems);

@@ -13,7 +13,7 @@ cluster_require 3
 
 width=48 height=36
 # The delay per row keeps the render going for a few seconds, long enough to be cut short.
-common=(--width "$width" --height "$height" --spp 4 --random-delay 0.3 --checkpoint-interval 0.05 --quiet)
+common=(--width "$width" --height "$height" --spp 4 --random-delay 0.5 --checkpoint-interval 0.05 --quiet)
 serial=$("$pathtracer" --strategy serial --width "$width" --height "$height" --spp 4 --checksum --quiet) ||
     cluster_fail "the serial render failed"
 checkpoint=$cluster_work/render.ckpt
@@ -25,11 +25,14 @@ job=$!
 # The job runs in a subshell: its placement folder is where.1, and this shell's next job is the 2nd.
 cluster_job=1
 first_where=$cluster_work/where.1
-# Wait until all four ranks are up and some rows are in the checkpoint.
-for _ in $(seq 200); do
-    (($(ls "$first_where" 2>/dev/null | wc -l) == 4 && $(size_of "$checkpoint") > 2000)) && break
+# Wait until all four ranks are up and the checkpoint has grown past its header: some rows are in
+# (a row of a --checksum render is only its 8-byte digest and its record's frame).
+header=0
+for _ in $(seq 400); do
+    ((header == 0)) && header=$(size_of "$checkpoint")
+    (($(ls "$first_where" 2>/dev/null | wc -l) == 4 && header > 0 && $(size_of "$checkpoint") > header)) && break
     kill -0 "$job" 2>/dev/null || break
-    sleep 0.05
+    sleep 0.025
 done
 kill -0 "$job" 2>/dev/null || { cat "$cluster_work/killed.out"; cluster_fail "the render ended before node 2 could be killed"; }
 cluster_parse_layout 2x2
