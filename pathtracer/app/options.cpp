@@ -43,7 +43,7 @@ po::options_description describe() {
     const char* const output =
         "image file, format by extension: .png, .ppm or .pfm (default image.png, or none with --checksum)";
     const char* const checksum =
-        "print 'checksum: <16 hex digits>' (XXH64 of the linear framebuffer) on stdout";
+        "print 'checksum: <16 hex digits>' (XXH64 of the XXH64s of the linear framebuffer's rows) on stdout";
 
     po::options_description description("Options");
     auto add = description.add_options();
