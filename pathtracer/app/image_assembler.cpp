@@ -1,5 +1,6 @@
 #include "image_assembler.hpp"
 
+#include <array>
 #include <cstring>
 #include <stdexcept>
 #include <string>
@@ -37,8 +38,8 @@ void ImageAssembler::add_row(int y, std::span<const std::uint8_t> encoded) {
         case RowPrecision::linear32: {
             const std::span<Vec3> row = _linear->row(y);
             for (std::size_t x = 0; x < width; ++x) {
-                float channels[3];
-                std::memcpy(channels, pixels + x * sizeof channels, sizeof channels);
+                std::array<float, 3> channels{};
+                std::memcpy(channels.data(), pixels + x * sizeof channels, sizeof channels);
                 row[x] = {channels[0], channels[1], channels[2]};
             }
             break;

@@ -1,5 +1,6 @@
 #include "row_codec.hpp"
 
+#include <array>
 #include <cstring>
 #include <stdexcept>
 
@@ -58,9 +59,9 @@ std::vector<std::uint8_t> encode_row(std::span<const Vec3> row, RowPrecision pre
         case RowPrecision::linear32:
             for (const Vec3& p : row) {
                 // The narrowing write_pfm() does: the file's floats are these.
-                const float channels[3] = {static_cast<float>(p.x), static_cast<float>(p.y),
-                                           static_cast<float>(p.z)};
-                std::memcpy(pixels, channels, sizeof channels);
+                const std::array<float, 3> channels = {static_cast<float>(p.x), static_cast<float>(p.y),
+                                                       static_cast<float>(p.z)};
+                std::memcpy(pixels, channels.data(), sizeof channels);
                 pixels += sizeof channels;
             }
             break;
