@@ -61,7 +61,8 @@ got=$(grep '^checksum:' <<<"$out")
 read -r replayed rendered < <(/usr/bin/python3 -c '
 import json, sys
 ranks = json.load(open(sys.argv[1]))
-print(ranks[0]["replayed_items"], sum(r["items"] for r in ranks))' "$stats")
+# Results that arrived twice (a re-issued item, Options::reissue) are counted in items: not rendered anew.
+print(ranks[0]["replayed_items"], sum(r["items"] - r.get("duplicate_items", 0) for r in ranks))' "$stats")
 ((replayed > 0)) || cluster_fail "the resume replayed no row of the $rows_before-byte checkpoint"
 ((replayed + rendered == height)) || cluster_fail "replayed $replayed rows and rendered $rendered, not $height in all"
 echo "$cluster_test_name: killed with a $rows_before-byte checkpoint; resumed on 3 nodes: $replayed rows replayed, $rendered rendered, $got"
