@@ -204,7 +204,9 @@ def test_exception_on_one_rank_is_remote_error_on_rank_0_and_aborted_elsewhere(s
 
     error = None
     try:
-        wq.map(fn, 10 * SIZE, strategy=strategy)
+        # reissue off: the body fails on one rank only, and with copies of outstanding work another
+        # rank could compute that rank's items first and the run succeed; this test is the error's path.
+        wq.map(fn, 10 * SIZE, strategy=strategy, reissue=False)
     except wq.Error as e:
         error = e
     # The communicator works afterwards.
