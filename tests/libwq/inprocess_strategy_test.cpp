@@ -95,13 +95,15 @@ void check_exactly_once(const Case& c, int ranks, std::size_t items, bool delays
                               (delays ? " delay seed " + std::to_string(seed) : "");
     ASSERT_EQ(results.size(), items) << where;
     for (std::size_t item = 0; item < items; ++item) {
-        ASSERT_EQ(computed[item].load(), 1) << where << " item " << item;
+        // Options::reissue is on (the default): an idle rank may compute a copy of an item another
+        // rank holds; the item is still delivered once, with its own bits.
+        ASSERT_GE(computed[item].load(), 1) << where << " item " << item;
         ASSERT_EQ(results[item], item * 2654435761ULL) << where << " item " << item;
     }
     ASSERT_EQ(report.ranks.size(), static_cast<std::size_t>(ranks)) << where;
     std::size_t total = 0;
     for (const auto& r : report.ranks)
-        total += r.items;
+        total += r.items - r.duplicate_items;  // each item counted once
     EXPECT_EQ(total, items) << where;
     const wq::CoordinatorMode expected =
         placement.mode == wq::CoordinatorMode::automatic

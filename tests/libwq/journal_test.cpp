@@ -196,7 +196,7 @@ TEST_P(JournalStrategy, a_journal_cut_short_resumes_to_every_result_computing_on
             << where << ": only the missing items";
         std::size_t reported = 0;
         for (const auto& rank : resumed.report.ranks)
-            reported += rank.items;
+            reported += rank.items - rank.duplicate_items;  // copies (Options::reissue) once
         EXPECT_EQ(reported, resumed.computed) << where;
         EXPECT_TRUE(resumed.report.journal_warning.empty()) << where << ": a cut at a record's end is clean";
 

@@ -137,6 +137,7 @@ TEST_P(LoopStrategy, a_failed_range_is_given_out_again_and_its_items_delivered_o
     options.strategy = GetParam().strategy;
     options.chunk = GetParam().chunk;
     options.retries = 2;
+    options.reissue = false;  // the attempts are counted: a copy (Options::reissue) would add one
     Outcome out;
     // Item 77's first attempt fails, and item 201's first two.
     run_loop(3, true, options, out, [](std::size_t item, int attempt) {

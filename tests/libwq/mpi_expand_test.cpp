@@ -54,7 +54,7 @@ TEST(MpiExpandTest, adaptive_quadrature_has_the_serial_bits_and_tree_for_every_s
         std::size_t computed = 0;
         for (const auto& generation : tree.generations) {
             for (const auto& rank : generation.ranks)
-                computed += rank.items;
+                computed += rank.items - rank.duplicate_items;  // copies (Options::reissue) once
         }
         EXPECT_EQ(computed, serial.tasks) << where << ": each task computed once";
     }

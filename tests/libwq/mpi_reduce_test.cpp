@@ -62,9 +62,13 @@ TEST(MpiReduceTest, float_sum_of_a_million_items_has_the_serial_blocked_bits_for
         ASSERT_TRUE(sum.has_value()) << where;
         EXPECT_EQ(bits(*sum), expected) << where << ": got " << *sum;
         std::uint64_t bytes = 0;
-        for (const auto& rank : report.ranks)
+        std::uint64_t copies = 0;  // Options::reissue: blocks handed out again, whose values travel twice
+        for (const auto& rank : report.ranks) {
             bytes += rank.result_bytes;
-        EXPECT_EQ(bytes, (kMillion + 1023) / 1024 * sizeof(double))
+            copies += rank.reissued_items;
+        }
+        EXPECT_GE(bytes, (kMillion + 1023) / 1024 * sizeof(double)) << where << ": every block's value";
+        EXPECT_LE(bytes, ((kMillion + 1023) / 1024 + copies) * sizeof(double))
             << where << ": only the blocks' values travel";
     }
 }

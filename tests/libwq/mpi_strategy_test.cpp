@@ -62,7 +62,8 @@ void check_exactly_once(const std::string& strategy, const std::string& chunk, s
     }
     ASSERT_EQ(results.size(), items);
     for (std::size_t item = 0; item < items; ++item) {
-        ASSERT_EQ(total[item], 1) << strategy << "/" << chunk << " N=" << items << " G=" << group_size
+        // Re-issue is on (the default): computed at least once, delivered once (the results below).
+        ASSERT_GE(total[item], 1) << strategy << "/" << chunk << " N=" << items << " G=" << group_size
                                   << " coordinator " << wq::coordinator_mode_name(mode) << " item " << item;
         ASSERT_EQ(results[item], item * 7919U) << strategy << "/" << chunk << " item " << item;
     }
@@ -94,7 +95,7 @@ TEST(MpiStrategies, hundred_thousand_empty_items) {
         if (world.rank() == 0) {
             std::size_t reported = 0;
             for (const auto& rank : report.ranks)
-                reported += rank.items;
+                reported += rank.items - rank.duplicate_items;  // copies (Options::reissue) once
             EXPECT_EQ(reported, 100000U) << strategy << "/" << chunk;
         }
     }

@@ -262,12 +262,18 @@ TEST(ReduceTest, only_the_blocks_values_travel_to_rank_0) {
     const std::size_t blocks = (kMillion + 1023) / 1024;
     std::uint64_t bytes = 0;
     std::size_t items = 0;
+    std::size_t copies = 0;
     for (const auto& rank : r.report.ranks) {
         bytes += rank.result_bytes;
-        items += rank.items;
+        items += rank.items - rank.duplicate_items;  // copies (Options::reissue) once
+        copies += rank.reissued_items;
     }
-    EXPECT_EQ(items, blocks);
-    EXPECT_EQ(bytes, blocks * sizeof(double));
+    // A copy computed as the run ends may be counted without its dropped duplicate (its piece can be
+    // cut short by `over`): at most the copies handed out beyond the blocks.
+    EXPECT_GE(items, blocks);
+    EXPECT_LE(items, blocks + copies);
+    EXPECT_LE(bytes, (blocks + copies) * sizeof(double));
+    EXPECT_GE(bytes, blocks * sizeof(double) - copies * sizeof(double));
 }
 
 TEST(ReduceTest, progress_counts_blocks_through_the_callers_callable) {

@@ -250,3 +250,46 @@ TEST(ReissueTest, ranks_that_disagree_on_reissue_get_a_config_error) {
 }
 
 }  // namespace
+
+namespace {
+
+// Results that cannot be cut apart at rank 0 (vectors: "raw vectors"), so that a piece overlapping a
+// delivered copy is dropped whole and its other items must be handed out again: every item still
+// arrives once, at 2-4 ranks, for every static grain and master_worker.
+TEST(ReissueTest, pieces_that_cannot_be_cut_leave_no_item_behind) {
+    for (int round = 0; round < 60; ++round) {
+        for (const char* strategy : {"static_block", "master_worker", "work_stealing"}) {
+            const int ranks = 2 + round % 3;
+            const std::size_t items = static_cast<std::size_t>(1 + (round * 7) % 40);
+            std::vector<int> delivered(items, 0);
+            std::atomic<bool> ok{true};
+            wq::run_in_process(ranks, [&](wq::Transport& transport) {
+                wq::Options options;
+                options.strategy = strategy;
+                options.grain = static_cast<std::size_t>(1 + round % 8);
+                (void)wq::map_to(
+                    transport, items,
+                    [&](wq::Range range) {
+                        std::this_thread::sleep_for(std::chrono::microseconds(100 * (1 + transport.rank())));
+                        std::vector<std::vector<double>> out;
+                        for (std::size_t item = range.first; item < range.end(); ++item)
+                            out.emplace_back(3, static_cast<double>(item));
+                        return out;
+                    },
+                    [&](std::size_t item, std::vector<double>&& row) {
+                        ++delivered[item];
+                        if (row.size() != 3 || row[0] != static_cast<double>(item))
+                            ok = false;
+                    },
+                    options);
+            });
+            const std::string where = std::string(strategy) + " P=" + std::to_string(ranks) + " N=" +
+                                      std::to_string(items) + " round " + std::to_string(round);
+            EXPECT_TRUE(ok) << where;
+            for (std::size_t item = 0; item < items; ++item)
+                ASSERT_EQ(delivered[item], 1) << where << " item " << item;
+        }
+    }
+}
+
+}  // namespace

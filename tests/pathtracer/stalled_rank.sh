@@ -63,7 +63,11 @@ stop_rank_1_once_rows_arrive() {
     for _ in $(seq 600); do
         kill -0 "$job" 2>/dev/null || fail "$strategy: the job ended before rank 1 could be stopped"
         if grep -qE '[1-9][0-9]*/[0-9]+ rows' "$work/err" 2>/dev/null; then
-            stopped=$(rank_pid "$job" 1) || fail "$strategy: no process of rank 1 under the launcher"
+            for _ in $(seq 100); do  # its environment may not be readable at once on a busy machine
+                stopped=$(rank_pid "$job" 1) && break
+                sleep 0.02
+            done
+            [[ -n $stopped ]] || fail "$strategy: no process of rank 1 under the launcher ($(pgrep -P "$job" | tr '\n' ' '))"
             pids_started+=("$stopped")
             kill -STOP "$stopped"
             return 0

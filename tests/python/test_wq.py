@@ -282,7 +282,9 @@ def test_ctrl_c_on_one_rank_ends_the_run():
 
     error = None
     try:
-        wq.map(fn, 10 * SIZE, strategy="static_block")
+        # reissue off: with copies of outstanding work, the other ranks could compute the interrupted
+        # rank's block before it starts it, and the run end without the interrupt (see the test above).
+        wq.map(fn, 10 * SIZE, strategy="static_block", reissue=False)
     except BaseException as e:  # noqa: BLE001
         error = e
     after = wq.map(square, 8)

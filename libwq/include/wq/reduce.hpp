@@ -210,7 +210,8 @@ requires(ItemBody<Body> ||
 /// `local_sink(item, R&&)` on the rank that computed it instead of sending it to rank 0: no result
 /// byte travels (RankStats::result_bytes is 0), and rank 0 holds none of the other ranks' results.
 /// Each item reaches exactly one rank's sink, once, right after the body computed it (after the range
-/// body's call that returned it): in item order within each chunk, chunk after chunk.
+/// body's call that returned it): in item order within each chunk, chunk after chunk. Like for_each(),
+/// it never re-issues work (Options::reissue is taken as off): a copy would reach a second sink.
 ///
 /// Threading: on each rank the sink runs on the thread that called map_local(), one call at a time,
 /// never while that rank's body runs, and never on rank 0's coordinator thread. With the in-process

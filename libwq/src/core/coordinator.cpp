@@ -28,7 +28,8 @@ Coordinator::Coordinator(Transport& transport, std::size_t items, const Options&
       _reissued(static_cast<std::size_t>(transport.size()), 0),
       _duplicates(static_cast<std::size_t>(transport.size()), 0),
       _after_done_items(static_cast<std::size_t>(transport.size()), 0),
-      _after_done_busy_s(static_cast<std::size_t>(transport.size()), 0.0) {
+      _after_done_busy_s(static_cast<std::size_t>(transport.size()), 0.0),
+      _after_done_bytes(static_cast<std::size_t>(transport.size()), 0) {
     _fixed_size_results = _result_encoding.rfind("raw of ", 0) == 0;
     if (options.record_costs && options.reissue)
         _delivered_by.assign(items, -1);
@@ -463,6 +464,7 @@ void Coordinator::on_done(const Message& message) {
 void Coordinator::add_after_done(int rank, const RetryDone& done) {
     _after_done_items[static_cast<std::size_t>(rank)] += done.items_after_done;
     _after_done_busy_s[static_cast<std::size_t>(rank)] += done.busy_s_after_done;
+    _after_done_bytes[static_cast<std::size_t>(rank)] += done.result_bytes_after_done;
     record_costs(rank, done.costs);
 }
 
@@ -538,6 +540,7 @@ void Coordinator::finish(const std::vector<int>& left) {
         RankStats& stats = _outcome.report.ranks[rank];
         stats.items += _after_done_items[rank];
         stats.busy_s += _after_done_busy_s[rank];
+        stats.result_bytes += _after_done_bytes[rank];
         stats.reissued_items = _reissued[rank];
         stats.duplicate_items = _duplicates[rank];
     }

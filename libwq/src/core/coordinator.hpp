@@ -118,6 +118,7 @@ private:
     std::vector<std::size_t> _duplicates;  // by rank: its items dropped as duplicates
     std::vector<std::size_t> _after_done_items;  // by rank: retries and copies computed after its done
     std::vector<double> _after_done_busy_s;
+    std::vector<std::uint64_t> _after_done_bytes;
     std::optional<Clock::time_point> _all_delivered_at;
     bool _over_sent = false;
     std::size_t _copies_out = 0;

@@ -288,7 +288,7 @@ ItemFailed ItemFailed::decode(std::span<const std::byte> payload) {
 
 Bytes RetryDone::encode() const {
     Writer writer;
-    writer.put<std::uint64_t>(items_after_done).put(busy_s_after_done);
+    writer.put<std::uint64_t>(items_after_done).put(busy_s_after_done).put<std::uint64_t>(result_bytes_after_done);
     put_array(writer, costs);
     return std::move(writer).take();
 }
@@ -298,6 +298,7 @@ RetryDone RetryDone::decode(std::span<const std::byte> payload) {
     RetryDone done;
     done.items_after_done = reader.get<std::uint64_t>();
     done.busy_s_after_done = reader.get<double>();
+    done.result_bytes_after_done = reader.get<std::uint64_t>();
     done.costs = get_array<MeasuredCost>(reader);
     for (const MeasuredCost& cost : done.costs) {
         if (!(cost.seconds >= 0.0))

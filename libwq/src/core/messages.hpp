@@ -17,10 +17,18 @@
 // With master_worker's groups (Options::group_size > 1), a group's leader relays its members'
 // `hello`, `result` and `done` to the coordinator in `relayed` bundles, and their `go` and `bye` from
 // it (relay.hpp): rank 0 then handles a few messages per group instead of several per rank.
+// With Options::reissue, once the strategy has handed out every item, idle ranks (a `done`, or an
+// `idle` from a long wait) get `reissue` copies of undelivered items, answered like retries
+// (`retry_result`, `reissue_done`); duplicates are dropped at the coordinator, `drop` tells other
+// holders to skip delivered items, and `over`, once every item is in, ends every strategy at its next
+// item. Ranks silent for Options::silent_rank_s after that get `left_behind_bye` instead of `bye`,
+// and say `gone` when they wake (coordinator.cpp, "Re-issue").
 // On an error, the rank that saw it sends `error`; the coordinator sends `abort` to every rank, which
-// stops computing, sends `done` unless it has, and waits for `bye` as above. Because every message is
-// answered or expected, no message is left unreceived when a run ends, and the transport can be used
-// for the next run. The strategies' own orders are described in their files.
+// stops computing, sends `done` unless it has, and waits for `bye` as above. Without re-issue every
+// message is answered or expected, so none is left unreceived when a run ends; with it, a run may
+// end with strategy messages in flight (`over` cuts the strategies' own ends short) and with a rank
+// left behind, and the sessions (session_transport.hpp) drop what arrives late. Either way the
+// transport can be used for the next run. The strategies' own orders are described in their files.
 //
 // Every decode() checks sizes and throws ProtocolError on a truncated or malformed payload.
 
@@ -210,6 +218,7 @@ struct ItemFailed {
 struct RetryDone {
     std::size_t items_after_done = 0;
     double busy_s_after_done = 0.0;
+    std::uint64_t result_bytes_after_done = 0;  ///< Bytes of results it sent, after done only.
     std::vector<MeasuredCost> costs;  ///< Options::record_costs: the items' costs, after done only.
 
     [[nodiscard]] Bytes encode() const;

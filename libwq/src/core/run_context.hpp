@@ -112,8 +112,8 @@ public:
     }
     /// True once `over` has come (Options::reissue): every item was delivered.
     [[nodiscard]] bool over() const noexcept { return _over; }
-    /// Items delivered from another copy (Options::reissue): the `drop`s received so far, and this
-    /// rank's own copies; compute() skips them.
+    /// Items delivered from another copy (Options::reissue): the `drop`s received so far; compute()
+    /// skips them.
     [[nodiscard]] bool dropped(std::size_t item) const;
 
     void send_to_coordinator(Tag tag, Bytes payload) {

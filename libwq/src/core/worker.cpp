@@ -293,17 +293,19 @@ void WorkerContext::compute_retry(const RetryAsk& ask, bool drop, bool copy) {
         timing.item_s = &_item_s;
     }
     const NoteFn no_note;
+    const std::uint64_t bytes_before = _stats.result_bytes;
     ResultSender sender(*this, no_note, ask.unit, /*retry=*/true);
     std::size_t lost = 0;
     const std::size_t computed = compute_kept(ask.unit, timing, sender, /*from_retry=*/true, lost);
     sender.finish(ChunkTiming{});
-    if (copy)  // delivered now, or after another copy: either way not to be computed again here
-        note_dropped(Range{ask.unit.first, std::max(sender.sent_end(), ask.unit.first) - ask.unit.first});
+    // Not noted as dropped: a piece of it may still be dropped at rank 0 whole (results that cannot be
+    // cut apart), and then these items are handed out again, maybe to this rank.
     const auto end = Clock::now();
     const double busy_s = std::chrono::duration<double>(end - start).count();
     if (_done_sent) {  // too late for this rank's done: the answer carries the counts and costs
         answer.items_after_done = computed;
         answer.busy_s_after_done = busy_s;
+        answer.result_bytes_after_done = _stats.result_bytes - bytes_before;
         answer.costs = std::move(_costs);
         _costs.clear();
         _item_s.clear();
