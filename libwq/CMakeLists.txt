@@ -77,6 +77,7 @@ if(WQ_SIMGRID_ENABLED)
     src/sim/platform.cpp
     src/sim/run.cpp
     src/sim/sim_transport.cpp
+    src/sim/stalls.cpp
     src/sim/world.cpp)
   add_library(wq::sim ALIAS wq_sim)
   target_link_libraries(wq_sim PUBLIC wq PkgConfig::SIMGRID PRIVATE $<BUILD_INTERFACE:wq_warnings>)

@@ -2,9 +2,11 @@
 
 #include "options.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <string_view>
 
 #include <boost/program_options.hpp>
@@ -74,6 +76,16 @@ po::options_description describe() {
         "stop a run that passes this simulated time (default 1e6)");
     add("cfg", po::value<std::vector<std::string>>()->value_name("NAME:VALUE"),
         "a SimGrid setting (as its --cfg=; repeatable), e.g. network/model:LV08 (default CM02)");
+    add("stall", po::value<std::vector<std::string>>()->value_name("RANK:AT:DURATION"),
+        "rank RANK stops (computes, sends and receives nothing) from AT for DURATION simulated seconds; "
+        "DURATION inf: the rank dies at AT (repeatable; rank 0 may stall but not die)");
+    add("slow", po::value<std::vector<std::string>>()->value_name("RANK:FACTOR"),
+        "rank RANK's items cost FACTOR >= 1 times more (repeatable, once per rank)");
+    add("reissue", po::value<std::string>()->value_name("on|off"),
+        "re-issue of outstanding work to idle ranks (Options::reissue; default on)");
+    add("silent-rank-s", po::value<double>()->value_name("SECONDS"),
+        "once every result is in, end the run without ranks silent this long (Options::silent_rank_s, "
+        "simulated; default 2)");
     add("json", "print one JSON object with the results on stdout instead of text");
     add("ranks-csv", po::value<std::string>()->value_name("FILE.csv"),
         "also write one line per rank: its end, compute and messaging times (simulated s), messages "
@@ -104,6 +116,91 @@ double seconds(const po::variables_map& vm, const char* name, double fallback) {
     if (!std::isfinite(value) || value < 0.0)
         throw UsageError(std::string("--") + name + " must be a number >= 0.");
     return value;
+}
+
+// A number of a --stall or --slow value: the whole field, finite unless `infinite_ok` allows "inf".
+double parse_field(std::string_view text, const std::string& option, const std::string& value,
+                   bool infinite_ok) {
+    if (infinite_ok && text == "inf")
+        return std::numeric_limits<double>::infinity();
+    double number = 0.0;
+    const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), number);
+    if (text.empty() || error != std::errc{} || end != text.data() + text.size() || !std::isfinite(number))
+        throw UsageError("--" + option + " " + value + ": '" + std::string(text) + "' is not a number.");
+    return number;
+}
+
+int parse_rank(std::string_view text, const std::string& option, const std::string& value, int ranks) {
+    int rank = -1;
+    const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), rank);
+    if (text.empty() || error != std::errc{} || end != text.data() + text.size() || rank < 0 ||
+        rank >= ranks) {
+        throw UsageError("--" + option + " " + value + ": the rank must be from 0 to " +
+                         std::to_string(ranks - 1) + ", not '" + std::string(text) + "'.");
+    }
+    return rank;
+}
+
+std::vector<std::string_view> fields_of(std::string_view text) {
+    std::vector<std::string_view> fields;
+    for (;;) {
+        const auto at = text.find(':');
+        fields.push_back(text.substr(0, at));
+        if (at == std::string_view::npos)
+            return fields;
+        text.remove_prefix(at + 1);
+    }
+}
+
+std::vector<wq::sim::Stall> parse_stalls(const std::vector<std::string>& values, int ranks) {
+    std::vector<wq::sim::Stall> stalls;
+    for (const std::string& value : values) {
+        const std::vector<std::string_view> fields = fields_of(value);
+        if (fields.size() != 3)
+            throw UsageError("--stall " + value + " is not RANK:AT:DURATION (e.g. 3:0.5:inf).");
+        wq::sim::Stall stall;
+        stall.rank = parse_rank(fields[0], "stall", value, ranks);
+        stall.at_s = parse_field(fields[1], "stall", value, false);
+        stall.duration_s = parse_field(fields[2], "stall", value, true);
+        if (stall.at_s < 0.0)
+            throw UsageError("--stall " + value + ": the stall must start at a time >= 0.");
+        if (!(stall.duration_s > 0.0))
+            throw UsageError("--stall " + value +
+                             ": the stall must last more than 0 seconds (inf: the rank dies).");
+        if (stall.rank == 0 && std::isinf(stall.duration_s))
+            throw UsageError("--stall " + value +
+                             ": rank 0 coordinates the run and cannot die (give it a finite stall).");
+        for (const wq::sim::Stall& other : stalls) {
+            if (other.rank == stall.rank && stall.at_s < other.at_s + other.duration_s &&
+                other.at_s < stall.at_s + stall.duration_s) {
+                throw UsageError("--stall " + value + " overlaps another stall of rank " +
+                                 std::to_string(stall.rank) + ".");
+            }
+        }
+        stalls.push_back(stall);
+    }
+    return stalls;
+}
+
+std::vector<wq::sim::Slowdown> parse_slowdowns(const std::vector<std::string>& values, int ranks) {
+    std::vector<wq::sim::Slowdown> slowdowns;
+    for (const std::string& value : values) {
+        const std::vector<std::string_view> fields = fields_of(value);
+        if (fields.size() != 2)
+            throw UsageError("--slow " + value + " is not RANK:FACTOR (e.g. 1:20).");
+        wq::sim::Slowdown slow;
+        slow.rank = parse_rank(fields[0], "slow", value, ranks);
+        slow.factor = parse_field(fields[1], "slow", value, false);
+        if (!(slow.factor >= 1.0))
+            throw UsageError("--slow " + value + ": the factor must be at least 1.");
+        for (const wq::sim::Slowdown& other : slowdowns) {
+            if (other.rank == slow.rank)
+                throw UsageError("--slow " + value + ": rank " + std::to_string(slow.rank) +
+                                 " is slowed twice.");
+        }
+        slowdowns.push_back(slow);
+    }
+    return slowdowns;
 }
 
 }  // namespace
@@ -205,6 +302,17 @@ std::optional<Options> parse_options(int argc, const char* const* argv) {
         throw UsageError("--time-limit must be above 0 seconds.");
     if (vm.count("cfg") != 0)
         sim.simgrid_config = vm["cfg"].as<std::vector<std::string>>();
+    if (vm.count("stall") != 0)
+        sim.stalls = parse_stalls(vm["stall"].as<std::vector<std::string>>(), options.ranks);
+    if (vm.count("slow") != 0)
+        sim.slowdowns = parse_slowdowns(vm["slow"].as<std::vector<std::string>>(), options.ranks);
+    const std::string reissue = get(vm, "reissue", std::string("on"));
+    if (reissue != "on" && reissue != "off")
+        throw UsageError("--reissue must be on or off, not '" + reissue + "'.");
+    options.wq.reissue = reissue == "on";
+    options.wq.silent_rank_s = get(vm, "silent-rank-s", options.wq.silent_rank_s);
+    if (!(options.wq.silent_rank_s > 0.0 && std::isfinite(options.wq.silent_rank_s)))
+        throw UsageError("--silent-rank-s must be a number of seconds above 0.");
     options.json = vm.count("json") != 0;
     if (vm.count("ranks-csv") != 0)
         options.ranks_csv = vm["ranks-csv"].as<std::string>();

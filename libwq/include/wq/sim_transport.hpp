@@ -61,6 +61,23 @@ struct WaitCost {
     double sleep_overshoot_s = 50e-6;
 };
 
+/// A rank that stops for a while, as a process under SIGSTOP or on a paused node: from `at_s` for
+/// `duration_s` simulated seconds its actor is suspended, so it computes, sends and takes nothing (its
+/// item in progress resumes where it stopped; messages sent to it still arrive in its mailboxes, as
+/// into a stopped process's MPI buffers). An infinite duration is a dead rank: it never continues,
+/// and the simulation ends without it once every other rank has returned.
+struct Stall {
+    int rank = 0;           ///< The rank that stops.
+    double at_s = 0.0;      ///< When, in simulated seconds since the start; >= 0.
+    double duration_s = 0;  ///< For how long; > 0, or infinity for a dead rank.
+};
+
+/// A rank whose items cost `factor` times more than at its host's speed (a rank that shares its core).
+struct Slowdown {
+    int rank = 0;         ///< The slow rank.
+    double factor = 1.0;  ///< compute(s) takes s x factor on it; >= 1.
+};
+
 /// The simulated machine and the cost model of a run.
 struct Config {
     /// A SimGrid platform file (XML). Empty: a cluster of one one-core host per rank built from the
@@ -89,6 +106,11 @@ struct Config {
     /// SimGrid configuration items ("name:value", as after --cfg=), applied after libwq's own:
     /// network/model:CM02 (plain latency + size / bandwidth, no TCP corrections) and quiet logs.
     std::vector<std::string> simgrid_config;
+    /// Ranks that stop for a while or for good (at most one stall of a rank at a time: stalls of one
+    /// rank must not overlap). Rank 0, which coordinates, may stall but not die.
+    std::vector<Stall> stalls;
+    /// Ranks whose items cost more (one entry per rank at most).
+    std::vector<Slowdown> slowdowns;
 };
 
 /// What the simulator saw of one rank.
@@ -103,11 +125,15 @@ struct RankResult {
     std::uint64_t bytes_sent = 0;         ///< Their payload bytes (without MessageCost::header_bytes).
     std::uint64_t messages_received = 0;  ///< Messages it took out of its mailboxes.
     std::uint64_t bytes_received = 0;     ///< Their payload bytes.
+    double stalled_s = 0.0;               ///< Simulated time it spent stopped (Config::stalls).
+    bool dead = false;                    ///< It died (an infinite stall) before its function returned.
 };
 
 /// What a simulation gave.
 struct Result {
-    double makespan_s = 0.0;        ///< The latest RankResult::end_s: simulated time from start to end.
+    /// The latest RankResult::end_s of a rank that returned: simulated time from start to end (dead
+    /// ranks never return and do not count).
+    double makespan_s = 0.0;
     std::vector<RankResult> ranks;  ///< Indexed by rank.
 };
 

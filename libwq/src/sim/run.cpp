@@ -1,6 +1,7 @@
 // wq::sim::run(): one SimGrid engine, the platform, one actor per rank with its SimTransport, and
 // libwq's clock turned to simulated time while the engine runs.
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <string>
@@ -13,6 +14,7 @@
 #include <wq/sim_transport.hpp>
 
 #include "platform.hpp"
+#include "stalls.hpp"
 #include "world.hpp"
 
 namespace sg4 = simgrid::s4u;
@@ -51,6 +53,35 @@ void validate(const Config& config, int ranks) {
     check(config.wait.yield_s > 0.0, "a yield must take some time (WaitCost::yield_s > 0)");
     check(config.wait.sleep_overshoot_s >= 0.0, "the sleep overshoot must be >= 0");
     check(config.time_limit_s > 0.0, "the time limit must be > 0");
+    std::vector<std::vector<const Stall*>> stalls_of(static_cast<std::size_t>(std::max(ranks, 0)));
+    for (const Stall& stall : config.stalls) {
+        const std::string who = "the stall of rank " + std::to_string(stall.rank);
+        check(stall.rank >= 0 && stall.rank < ranks, "a stall of rank " + std::to_string(stall.rank) +
+                                                         ", which is not in a run of " +
+                                                         std::to_string(ranks) + " ranks");
+        check(stall.at_s >= 0.0 && std::isfinite(stall.at_s), who + " must start at a time >= 0");
+        check(stall.duration_s > 0.0 && !std::isnan(stall.duration_s),
+              who + " must last > 0 seconds (infinity: a dead rank)");
+        check(stall.rank != 0 || std::isfinite(stall.duration_s),
+              "rank 0 coordinates the run and cannot be dead (its stall must end)");
+        for (const Stall* other : stalls_of[static_cast<std::size_t>(stall.rank)]) {
+            const bool apart =
+                stall.at_s >= other->at_s + other->duration_s || other->at_s >= stall.at_s + stall.duration_s;
+            check(apart, "two stalls of rank " + std::to_string(stall.rank) + " overlap");
+        }
+        stalls_of[static_cast<std::size_t>(stall.rank)].push_back(&stall);
+    }
+    std::vector<bool> slowed(static_cast<std::size_t>(std::max(ranks, 0)), false);
+    for (const Slowdown& slow : config.slowdowns) {
+        check(slow.rank >= 0 && slow.rank < ranks, "a slowdown of rank " + std::to_string(slow.rank) +
+                                                       ", which is not in a run of " + std::to_string(ranks) +
+                                                       " ranks");
+        check(slow.factor >= 1.0 && std::isfinite(slow.factor),
+              "the slowdown of rank " + std::to_string(slow.rank) + " must be a factor >= 1");
+        check(!slowed[static_cast<std::size_t>(slow.rank)],
+              "rank " + std::to_string(slow.rank) + " is given two slowdowns");
+        slowed[static_cast<std::size_t>(slow.rank)] = true;
+    }
 }
 
 // The engine with libwq's settings: quiet logs (errors reach the caller as exceptions), and the
@@ -128,6 +159,10 @@ Result run(const Config& config, int ranks, const std::function<void(Transport&,
         rank.result.rank = r;
         rank.result.host = rank.host->get_name();
         rank.result.host_flops = rank.host->get_speed();
+        for (const Slowdown& slow : config.slowdowns) {
+            if (slow.rank == r)
+                rank.slowdown = slow.factor;
+        }
         for (std::size_t box = 0; box < 2; ++box)
             rank.boxes[box] = sg4::Mailbox::by_name(prefix + std::to_string(r) + (box == 0 ? "-c" : "-w"));
         sg4::ActorPtr actor =
@@ -142,29 +177,49 @@ Result run(const Config& config, int ranks, const std::function<void(Transport&,
                     self.failure = std::current_exception();
                 }
                 self.result.end_s = world.now_s();
+                self.returned = true;
                 for (simgrid::s4u::Mailbox* box : self.boxes)
                     box->set_receiver(nullptr);
             });
         world.bind_actor(actor->get_pid(), r);
+        rank.actor = actor;
         // Messages flow to the rank as soon as they are sent, before it asks for them (eager).
         for (simgrid::s4u::Mailbox* box : rank.boxes)
             box->set_receiver(actor);
     }
 
+    start_stalls(world);
+
     {
         const SimulatedTime simulated(world);
         engine->run();
     }
+    for (int r = 0; r < ranks; ++r)
+        world.rank(r).actor = nullptr;  // before the engine that made them goes
     if (world.timed_out()) {
+        std::string waiting;  // who kept the run going: a protocol that never ends, or a dead rank's work
+        for (int r = 0; r < ranks; ++r) {
+            const SimRank& rank = world.rank(r);
+            if (!rank.returned)
+                waiting +=
+                    (waiting.empty() ? "" : ", ") + std::to_string(r) + (rank.result.dead ? " (dead)" : "");
+        }
         throw SimulationError("wq::sim: the run passed its time limit of " +
-                              std::to_string(config.time_limit_s) + " simulated seconds");
+                              std::to_string(config.time_limit_s) + " simulated seconds; ranks " + waiting +
+                              " had not returned");
     }
     Result result;
     for (int r = 0; r < ranks; ++r) {
         SimRank& rank = world.rank(r);
         if (rank.failure)
             std::rethrow_exception(rank.failure);
-        result.makespan_s = std::max(result.makespan_s, rank.result.end_s);
+        if (!rank.result.dead)
+            result.makespan_s = std::max(result.makespan_s, rank.result.end_s);
+    }
+    for (int r = 0; r < ranks; ++r) {
+        SimRank& rank = world.rank(r);
+        if (rank.result.dead)  // stopped from its death to the end
+            rank.result.stalled_s = std::max(0.0, result.makespan_s - rank.result.end_s);
         result.ranks.push_back(rank.result);
     }
     return result;
@@ -176,10 +231,13 @@ void compute(double seconds_at_nominal_speed) {
         throw Error("wq::sim::compute: called outside a simulation");
     if (!(seconds_at_nominal_speed > 0.0))
         return;
-    RankResult& me = world->rank(world->current_rank()).result;
+    SimRank& rank = world->rank(world->current_rank());
+    RankResult& me = rank.result;
     const double start_s = world->now_s();
-    sg4::this_actor::execute(seconds_at_nominal_speed * world->config().nominal_flops);
-    me.compute_s += world->now_s() - start_s;
+    const double stalled_before_s = me.stalled_s;
+    sg4::this_actor::execute(seconds_at_nominal_speed * rank.slowdown * world->config().nominal_flops);
+    // A stall in the middle of the item is not time spent computing.
+    me.compute_s += world->now_s() - start_s - (me.stalled_s - stalled_before_s);
 }
 
 double now_s() {

@@ -34,6 +34,9 @@ struct SimRank {
     std::array<simgrid::s4u::MutexPtr, 2> sent_mutex;
     RankResult result;
     std::exception_ptr failure;
+    simgrid::s4u::ActorPtr actor;  // its actor, for Config::stalls to suspend and resume
+    double slowdown = 1.0;         // Config::slowdowns: compute(s) takes s x slowdown on it
+    bool returned = false;         // its function has returned (a stall that comes later is moot)
 };
 
 class World {
