@@ -55,7 +55,8 @@ nlohmann::json to_json(const Spread& spread) {
 // result_bytes of bytes, which rank 0 drops as they arrive (a run of 100,000 rows would not fit).
 struct Outcome {
     wq::sim::Result sim;
-    wq::RunReport report;  // rank 0's
+    wq::RunReport report;      // rank 0's
+    double delivered_s = 0.0;  // simulated time at which the last result reached rank 0's sink
 };
 
 Outcome simulate(const Options& options, const std::vector<double>& costs) {
@@ -68,11 +69,33 @@ Outcome simulate(const Options& options, const std::vector<double>& costs) {
                 wq::sim::compute(costs[item]);
                 return std::vector<std::uint8_t>(result_bytes);
             },
-            [](std::size_t, std::vector<std::uint8_t>&&) {}, options.wq);
+            [&](std::size_t, std::vector<std::uint8_t>&&) { outcome.delivered_s = wq::sim::now_s(); },
+            options.wq);
         if (rank == 0)
             outcome.report = std::move(report);
     });
     return outcome;
+}
+
+// What ranks could give in [0, until_s], in seconds of a nominal-speed rank: each rank's time less
+// its stalls (a dead rank's from its death on), divided by its slowdown. The work over this is the
+// efficiency over the live ranks: 1 when every rank that was there computed unique items all along.
+double available_rank_s(const Options& options, double until_s) {
+    double total_s = 0.0;
+    for (int r = 0; r < options.ranks; ++r) {
+        double available_s = until_s;
+        for (const wq::sim::Stall& stall : options.sim.stalls) {
+            if (stall.rank == r)
+                available_s -= std::max(0.0, std::min(until_s, stall.at_s + stall.duration_s) - stall.at_s);
+        }
+        double factor = 1.0;
+        for (const wq::sim::Slowdown& slow : options.sim.slowdowns) {
+            if (slow.rank == r)
+                factor = slow.factor;
+        }
+        total_s += std::max(0.0, available_s) / factor;
+    }
+    return total_s;
 }
 
 // The results; nothing of the real machine in them, so that two runs print the same bytes.
@@ -94,7 +117,27 @@ nlohmann::json results_json(const Options& options, const std::vector<double>& c
         messaging_s.push_back(rank.messaging_s);
     }
     const wq::sim::RankResult& master = sim.ranks.front();
-    const double makespan_s = sim.makespan_s;
+    const std::vector<int>& left_behind = outcome.report.left_behind;
+    const auto is_left_behind = [&](int rank) {
+        return std::find(left_behind.begin(), left_behind.end(), rank) != left_behind.end();
+    };
+    // The run ends when its last rank returns, but for the ranks it ended without (a stalled one may
+    // return long after; a dead one never does).
+    double makespan_s = 0.0;
+    std::vector<int> dead;
+    std::size_t reissued = 0;
+    std::size_t duplicates = 0;
+    for (const wq::sim::RankResult& rank : sim.ranks) {
+        if (rank.dead)
+            dead.push_back(rank.rank);
+        else if (!is_left_behind(rank.rank))
+            makespan_s = std::max(makespan_s, rank.end_s);
+    }
+    for (const wq::RankStats& stats : outcome.report.ranks) {
+        reissued += stats.reissued_items;
+        duplicates += stats.duplicate_items;
+    }
+    const double live_s = available_rank_s(options, outcome.delivered_s);
     const auto share = [&](double seconds) {
         return makespan_s > 0.0 ? seconds / makespan_s : 0.0;
     };
@@ -109,6 +152,14 @@ nlohmann::json results_json(const Options& options, const std::vector<double>& c
         {"work_s", work_s},
         {"makespan_s", makespan_s},
         {"efficiency", makespan_s > 0.0 ? work_s / (static_cast<double>(options.ranks) * makespan_s) : 0.0},
+        {"delivered_s", outcome.delivered_s},
+        {"live_efficiency", live_s > 0.0 ? work_s / live_s : 0.0},
+        {"reissue", options.wq.reissue},
+        {"left_behind", left_behind},
+        {"dead", dead},
+        {"last_rank_end_s", sim.makespan_s},
+        {"reissued_items", reissued},
+        {"duplicate_items", duplicates},
         {"messages", messages},
         {"bytes", bytes},
         {"busy_s", to_json(spread_of(busy_s))},
@@ -129,18 +180,22 @@ void write_ranks_csv(const std::string& path, const Outcome& outcome) {
     std::ofstream out(path);
     if (!out)
         throw std::runtime_error("cannot write " + path);
-    out << "rank,end_s,compute_s,messaging_s,messages_sent,messages_received,items,chunks,run_s\n";
+    out << "rank,end_s,compute_s,messaging_s,messages_sent,messages_received,items,chunks,run_s,stalled_s,"
+           "dead,left_behind,reissued_items,duplicate_items\n";
     char line[256];
     for (const wq::sim::RankResult& rank : outcome.sim.ranks) {
         const auto r = static_cast<std::size_t>(rank.rank);
         const wq::RankStats stats =
             r < outcome.report.ranks.size() ? outcome.report.ranks[r] : wq::RankStats{};
-        std::snprintf(line, sizeof line, "%d,%.9f,%.9f,%.9f,%llu,%llu,%llu,%llu,%.9f\n", rank.rank,
-                      rank.end_s, rank.compute_s, rank.messaging_s,
+        const std::vector<int>& behind = outcome.report.left_behind;
+        const bool left = std::find(behind.begin(), behind.end(), rank.rank) != behind.end();
+        std::snprintf(line, sizeof line, "%d,%.9f,%.9f,%.9f,%llu,%llu,%llu,%llu,%.9f,%.9f,%d,%d,%zu,%zu\n",
+                      rank.rank, rank.end_s, rank.compute_s, rank.messaging_s,
                       static_cast<unsigned long long>(rank.messages_sent),
                       static_cast<unsigned long long>(rank.messages_received),
                       static_cast<unsigned long long>(stats.items),
-                      static_cast<unsigned long long>(stats.chunks), stats.wall_s);
+                      static_cast<unsigned long long>(stats.chunks), stats.wall_s, rank.stalled_s,
+                      rank.dead ? 1 : 0, left ? 1 : 0, stats.reissued_items, stats.duplicate_items);
         out << line;
     }
     if (!out.flush())
@@ -154,6 +209,22 @@ void print_text(const nlohmann::json& json, double real_s) {
                 json["items"].get<std::size_t>(), json["work_s"].get<double>());
     std::printf("makespan %.6f s simulated, efficiency %.4f\n", json["makespan_s"].get<double>(),
                 json["efficiency"].get<double>());
+    const auto ranks_text = [](const nlohmann::json& list) {
+        std::string text;
+        for (const auto& rank : list)
+            text += (text.empty() ? "" : ",") + std::to_string(rank.get<int>());
+        return text.empty() ? std::string("none") : text;
+    };
+    std::printf(
+        "last result at %.6f s, efficiency over the live ranks %.4f; re-issue %s: %zu items "
+        "re-issued, %zu duplicates dropped\n",
+        json["delivered_s"].get<double>(), json["live_efficiency"].get<double>(),
+        json["reissue"].get<bool>() ? "on" : "off", json["reissued_items"].get<std::size_t>(),
+        json["duplicate_items"].get<std::size_t>());
+    if (!json["left_behind"].empty() || !json["dead"].empty()) {
+        std::printf("left behind: %s; dead: %s\n", ranks_text(json["left_behind"]).c_str(),
+                    ranks_text(json["dead"]).c_str());
+    }
     std::printf("%llu messages, %llu bytes; rank 0 busy %.1f %% (messages %.1f %%)\n",
                 static_cast<unsigned long long>(json["messages"].get<std::uint64_t>()),
                 static_cast<unsigned long long>(json["bytes"].get<std::uint64_t>()),
