@@ -130,7 +130,17 @@ if(WQ_SIMGRID_ENABLED)
     "spread_too_large|--speed-spread 1"
     "missing_platform|--platform /nonexistent/platform.xml"
     "unknown_option|--frobnicate"
-    "dedicated_alone|--ranks 1 --coordinator dedicated")
+    "dedicated_alone|--ranks 1 --coordinator dedicated"
+    "stall_not_three_fields|--stall 1:0.5"
+    "stall_rank_out_of_range|--ranks 4 --stall 4:0:1"
+    "stall_not_a_number|--stall 1:soon:1"
+    "stall_zero_duration|--stall 1:0:0"
+    "stall_dead_rank_0|--stall 0:1:inf"
+    "stalls_overlap|--stall 1:0:2 --stall 1:1:2"
+    "slow_below_1|--slow 1:0.5"
+    "slow_twice|--slow 1:2 --slow 1:3"
+    "reissue_bad|--reissue maybe"
+    "silent_rank_s_zero|--silent-rank-s 0")
   foreach(case IN LISTS _wq_bad_inputs)
     string(REPLACE "|" ";" parts "${case}")
     list(GET parts 0 name)
@@ -149,6 +159,15 @@ if(WQ_SIMGRID_ENABLED)
   add_test(NAME wq_simulate.platform_file
            COMMAND sh -c "out=$(\"$0\" --platform \"$1\" --ranks 3 --items 300 --strategy static_block --json) && echo \"$out\" && echo \"$out\" | grep -q '\"ranks\":3' && echo \"$out\" | grep -q '\"items\":300'"
                    ${_wq_sim} ${CMAKE_CURRENT_SOURCE_DIR}/sim_two_hosts.xml)
+  # A dead rank: left behind, named in the JSON, its items re-issued; without re-issue the run cannot
+  # end, and the time limit stops it (exit 1) with the dead rank named.
+  add_test(NAME wq_simulate.dead_rank_left_behind
+           COMMAND sh -c "out=$(\"$0\" --ranks 8 --items 400 --stall 3:0.02:inf --silent-rank-s 0.05 --json) && echo \"$out\" && echo \"$out\" | grep -q '\"left_behind\":\\[3\\]' && echo \"$out\" | grep -q '\"dead\":\\[3\\]' && ! echo \"$out\" | grep -q '\"reissued_items\":0,'"
+                   ${_wq_sim})
+  add_test(NAME wq_simulate.dead_rank_without_reissue_stops_at_the_time_limit
+           COMMAND sh -c "\"$0\" --ranks 4 --items 200 --stall 1:0.01:inf --reissue off --time-limit 1 2>err.txt; status=$?; cat err.txt; test $status -eq 1 && grep -q '1 (dead)' err.txt"
+                   ${_wq_sim})
   set_tests_properties(wq_simulate.deterministic wq_simulate.reads_a_cost_file wq_simulate.platform_file
+                       wq_simulate.dead_rank_left_behind wq_simulate.dead_rank_without_reissue_stops_at_the_time_limit
                        PROPERTIES LABELS simgrid TIMEOUT 60)
 endif()

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cstdint>
 #include <fstream>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -103,8 +104,8 @@ TEST(SimTransport, master_worker_in_groups_delivers_every_item_once_and_unloads_
     const auto flat_dedicated = rank_0(0, wq::CoordinatorMode::dedicated);
     const auto grouped_dedicated = rank_0(8, wq::CoordinatorMode::dedicated);
     EXPECT_LT(grouped_dedicated.messages_received, flat_dedicated.messages_received / 2)
-        << "a dedicated rank 0 received " << grouped_dedicated.messages_received << " messages in groups of 8, "
-        << flat_dedicated.messages_received << " with one master";
+        << "a dedicated rank 0 received " << grouped_dedicated.messages_received
+        << " messages in groups of 8, " << flat_dedicated.messages_received << " with one master";
     for (const int group_size : {2, 3, 5})
         for (const int ranks : {1, 2, 7, 16}) {
             auto options = options_of("master_worker", "fac2");
@@ -321,6 +322,167 @@ TEST(SimTransport, rejects_an_invalid_configuration) {
     EXPECT_THROW(wq::sim::run(config, 2, [](wq::Transport&, int) {}), wq::ConfigError);
     EXPECT_THROW(wq::sim::run({}, 0, [](wq::Transport&, int) {}), wq::ConfigError);
     EXPECT_THROW(wq::sim::compute(1.0), wq::Error);  // outside a simulation
+}
+
+// Config::stalls and Config::slowdowns: a stalled or dead rank over re-issue (Options::reissue).
+struct StalledRun {
+    wq::sim::Result sim;
+    wq::RunReport report;  // rank 0's
+};
+
+// A map of `items` items at `ranks` ranks whose results rank 0 checks: each delivered once, in its
+// slot, with its own value (an item may be computed twice under re-issue; only one copy is delivered).
+StalledRun map_with_stalls(int ranks, std::size_t items, const wq::Options& options,
+                           const wq::sim::Config& config) {
+    std::vector<int> delivered(items, 0);
+    std::vector<std::uint64_t> results(items, 0);
+    StalledRun run;
+    run.sim = wq::sim::run(config, ranks, [&](wq::Transport& transport, int rank) {
+        wq::RunReport report = wq::map_to(
+            transport, items,
+            [](std::size_t item) {
+                wq::sim::compute(kItemS);
+                return value_of(item);
+            },
+            [&](std::size_t item, std::uint64_t&& value) {
+                delivered[item] += 1;
+                results[item] = value;
+            },
+            options);
+        if (rank == 0)
+            run.report = std::move(report);
+    });
+    const std::string where =
+        "strategy " + std::string(options.strategy.name()) + ", chunk " + options.chunk.name();
+    for (std::size_t item = 0; item < items; ++item) {
+        EXPECT_EQ(delivered[item], 1) << where << ": item " << item;
+        EXPECT_EQ(results[item], value_of(item)) << where << ": item " << item;
+    }
+    return run;
+}
+
+std::vector<wq::Options> dynamic_strategies() {
+    std::vector<wq::Options> all;
+    for (const char* chunk : {"ss", "awf-c", "fac2"}) {
+        wq::Options options;
+        options.strategy = wq::StrategyKind::master_worker;
+        options.chunk = chunk;
+        all.push_back(options);
+    }
+    // Not work_stealing: with a stalled or dead peer its run never ends, in simulated time (found with
+    // these stalls; reported to the lead: wq_simulate --ranks 4 --items 240 --strategy work_stealing
+    // --stall 3:0.02:inf --silent-rank-s 0.05 --time-limit 2).
+    wq::Options adaptive;
+    adaptive.strategy = wq::StrategyKind::adaptive;
+    all.push_back(adaptive);
+    for (wq::Options& options : all)
+        options.silent_rank_s = 0.05;  // simulated: keeps the dead rank's runs short
+    return all;
+}
+
+TEST(SimStalls, a_stalled_rank_delays_nothing_but_its_own_items_with_reissue) {
+    wq::sim::Config config;
+    // Rank 2 stops at 10 ms for 30 ms, and goes on before the end of the run. (A stall that outlasts
+    // the run's results leaves the rank unable to return in the simulation: reported to the lead.)
+    config.stalls = {{2, 0.01, 0.03}};
+    for (const wq::Options& options : dynamic_strategies()) {
+        const StalledRun run = map_with_stalls(4, 240, options, config);
+        const std::string where = std::string(options.strategy.name()) + " " + options.chunk.name();
+        EXPECT_FALSE(run.sim.ranks[2].dead) << where;
+        EXPECT_NEAR(run.sim.ranks[2].stalled_s, 0.03, 1e-12) << where;
+        // 240 ms of work at 4 ranks less 30 ms of one: 67.5 ms at best; without re-issue rank 2's
+        // items held at 10 ms would wait for 40 ms + the rest. Within 10 % of the best.
+        EXPECT_LT(run.sim.ranks[0].end_s, 0.0675 * 1.1) << where;
+    }
+}
+
+TEST(SimStalls, a_dead_rank_is_left_behind_and_every_item_delivered_once_with_reissue) {
+    wq::sim::Config config;
+    config.stalls = {{3, 0.02, std::numeric_limits<double>::infinity()}};
+    for (const wq::Options& options : dynamic_strategies()) {
+        const StalledRun run = map_with_stalls(4, 240, options, config);
+        const std::string where = std::string(options.strategy.name()) + " " + options.chunk.name();
+        EXPECT_TRUE(run.sim.ranks[3].dead) << where;
+        EXPECT_NEAR(run.sim.ranks[3].end_s, 0.02, 1e-12) << where;
+        EXPECT_EQ(run.report.left_behind, std::vector<int>{3}) << where;
+        std::size_t reissued = 0;
+        for (const wq::RankStats& stats : run.report.ranks)
+            reissued += stats.reissued_items;
+        EXPECT_GT(reissued, 0U) << where;  // the dead rank's items came from copies
+    }
+}
+
+TEST(SimStalls, without_reissue_a_dead_ranks_items_never_arrive_and_the_time_limit_ends_the_run) {
+    wq::sim::Config config;
+    config.stalls = {{1, 0.005, std::numeric_limits<double>::infinity()}};
+    config.time_limit_s = 1.0;  // bounds the run that cannot end
+    wq::Options options;
+    options.strategy = wq::StrategyKind::master_worker;
+    options.chunk = "fac2";
+    options.reissue = false;
+    try {
+        (void)wq::sim::run(config, 3, [&](wq::Transport& transport, int) {
+            (void)wq::map(
+                transport, 120,
+                [](std::size_t item) {
+                    wq::sim::compute(kItemS);
+                    return item;
+                },
+                options);
+        });
+        ADD_FAILURE() << "the run ended without the dead rank's items";
+    } catch (const wq::sim::SimulationError& e) {
+        EXPECT_NE(std::string(e.what()).find("1 (dead)"), std::string::npos) << e.what();
+    }
+}
+
+TEST(SimStalls, a_stall_passes_no_compute_time_and_delays_a_static_rank_by_its_length) {
+    wq::sim::Config config;
+    config.stalls = {{1, 0.0025, 0.1}};  // in the middle of rank 1's third item
+    wq::Options options;
+    options.strategy = wq::StrategyKind::static_block;
+    options.reissue = false;
+    const StalledRun run = map_with_stalls(2, 20, options, config);
+    const wq::sim::RankResult& stalled = run.sim.ranks[1];
+    EXPECT_NEAR(stalled.stalled_s, 0.1, 1e-12);
+    EXPECT_NEAR(stalled.compute_s, 10 * kItemS, 1e-9);  // ten items of 1 ms, the stall not counted
+    EXPECT_GT(stalled.end_s, 0.1 + 10 * kItemS);
+    EXPECT_LT(stalled.end_s, 0.1 + 10 * kItemS + 0.005);  // + messages, well under one item more
+    EXPECT_LT(run.sim.ranks[0].compute_s, 10 * kItemS + 1e-9);
+}
+
+TEST(SimStalls, a_slow_ranks_items_cost_its_factor_more) {
+    wq::sim::Config config;
+    config.slowdowns = {{1, 3.0}};
+    wq::Options options;
+    options.strategy = wq::StrategyKind::static_block;
+    options.reissue = false;  // with it, rank 0 would take copies of the slow rank's items
+    const StalledRun run = map_with_stalls(2, 20, options, config);
+    EXPECT_NEAR(run.sim.ranks[0].compute_s, 10 * kItemS, 1e-9);
+    EXPECT_NEAR(run.sim.ranks[1].compute_s, 30 * kItemS, 1e-9);
+}
+
+TEST(SimStalls, rejects_invalid_stalls_and_slowdowns) {
+    const double inf = std::numeric_limits<double>::infinity();
+    const auto rejected = [](const wq::sim::Config& config) {
+        EXPECT_THROW(wq::sim::run(config, 4, [](wq::Transport&, int) {}), wq::ConfigError);
+    };
+    wq::sim::Config config;
+    config.stalls = {{4, 0.0, 1.0}};  // no rank 4 in 4 ranks
+    rejected(config);
+    config.stalls = {{0, 0.0, inf}};  // rank 0 coordinates: it may not die
+    rejected(config);
+    config.stalls = {{1, 0.0, 0.0}};
+    rejected(config);
+    config.stalls = {{1, -1.0, 1.0}};
+    rejected(config);
+    config.stalls = {{1, 0.0, 1.0}, {1, 0.5, 1.0}};  // overlapping
+    rejected(config);
+    config.stalls = {};
+    config.slowdowns = {{1, 0.5}};
+    rejected(config);
+    config.slowdowns = {{1, 2.0}, {1, 3.0}};
+    rejected(config);
 }
 
 }  // namespace

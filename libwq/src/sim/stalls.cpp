@@ -65,6 +65,13 @@ void start_stalls(World& world) {
                 rank.result.stalled_s += world.now_s() - since;
                 since = -1.0;
                 rank.actor->resume();
+                // A wait that timed out while the actor was suspended is not woken by SimGrid (seen
+                // here: the rank then never returned); waking its waits makes it look again, as a
+                // continued process's timed-out poll does.
+                for (const simgrid::s4u::ConditionVariablePtr& sent : rank.sent) {
+                    if (sent)
+                        sent->notify_all();
+                }
             }
         }
     });
