@@ -34,7 +34,8 @@ STRATEGIES = [
 ]
 STALL_AT, STALL_FOR, DEAD_AT = 0.3, 0.55, 0.55
 SHARES = [0.01, 0.05, 0.10]
-TIME_LIMIT = 3.0  # simulated seconds: 2.7 times an undisturbed run
+TIME_LIMIT = 4.0  # simulated seconds: 3.5 times an undisturbed run
+SILENT_RANK_S = 0.5  # simulated: a dead rank is left behind this long after the last result
 
 
 def stalled_ranks(ranks, share):
@@ -53,7 +54,8 @@ def scenarios(ranks):
 
 def run_one(exe, ranks, items, label, arguments, scenario, stalls, reissue):
     command = [str(exe), "--ranks", str(ranks), "--items", str(items), "--cost-model", "exponential:0.01",
-               "--seed", "1", "--reissue", reissue, "--time-limit", str(TIME_LIMIT), "--json", *arguments]
+               "--seed", "1", "--reissue", reissue, "--time-limit", str(TIME_LIMIT),
+               "--silent-rank-s", str(SILENT_RANK_S), "--json", *arguments]
     for stall in stalls:
         command += ["--stall", stall]
     done = subprocess.run(command, capture_output=True, text=True, timeout=1800)
@@ -70,7 +72,7 @@ def run_one(exe, ranks, items, label, arguments, scenario, stalls, reissue):
 
 def table(rows, ranks):
     """The Markdown table of SCALING.md: efficiency over the live ranks, on / off, and duplicates."""
-    labels = [label for label, _ in STRATEGIES]
+    labels = [label for label, _ in STRATEGIES if any(r["config"] == label for r in rows)]
     names = [name for name, _ in scenarios(ranks)]
     by_key = {(r["config"], r["scenario"], r["reissue"]): r for r in rows}
 
@@ -98,6 +100,7 @@ def main():
     parser.add_argument("--ranks", type=int, default=1024)
     parser.add_argument("--jobs", type=int, default=1)
     parser.add_argument("--quick", action="store_true", help="64 ranks: a smoke run")
+    parser.add_argument("--only", help="comma-separated strategy labels to run (default: all)")
     parser.add_argument("--out", default=str(RESULTS / "sim" / "stalls.json"))
     parser.add_argument("--table", metavar="JSON", help="print the table of a saved --out file and exit")
     args = parser.parse_args()
@@ -110,8 +113,9 @@ def main():
     exe = Path(args.build or REPO / "build") / "tools" / "wq_simulate" / "wq_simulate"
     if not exe.is_file():
         sys.exit(f"sim_stalls: no {exe}: build the target wq_simulate first (or give --build)")
+    chosen = args.only.split(",") if args.only else [label for label, _ in STRATEGIES]
     jobs = [(label, arguments, name, stalls, reissue)
-            for label, arguments in STRATEGIES
+            for label, arguments in STRATEGIES if label in chosen
             for name, stalls in scenarios(ranks)
             for reissue in ("on", "off")]
     rows = []
