@@ -1,9 +1,10 @@
 include(GNUInstallDirs)
 find_package(MPI REQUIRED COMPONENTS CXX)
-find_package(Boost 1.74 REQUIRED COMPONENTS mpi serialization)
+find_package(Boost 1.74 REQUIRED COMPONENTS mpi serialization context)
 find_package(Threads REQUIRED)
 
 add_library(wq
+  src/core/auto_strategy.cpp
   src/core/broadcast.cpp
   src/core/clock.cpp
   src/core/engine.cpp
@@ -19,6 +20,7 @@ add_library(wq
   src/core/options.cpp
   src/core/testing.cpp
   src/core/trace.cpp
+  src/loop/loop.cpp
   src/transport/inprocess_transport.cpp
   src/transport/mpi_transport.cpp
   src/transport/mpi_threading.cpp
@@ -38,6 +40,8 @@ add_library(wq
   src/chunk/fac2.cpp
   src/chunk/wf.cpp
   src/chunk/awf.cpp
+  src/chunk/awf_time_step.cpp
+  src/chunk/mfsc.cpp
   src/chunk/af.cpp
 )
 add_library(wq::wq ALIAS wq)
@@ -51,6 +55,8 @@ target_include_directories(wq PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(wq
   PUBLIC MPI::MPI_CXX Boost::mpi Boost::serialization Threads::Threads
+  # wq::Loop's fiber (src/loop/); private, but a static libwq passes it on to its users' link
+  PRIVATE Boost::context
   PRIVATE $<BUILD_INTERFACE:wq_warnings>)
 set_target_properties(wq PROPERTIES EXPORT_NAME wq POSITION_INDEPENDENT_CODE ON UNITY_BUILD ${WQ_UNITY_BUILD})
 
@@ -59,7 +65,7 @@ include(CMakePackageConfigHelpers)
 if(WQ_SIMGRID_ENABLED)
   install(DIRECTORY include/wq DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 else()  # the SimGrid transport's header is of no use without wq::sim
-  install(DIRECTORY include/wq DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} PATTERN sim_transport.hpp EXCLUDE)
+  install(DIRECTORY include/wq DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} PATTERN sim_transport.hpp EXCLUDE PATTERN sim_choose.hpp EXCLUDE)
 endif()
 install(TARGETS wq EXPORT wqTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
@@ -75,6 +81,7 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/wqConfigVersion.cma
 if(WQ_SIMGRID_ENABLED)
   add_library(wq_sim
     src/sim/platform.cpp
+    src/sim/choose.cpp
     src/sim/run.cpp
     src/sim/sim_transport.cpp
     src/sim/stalls.cpp

@@ -16,6 +16,7 @@
 #include <pt/image_io.hpp>
 #include <unistd.h>
 
+#include <wq/auto_strategy.hpp>
 #include <wq/error.hpp>
 #include <wq/mpi_threading.hpp>
 #include <wq/options.hpp>
@@ -65,9 +66,15 @@ po::options_description describe() {
         "path at a time, for comparison); the image's bits are the same");
     add("strategy", po::value<std::string>()->value_name("NAME"),
         "how rows are spread over MPI ranks: serial, static_block, static_cyclic, random, master_worker, "
-        "work_stealing or adaptive (default master_worker)");
+        "work_stealing, adaptive, or auto: chosen by simulating every strategy and chunk policy on the "
+        "--costs file of an earlier run (which is then rewritten with this run's costs; without one, "
+        "the default) (default master_worker)");
+    add("auto-budget", po::value<double>()->value_name("FRACTION"),
+        "with --strategy auto: the most time the choice may spend simulating, as a fraction of the "
+        "render's predicted time (more than 0, at most 1; default 0.01)");
     add("chunk", po::value<std::string>()->value_name("POLICY"),
-        "master_worker's chunk policy: ss, fixed:K, gss, tss, fac2, wf:W0,W1,..., awf-b, awf-c or af "
+        "master_worker's chunk policy: ss, fixed:K, mfsc, gss, tss, fac2, wf:W0,W1,..., awf, awf-b, awf-c, "
+        "awf-d, awf-e or af "
         "(default awf-c)");
     add("prefetch", po::value<int>()->value_name("N"),
         "chunk requests a master_worker worker keeps in flight while it computes (default 1)");
@@ -86,7 +93,9 @@ po::options_description describe() {
         "the MPI threading level to ask for: multiple (default), serialized, funneled or single");
     add("stats", po::value<std::string>()->value_name("FILE.json"),
         "write one JSON object per rank: rank, items, chunks, busy_s, idle_s, messages, peak_rss_bytes, "
-        "wall_s, samples, rays; rank 0's also replayed_items (rows taken from --checkpoint)");
+        "wall_s, samples, rays, reissued_items (copies of other ranks' rows it was given), duplicate_items "
+        "(its rows that arrived after another copy and were dropped); rank 0's also replayed_items (rows "
+        "taken from --checkpoint) and left_behind (ranks the render ended without, see --silent-rank)");
     add("slowdown", po::value<std::string>()->value_name("R=F,..."),
         "for experiments: rank R takes F times as long per row (e.g. 1=3)");
     add("random-delay", po::value<double>()->value_name("SECONDS"),
@@ -97,13 +106,24 @@ po::options_description describe() {
         "chunk of rows on each rank, plus requests, steals and reassignments (not with --strategy serial)");
     add("costs", po::value<std::string>()->value_name("FILE.csv"),
         "write 'item,rank,seconds': each row's render time and the rank that rendered it, sorted by row "
-        "(with --frames, item = frame * height + row; not with --strategy serial)");
+        "(with --frames, item = frame * height + row; not with --strategy serial); with --strategy auto, "
+        "read it first if it exists: the cost map the choice simulates");
     add("checkpoint", po::value<std::string>()->value_name("FILE"),
         "journal every row as it arrives at rank 0 (flushed every second), so that a killed render can be "
         "continued with --resume; FILE must not exist yet (or be empty) unless --resume is given");
     add("resume",
         "continue the render in --checkpoint FILE: its rows are taken as they are and only the missing "
         "ones are rendered (with any strategy and rank count; the other options must be the same)");
+    add("reissue", po::value<std::string>()->value_name("on|off"),
+        "on (default): once every row is handed out, idle ranks render copies of rows other ranks still "
+        "hold, and the first copy to reach rank 0 is kept, so a stopped, slow or dead rank costs only "
+        "its own rows (the image's bits do not change); off: every row is rendered exactly once");
+    add("silent-rank", po::value<double>()->value_name("SECONDS"),
+        "once every row is in, rank 0 writes the image without waiting for a rank that has said nothing "
+        "for SECONDS (default 1; more than 0, at most 86400)");
+    add("left-behind-wait", po::value<double>()->value_name("SECONDS"),
+        "after writing the image, how long rank 0 waits for ranks the render ended without (see "
+        "--silent-rank) before it ends the whole job with exit status 3 (default 20; 0 to 86400)");
     add("frames", po::value<int>()->value_name("N"),
         "render an animation of N frames (1 to 100000) as one run of N x height rows, which the strategy "
         "balances across frames; the scene's moving spheres say where things are at each frame "
@@ -281,13 +301,14 @@ Options parse_options(int argc, const char* const* argv) {
     }
     if (vm.count("strategy") != 0) {
         options.strategy = vm["strategy"].as<std::string>();
-        bool known = options.strategy == "serial";
+        bool known = options.strategy == "serial" || options.strategy == wq::auto_strategy_name;
         for (const auto& name : wq::strategy_names())
             known = known || name == options.strategy;
         if (!known) {
             std::string names = "serial";
             for (const auto& name : wq::strategy_names())
                 names += ", " + name;
+            names += ", auto";
             throw UsageError("Unknown --strategy '" + options.strategy + "' (expected one of: " + names +
                              ").");
         }
@@ -297,8 +318,8 @@ Options parse_options(int argc, const char* const* argv) {
     options.prefetch = checked_int(vm, "prefetch", options.prefetch, 0, 64);
     options.grain = checked_int(vm, "grain", options.grain, 1, kMaxImageSide);
     options.group_size = checked_int(vm, "group-size", options.group_size, 0, kMaxGroupSize);
-    if (options.group_size > 1 && options.strategy != "master_worker")
-        throw UsageError("--group-size needs --strategy master_worker, whose master it splits.");
+    if (options.group_size > 1 && options.strategy != "master_worker" && options.strategy != "auto")
+        throw UsageError("--group-size needs --strategy master_worker (or auto), whose master it splits.");
     if (vm.count("seed") != 0)
         options.seed = vm["seed"].as<std::uint64_t>();
     if (vm.count("coordinator") != 0) {
@@ -351,6 +372,13 @@ Options parse_options(int argc, const char* const* argv) {
         throw UsageError("--resume needs --checkpoint FILE, the render to continue.");
     if (options.strategy == "serial" && options.checkpoint)
         throw UsageError("--checkpoint needs a libwq strategy; --strategy serial renders without one.");
+    if (vm.count("auto-budget") != 0) {
+        if (options.strategy != wq::auto_strategy_name)
+            throw UsageError("--auto-budget needs --strategy auto, whose simulations it limits.");
+        options.auto_budget = vm["auto-budget"].as<double>();
+        if (!(options.auto_budget > 0.0 && options.auto_budget <= 1.0))
+            throw UsageError("--auto-budget must be more than 0 and at most 1.");
+    }
     if (vm.count("checkpoint-interval") != 0) {
         options.checkpoint_interval_s = vm["checkpoint-interval"].as<double>();
         if (!(options.checkpoint_interval_s > 0.0 && options.checkpoint_interval_s <= 3600.0))
@@ -361,6 +389,22 @@ Options parse_options(int argc, const char* const* argv) {
         if (!(*options.progress_interval_s >= 0.0 && *options.progress_interval_s <= 3600.0)) {
             throw UsageError("--progress-interval must be between 0 and 3600 seconds.");
         }
+    }
+    if (vm.count("reissue") != 0) {
+        const std::string value = vm["reissue"].as<std::string>();
+        if (value != "on" && value != "off")
+            throw UsageError("--reissue takes on or off, not '" + value + "'.");
+        options.reissue = value == "on";
+    }
+    if (vm.count("silent-rank") != 0) {
+        options.silent_rank_s = vm["silent-rank"].as<double>();
+        if (!(options.silent_rank_s > 0.0 && options.silent_rank_s <= 86400.0))
+            throw UsageError("--silent-rank must be more than 0 and at most 86400 seconds.");
+    }
+    if (vm.count("left-behind-wait") != 0) {
+        options.left_behind_wait_s = vm["left-behind-wait"].as<double>();
+        if (!(options.left_behind_wait_s >= 0.0 && options.left_behind_wait_s <= 86400.0))
+            throw UsageError("--left-behind-wait must be from 0 to 86400 seconds.");
     }
     options.checksum = vm.count("checksum") != 0;
     options.quiet = vm.count("quiet") != 0;

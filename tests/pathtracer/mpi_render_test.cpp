@@ -66,7 +66,7 @@ void expect_serial_bits(const wq::Options& options, int threads, const std::stri
         EXPECT_EQ(pt::to_hex(pt::checksum(*image)), pt::to_hex(serial_checksum(settings))) << where;
         std::size_t rows = 0;
         for (const auto& rank : report.ranks)
-            rows += rank.items;
+            rows += rank.items - rank.duplicate_items;  // a row copied (Options::reissue) counts once
         EXPECT_EQ(rows, static_cast<std::size_t>(settings.height)) << where;
     } else {
         EXPECT_FALSE(image.has_value()) << "only rank 0 holds the image: " << where;
@@ -81,7 +81,8 @@ std::vector<std::string> policies_for(const std::string& strategy, int ranks) {
         weights += ',';
         weights += std::to_string(r + 1);
     }
-    return {"ss", "fixed:4", "gss", "tss", "fac2", weights, "awf-b", "awf-c", "af"};
+    return {"ss",  "fixed:4", "mfsc",  "gss",   "tss",   "fac2", weights,
+            "awf", "awf-b",   "awf-c", "awf-d", "awf-e", "af"};
 }
 
 TEST(MpiRender, every_strategy_and_chunk_policy_gives_the_serial_image) {

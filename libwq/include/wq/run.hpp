@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include <wq/detail/auto_run.hpp>
 #include <wq/detail/clock.hpp>
 #include <wq/detail/codec.hpp>
 #include <wq/detail/engine.hpp>
@@ -241,7 +242,8 @@ requires(ItemBody<Body> || RangeBody<Body>) RunReport
         detail::decode_results<R>(
             bytes, range.count, [&](std::size_t k, R&& result) { sink(range.first + k, std::move(result)); });
     };
-    return detail::run_erased(transport, items, compute, deliver, options, detail::encoding_name<R>());
+    return detail::run_resolving_auto(transport, items, compute, deliver, options,
+                                      detail::encoding_name<R>());
 }
 
 /// Like map_to(), but collects the results: rank 0 gets all `items` results in index order, the other
@@ -277,7 +279,8 @@ requires(ItemBody<Body> || RangeBody<Body>) RunReport
     if (options.on_progress) {  // the caller's callable itself, not a copy of it
         once.on_progress = [&options](std::size_t done, std::size_t total) { options.on_progress(done, total); };
     }
-    return detail::run_erased(transport, items, compute, detail::DeliverFn{}, once, "none (for_each)");
+    return detail::run_resolving_auto(transport, items, compute, detail::DeliverFn{}, once,
+                                      "none (for_each)");
 }
 
 }  // namespace wq

@@ -47,6 +47,11 @@ void validate(const Config& config, int ranks) {
     check(config.bandwidth_Bps > 0.0 && std::isfinite(config.bandwidth_Bps), "the bandwidth must be > 0");
     check(config.nominal_flops > 0.0 && std::isfinite(config.nominal_flops), "the nominal speed must be > 0");
     check(config.speed_spread >= 0.0 && config.speed_spread < 1.0, "the speed spread must be in [0, 1)");
+    check(config.host_speeds.empty() || config.host_speeds.size() == static_cast<std::size_t>(ranks),
+          "host_speeds needs one speed per rank (" + std::to_string(ranks) + "), not " +
+              std::to_string(config.host_speeds.size()));
+    for (const double speed : config.host_speeds)
+        check(speed > 0.0 && std::isfinite(speed), "every host speed must be > 0 and finite");
     const MessageCost& m = config.message;
     check(m.send_s >= 0.0 && m.receive_s >= 0.0 && m.per_byte_s >= 0.0 && m.probe_s >= 0.0,
           "message costs must be >= 0");
@@ -95,12 +100,30 @@ std::unique_ptr<sg4::Engine> make_engine(const Config& config) {
     if (applied && *applied != settings)
         throw SimulationError("wq::sim: SimGrid's settings cannot change between simulations in one process");
     xbt_log_control_set("root.thres:critical");
-    int argc = 1;
-    std::string name = "wq-sim";
-    std::vector<char*> argv{name.data(), nullptr};
-    auto engine = std::make_unique<sg4::Engine>(&argc, argv.data());
+    // SimGrid reads the contexts/ settings (how actors run: on switched stacks or on threads of
+    // their own) once, as the engine starts: those go on its command line, the rest after it.
+    std::vector<std::string> words{"wq-sim"};
     if (!applied) {
         for (const std::string& item : settings) {
+            if (item.starts_with("contexts/"))
+                words.push_back("--cfg=" + item);
+        }
+    }
+    std::vector<char*> argv;
+    for (std::string& word : words)
+        argv.push_back(word.data());
+    argv.push_back(nullptr);
+    int argc = static_cast<int>(words.size());
+    std::unique_ptr<sg4::Engine> engine;
+    try {
+        engine = std::make_unique<sg4::Engine>(&argc, argv.data());
+    } catch (const std::exception& e) {
+        throw SimulationError(std::string("wq::sim: bad SimGrid setting: ") + e.what());
+    }
+    if (!applied) {
+        for (const std::string& item : settings) {
+            if (item.starts_with("contexts/"))
+                continue;  // given to the engine above
             try {
                 sg4::Engine::set_config(item);
             } catch (const std::exception& e) {
