@@ -392,12 +392,11 @@ std::vector<wq::Options> dynamic_strategies() {
         options.chunk = chunk;
         all.push_back(options);
     }
-    // Not work_stealing: with a stalled or dead peer its run never ends, in simulated time (found with
-    // these stalls; reported to the lead: wq_simulate --ranks 4 --items 240 --strategy work_stealing
-    // --stall 3:0.02:inf --silent-rank-s 0.05 --time-limit 2).
-    wq::Options adaptive;
-    adaptive.strategy = wq::StrategyKind::adaptive;
-    all.push_back(adaptive);
+    for (const wq::StrategyKind kind : {wq::StrategyKind::work_stealing, wq::StrategyKind::adaptive}) {
+        wq::Options options;
+        options.strategy = kind;
+        all.push_back(options);
+    }
     for (wq::Options& options : all)
         options.silent_rank_s = 0.05;  // simulated: keeps the dead rank's runs short
     return all;
