@@ -71,8 +71,7 @@ Outcome simulate(const Options& options, const std::vector<double>& costs, const
                 wq::sim::compute(costs[item]);
                 return std::vector<std::uint8_t>(result_bytes);
             },
-            [&](std::size_t, std::vector<std::uint8_t>&&) { outcome.delivered_s = wq::sim::now_s(); },
-            run);
+            [&](std::size_t, std::vector<std::uint8_t>&&) { outcome.delivered_s = wq::sim::now_s(); }, run);
         if (rank == 0)
             outcome.report = std::move(report);
     });
