@@ -65,9 +65,9 @@ void start_stalls(World& world) {
                 rank.result.stalled_s += world.now_s() - since;
                 since = -1.0;
                 rank.actor->resume();
-                // A wait that timed out while the actor was suspended is not woken by SimGrid (seen
-                // here: the rank then never returned); waking its waits makes it look again, as a
-                // continued process's timed-out poll does.
+                // Wake its waits so that it looks into its mailboxes again, as a continued process's
+                // poll does. (This did not cure the one known fault: a rank whose stall ends after
+                // every result is in never returns; docs/SCALING.md.)
                 for (const simgrid::s4u::ConditionVariablePtr& sent : rank.sent) {
                     if (sent)
                         sent->notify_all();
