@@ -111,6 +111,7 @@ PieceRun run_in_pieces(const std::string& strategy, const std::string& chunk, st
     std::mutex mutex;
     wq::run_in_process(2, [&](wq::Transport& transport) {
         wq::Options options;
+        options.reissue = false;  // the bytes are counted: copies (Options::reissue) would send some twice
         options.strategy = strategy;
         options.chunk = chunk;
         options.max_message_bytes = max_bytes;

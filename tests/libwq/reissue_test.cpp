@@ -15,6 +15,7 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+
 #include <wq/wq.hpp>
 
 namespace {
@@ -52,7 +53,8 @@ struct Case {
 
 std::string describe(const Case& c, int ranks) {
     return c.strategy + (c.chunk.empty() ? "" : "/" + c.chunk) + " " +
-           std::string(wq::coordinator_mode_name(c.mode)) + (c.group_size > 1 ? " groups of " + std::to_string(c.group_size) : "") +
+           std::string(wq::coordinator_mode_name(c.mode)) +
+           (c.group_size > 1 ? " groups of " + std::to_string(c.group_size) : "") +
            " P=" + std::to_string(ranks);
 }
 
@@ -224,7 +226,8 @@ TEST(ReissueTest, a_silence_bound_of_zero_is_refused_on_every_rank) {
         wq::Options options;
         options.silent_rank_s = 0.0;
         try {
-            (void)wq::map(transport, 10, [](std::size_t item) { return item; }, options);
+            (void)wq::map(
+                transport, 10, [](std::size_t item) { return item; }, options);
         } catch (const wq::ConfigError& e) {
             if (std::string(e.what()).find("silent-rank bound") != std::string::npos)
                 ++refused;
@@ -240,7 +243,8 @@ TEST(ReissueTest, ranks_that_disagree_on_reissue_get_a_config_error) {
         wq::Options options;
         options.reissue = transport.rank() == 0;
         try {
-            (void)wq::map(transport, 10, [](std::size_t item) { return item; }, options);
+            (void)wq::map(
+                transport, 10, [](std::size_t item) { return item; }, options);
         } catch (const wq::ConfigError& e) {
             if (std::string(e.what()).find("reissue") != std::string::npos)
                 ++refused;
@@ -283,8 +287,8 @@ TEST(ReissueTest, pieces_that_cannot_be_cut_leave_no_item_behind) {
                     },
                     options);
             });
-            const std::string where = std::string(strategy) + " P=" + std::to_string(ranks) + " N=" +
-                                      std::to_string(items) + " round " + std::to_string(round);
+            const std::string where = std::string(strategy) + " P=" + std::to_string(ranks) +
+                                      " N=" + std::to_string(items) + " round " + std::to_string(round);
             EXPECT_TRUE(ok) << where;
             for (std::size_t item = 0; item < items; ++item)
                 ASSERT_EQ(delivered[item], 1) << where << " item " << item;

@@ -310,7 +310,7 @@ kill_part() {
         read -r replayed rendered < <(/usr/bin/python3 -c '
 import json, sys
 ranks = json.load(open(sys.argv[1]))
-print(ranks[0]["replayed_items"], sum(r["items"] for r in ranks))' "$stats")
+print(ranks[0]["replayed_items"], sum(r["items"] - r.get("duplicate_items", 0) for r in ranks))' "$stats")
         # The checkpoint had 40 % of its bytes, so about 40 % of the rows, when the rank was killed
         # (a record may be torn by the kill, and the header counts too: 2 rows of slack): the
         # restart took them and rendered only the rest.

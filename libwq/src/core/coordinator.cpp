@@ -147,8 +147,8 @@ void Coordinator::handle_one(Message& message) {
         begin_abort(0, e.what());
     }
     // Every rank done and every retry and copy answered (they are computed after a rank's done, too).
-    if (_done_count == _transport.size() && _retries_out == 0 && _copies_out == 0 &&
-        _options.reissue && !_aborting && _delivered != _items && _phase == Phase::running) {
+    if (_done_count == _transport.size() && _retries_out == 0 && _copies_out == 0 && _options.reissue &&
+        !_aborting && _delivered != _items && _phase == Phase::running) {
         // Every rank is done, but a duplicate piece that could not be cut apart left items
         // outstanding: they go to the idle ranks now.
         _last_reissue_look = Clock::time_point{};
@@ -377,8 +377,8 @@ void Coordinator::on_result(const Message& message, bool retry) {
         // Results of a fixed size per item are cut apart, so the items no copy brought are kept;
         // other encodings cannot be cut here, and those items stay outstanding.
         const std::size_t per_item = range.count == 0 ? 0 : piece.results.size() / range.count;
-        const bool cuttable = (_fixed_size_results || piece.results.empty()) &&
-                              per_item * range.count == piece.results.size();
+        const bool cuttable =
+            (_fixed_size_results || piece.results.empty()) && per_item * range.count == piece.results.size();
         on_duplicate(message.source, range, /*whole=*/!cuttable);
         if (!cuttable)
             return;
@@ -476,7 +476,8 @@ void Coordinator::record_costs(int source, const std::vector<MeasuredCost>& cost
     _outcome.report.costs.resize(_items);
     for (const MeasuredCost& cost : costs) {
         if (cost.item >= _items)
-            throw ProtocolError("rank " + std::to_string(source) + " sent a cost for an item outside the run");
+            throw ProtocolError("rank " + std::to_string(source) +
+                                " sent a cost for an item outside the run");
         if (!_delivered_by.empty() && _delivered_by[cost.item] != source)
             continue;
         _outcome.report.costs[cost.item] = ItemCost{source, cost.seconds};
@@ -665,7 +666,8 @@ void Coordinator::reissue_to_idle() {
         granted = true;
         _reissued[static_cast<std::size_t>(rank)] += grant->count;
         _context.note_sent(rank);
-        _transport.send(rank, Mailbox::worker, tag_value(Tag::reissue), RetryAsk{*grant, grant->first}.encode());
+        _transport.send(rank, Mailbox::worker, tag_value(Tag::reissue),
+                        RetryAsk{*grant, grant->first}.encode());
         _context.trace(TraceKind::reissue, *grant, 0, rank);
         ++_copies_out;
         it = _waiting.erase(it);

@@ -114,8 +114,8 @@ private:
     std::vector<bool> _idle;                // by rank: computing nothing (done, or said idle)
     std::set<int> _waiting;                 // idle computing ranks without a copy in hand
     ReissueBook _reissue;
-    std::vector<std::size_t> _reissued;    // by rank: items handed to it as copies
-    std::vector<std::size_t> _duplicates;  // by rank: its items dropped as duplicates
+    std::vector<std::size_t> _reissued;          // by rank: items handed to it as copies
+    std::vector<std::size_t> _duplicates;        // by rank: its items dropped as duplicates
     std::vector<std::size_t> _after_done_items;  // by rank: retries and copies computed after its done
     std::vector<double> _after_done_busy_s;
     std::vector<std::uint64_t> _after_done_bytes;
@@ -123,7 +123,9 @@ private:
     bool _over_sent = false;
     std::size_t _copies_out = 0;
     bool _fixed_size_results = false;
-    std::vector<int> _delivered_by;  // by item, with costs and copies: the rank whose results were delivered  // the results' encoding has one size per item: pieces can be cut  // copies handed out and not yet answered (reissue_done)
+    std::vector<int> _delivered_by;  // by item, with costs and copies: the rank whose results were delivered
+                                     // // the results' encoding has one size per item: pieces can be cut  //
+                                     // copies handed out and not yet answered (reissue_done)
     Clock::time_point _last_reissue_look{};
 };
 

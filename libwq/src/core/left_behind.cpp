@@ -1,8 +1,8 @@
 // wq::wait_for_left_behind: rank 0 listens for the `gone` of the ranks a run ended without.
 
-#include <wq/left_behind.hpp>
-
 #include <algorithm>
+
+#include <wq/left_behind.hpp>
 
 #include "../util/backoff.hpp"
 #include "messages.hpp"
@@ -17,15 +17,15 @@ std::vector<int> wait_for_left_behind(Transport& caller_transport, const RunRepo
     detail::SessionTransport transport(caller_transport, /*begin=*/false);  // the run's own session
     std::vector<int> missing = report.left_behind;
     detail::Backoff backoff;
-    const auto deadline =
-        backoff.start() + std::chrono::duration_cast<detail::Clock::duration>(timeout);
+    const auto deadline = backoff.start() + std::chrono::duration_cast<detail::Clock::duration>(timeout);
     while (!missing.empty()) {
         bool any = false;
         for (const Mailbox box : {Mailbox::coordinator, Mailbox::worker}) {
             while (auto message = transport.try_receive(box)) {
                 any = true;
                 if (message->tag == detail::tag_value(detail::Tag::gone))
-                    missing.erase(std::remove(missing.begin(), missing.end(), message->source), missing.end());
+                    missing.erase(std::remove(missing.begin(), missing.end(), message->source),
+                                  missing.end());
                 transport.recycle(box, std::move(message->payload));
             }
         }

@@ -45,11 +45,9 @@ void ReissueBook::delivered(Range range) {
     }
 }
 
-bool ReissueBook::eligible(const Segment& segment, const std::vector<TimePoint>& heard,
-                           TimePoint now) const {
-    return std::all_of(segment.copies.begin(), segment.copies.end(), [&](int holder) {
-        return now - heard[static_cast<std::size_t>(holder)] > _silent;
-    });
+bool ReissueBook::eligible(const Segment& segment, const std::vector<TimePoint>& heard, TimePoint now) const {
+    return std::all_of(segment.copies.begin(), segment.copies.end(),
+                       [&](int holder) { return now - heard[static_cast<std::size_t>(holder)] > _silent; });
 }
 
 std::optional<Range> ReissueBook::grant(int rank, const std::vector<TimePoint>& heard, TimePoint now) {
@@ -90,7 +88,8 @@ void ReissueBook::answered(int rank) {
     // longer held by `rank`.
     split_at(range.first);
     split_at(range.end());
-    for (auto it = _segments.lower_bound(range.first); it != _segments.end() && it->first < range.end(); ++it) {
+    for (auto it = _segments.lower_bound(range.first); it != _segments.end() && it->first < range.end();
+         ++it) {
         auto& copies = it->second.copies;
         copies.erase(std::remove(copies.begin(), copies.end(), rank), copies.end());
     }

@@ -242,9 +242,9 @@ private:
     std::map<std::size_t, std::size_t> _dropped;  // first -> end: items delivered from another copy
     bool _over = false;
     bool _left_behind = false;
-    bool _idle_sent = false;          // since this rank last computed its strategy's work
-    double _longest_item_s = 0.0;     // the longest per-item time measured (a range's mean if timed whole)
-    Clock::time_point _last_look{};   // the last look for drops between items
+    bool _idle_sent = false;         // since this rank last computed its strategy's work
+    double _longest_item_s = 0.0;    // the longest per-item time measured (a range's mean if timed whole)
+    Clock::time_point _last_look{};  // the last look for drops between items
 };
 
 class CoordinatorContext {

@@ -33,7 +33,7 @@ std::optional<Message> SessionTransport::take(Mailbox box, Message&& message) {
         _inner._early[static_cast<std::size_t>(box)].push_back(std::move(message));
         return std::nullopt;
     }
-    ++_stale;  // an earlier session's: nobody is waiting for it any more
+    _stale.fetch_add(1, std::memory_order_relaxed);  // an earlier session's: nobody waits for it any more
     _inner.recycle(box, std::move(message.payload));
     return std::nullopt;
 }
@@ -67,9 +67,9 @@ std::optional<Message> SessionTransport::receive_for(Mailbox box, std::chrono::m
         if (now >= deadline)
             return std::nullopt;
         // The inner transport waits without spinning; what it hands over may be of another session.
-        auto message = _inner.receive_for(
-            box, std::chrono::duration_cast<std::chrono::microseconds>(deadline - now) +
-                     std::chrono::microseconds(1));
+        auto message =
+            _inner.receive_for(box, std::chrono::duration_cast<std::chrono::microseconds>(deadline - now) +
+                                        std::chrono::microseconds(1));
         if (!message)
             return std::nullopt;
         if (auto current = take(box, std::move(*message)))

@@ -12,6 +12,7 @@
 // part in it (the handshake's hellos, a broadcast's bytes), so half of the kSessions numbers are
 // read as "later" and half as "earlier".
 
+#include <atomic>
 #include <cstdint>
 #include <optional>
 
@@ -43,7 +44,9 @@ public:
     [[nodiscard]] std::uint64_t messages_sent() const override { return _inner.messages_sent(); }
 
     /// Messages of earlier sessions dropped so far by this object.
-    [[nodiscard]] std::uint64_t stale_dropped() const noexcept { return _stale; }
+    [[nodiscard]] std::uint64_t stale_dropped() const noexcept {
+        return _stale.load(std::memory_order_relaxed);
+    }
 
 private:
     // The message if it is of this session (its tag the engine's again); otherwise kept for a later
@@ -51,8 +54,8 @@ private:
     std::optional<Message> take(Mailbox box, Message&& message);
 
     Transport& _inner;
-    std::uint32_t _session;  // modulo kSessions
-    std::uint64_t _stale = 0;
+    std::uint32_t _session;                // modulo kSessions
+    std::atomic<std::uint64_t> _stale{0};  // both mailboxes' threads count
 };
 
 }  // namespace wq::detail

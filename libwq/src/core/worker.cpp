@@ -387,8 +387,8 @@ bool WorkerContext::stop_before(std::size_t next, std::size_t end) {
 }
 
 Clock::duration WorkerContext::patience() const {
-    const auto measured = std::chrono::duration_cast<Clock::duration>(
-        std::chrono::duration<double>(3.0 * _longest_item_s));
+    const auto measured =
+        std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(3.0 * _longest_item_s));
     return std::max<Clock::duration>(measured, kLeastPatience);
 }
 
@@ -510,10 +510,11 @@ std::optional<Message> WorkerContext::next_message_until(Clock::time_point deadl
             const auto now = Clock::now();
             if (now >= deadline)
                 return std::nullopt;
-            const auto wait_for = deadline == Clock::time_point::max()
-                                      ? std::chrono::microseconds(std::chrono::seconds(1))
-                                      : std::chrono::duration_cast<std::chrono::microseconds>(deadline - now) +
-                                            std::chrono::microseconds(1);
+            const auto wait_for =
+                deadline == Clock::time_point::max()
+                    ? std::chrono::microseconds(std::chrono::seconds(1))
+                    : std::chrono::duration_cast<std::chrono::microseconds>(deadline - now) +
+                          std::chrono::microseconds(1);
             std::optional<Message> message;
             if (soon) {
                 Backoff backoff(kSoonMaxSleep);

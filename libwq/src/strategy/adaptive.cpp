@@ -52,8 +52,8 @@
 #include <chrono>
 #include <cmath>
 #include <deque>
-#include <numeric>
 #include <limits>
+#include <numeric>
 #include <optional>
 #include <string>
 
@@ -244,7 +244,8 @@ private:
                 ++releasing;
             // One item may be in progress; a source must hold at least one more. A rank that has
             // not answered an earlier request is not asked again.
-            if (!rank.releasing && rank.given_up == 0 && rank.remaining() >= 2 && finish_s > source_finish_s) {
+            if (!rank.releasing && rank.given_up == 0 && rank.remaining() >= 2 &&
+                finish_s > source_finish_s) {
                 source = r;
                 source_finish_s = finish_s;
             }

@@ -304,10 +304,10 @@ private:
     bool _quiet_sent = false;
     bool _released = false;
     // Options::reissue: victims that did not answer in time, and the replies still due from them.
-    int _asked = -1;                       // the victim of the request awaited
-    std::set<int> _silent;                 // not to be asked until heard from
-    std::map<int, int> _replies_due;       // by victim: requests given up on, still to be answered
-    std::deque<Range> _late;               // items of late replies, computed after _own
+    int _asked = -1;                  // the victim of the request awaited
+    std::set<int> _silent;            // not to be asked until heard from
+    std::map<int, int> _replies_due;  // by victim: requests given up on, still to be answered
+    std::deque<Range> _late;          // items of late replies, computed after _own
 };
 
 }  // namespace
