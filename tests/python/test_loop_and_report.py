@@ -64,7 +64,9 @@ def test_loop_may_call_mpi_between_ranges():
 
 
 def test_loop_misuse_is_an_error_with_a_sentence():
-    loop = wq.Loop(50, strategy="static_block", item_bytes=4)
+    # reissue off: every rank must be given its own range first (with copies, another rank may have
+    # delivered it before this one asks)
+    loop = wq.Loop(50, strategy="static_block", item_bytes=4, reissue=False)
     first = next(loop)
     with pytest.raises(wq.Error, match="call done"):
         next(loop)
