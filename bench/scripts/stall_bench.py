@@ -95,7 +95,8 @@ def render(exe, image, strategy, chunk, ranks, extra=(), stop_at=None, cont_afte
             while time.monotonic() - start < stop_at + cont_after and proc.poll() is None:
                 time.sleep(0.01)
             os.kill(stopped, signal.SIGCONT)
-        stdout, _ = proc.communicate(timeout=600)
+        stdout = proc.stdout.read()  # stderr is the reader thread's alone
+        proc.wait(timeout=600)
     finally:
         if stopped:  # whatever happens, leave nothing stopped behind
             for sig in (signal.SIGCONT, signal.SIGKILL):
@@ -125,6 +126,7 @@ def main():
     parser.add_argument("--stop-at", type=float, default=1.0)
     parser.add_argument("--stop-for", type=float, default=20.0)
     parser.add_argument("--only", default="undisturbed,stall,dead,slow")
+    parser.add_argument("--out", default="stalls.json", help="file name in bench/results/")
     args = parser.parse_args()
     exe = Path(args.build) / "pathtracer" / "pathtracer"
     image = ["--width", str(args.width), "--height", str(args.height), "--spp", str(args.spp)]
@@ -198,16 +200,21 @@ def main():
         for strategy, chunk in STRATEGIES:
             runs = [render(exe, image, strategy, chunk, 2, ["--slowdown", "1=20"]) for _ in range(args.runs)]
             check(f"{label(strategy, chunk)} slow", runs)
-            row = {"strategy": label(strategy, chunk), "median_s": median_of(runs, "wall_s"), "ideal_s": ideal}
-            row["relative_to_ideal"] = row["median_s"] / ideal
+            # The render's makespan is the image's time: the slow rank may still sleep in its last body
+            # call after that (its stop comes between calls), and the job then ends without it.
+            row = {"strategy": label(strategy, chunk), "median_s": median_of(runs, "image_s"),
+                   "job_median_s": median_of(runs, "wall_s"), "ideal_s": ideal,
+                   "statuses": [r["status"] for r in runs]}
+            row["relative_to_ideal"] = row["median_s"] / ideal if row["median_s"] else None
             rows.append(row)
-            print(f"slow {row['strategy']:<22} {row['median_s']:.2f} s, {row['relative_to_ideal']:.3f}x ideal "
-                  f"({ideal:.2f} s)", flush=True)
+            print(f"slow {row['strategy']:<22} image {row['median_s'] or float('nan'):.2f} s, "
+                  f"{row['relative_to_ideal'] or float('nan'):.3f}x ideal ({ideal:.2f} s), job {row['job_median_s']:.2f} s, "
+                  f"status {row['statuses']}", flush=True)
         result["slow"] = rows
 
     result["load_after"] = os.getloadavg()
     result["checksum_failures"] = bad
-    out = ROOT / "bench" / "results" / "stalls.json"
+    out = ROOT / "bench" / "results" / args.out
     out.write_text(json.dumps(result, indent=2) + "\n")
     print(f"load average after: {result['load_after'][0]:.2f}; wrote {out}")
     if bad:
