@@ -144,8 +144,10 @@ add_test(NAME pt.stalled_rank.np2
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/stalled_rank.sh $<TARGET_FILE:pathtracer>
                  -- ${MPIEXEC_EXECUTABLE} ${MPIEXEC_PREFLAGS} ${WQ_MPIEXEC_FLAGS})
 # One processor: the renders sleep most of the time (--random-delay), and rank 1 is stopped.
+# unsanitized_only: half of its jobs end through MPI_Abort (exit status 3), whose status an
+# instrumented rank 0's exit-time leak report could replace; not tried under the sanitizers.
 set_tests_properties(pt.stalled_rank.np2 PROPERTIES TIMEOUT 600 PROCESSORS 1 COST 30
-                     LABELS "pathtracer;mpi;np2" ENVIRONMENT "${WQ_MPI_TEST_ENVIRONMENT}")
+                     LABELS "pathtracer;mpi;np2;unsanitized_only" ENVIRONMENT "${WQ_MPI_TEST_ENVIRONMENT}")
 
 # Resume after a killed render: every strategy killed twice with SIGKILL (mpirun, then one rank),
 # resumed to the serial checksum, at 1, 2 and 3 ranks; damaged checkpoints (kill_and_resume.sh).
