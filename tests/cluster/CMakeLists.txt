@@ -37,15 +37,18 @@ if(WQ_BUILD_PATHTRACER)
                    COMMAND bash ${cluster_dir}/capped_node.sh $<TARGET_FILE:pathtracer>)
 endif()
 
-# The examples' own --check: the distributed answer against a serial one on rank 0.
-add_cluster_test(NAME example_mandelbrot.3x1 TIMEOUT 120
-                 COMMAND bash ${cluster_dir}/run_on_cluster.sh 3x1 $<TARGET_FILE:wq_mandelbrot>
-                         --width 301 --height 199 --strategy master_worker --chunk gss --check)
-add_cluster_test(NAME example_sweep.2x2 TIMEOUT 120
-                 COMMAND bash ${cluster_dir}/run_on_cluster.sh 2x2 $<TARGET_FILE:wq_sweep> --points 2000 --check)
-add_cluster_test(NAME example_sweep_dedicated.1,2 TIMEOUT 120
-                 COMMAND bash ${cluster_dir}/run_on_cluster.sh 1,2 $<TARGET_FILE:wq_sweep> --points 2000
-                         --coordinator dedicated --strategy work_stealing --check)
+# The examples' own --check: the distributed answer against a serial one on rank 0 (when the
+# examples are built: the sanitizer builds leave them out of some passes).
+if(TARGET wq_mandelbrot AND TARGET wq_sweep)
+  add_cluster_test(NAME example_mandelbrot.3x1 TIMEOUT 120
+                   COMMAND bash ${cluster_dir}/run_on_cluster.sh 3x1 $<TARGET_FILE:wq_mandelbrot>
+                           --width 301 --height 199 --strategy master_worker --chunk gss --check)
+  add_cluster_test(NAME example_sweep.2x2 TIMEOUT 120
+                   COMMAND bash ${cluster_dir}/run_on_cluster.sh 2x2 $<TARGET_FILE:wq_sweep> --points 2000 --check)
+  add_cluster_test(NAME example_sweep_dedicated.1,2 TIMEOUT 120
+                   COMMAND bash ${cluster_dir}/run_on_cluster.sh 1,2 $<TARGET_FILE:wq_sweep> --points 2000
+                           --coordinator dedicated --strategy work_stealing --check)
+endif()
 
 # Retries of items that fail on the other nodes, every strategy.
 add_cluster_test(NAME retries.3x1 TIMEOUT 120
@@ -54,7 +57,7 @@ add_cluster_test(NAME retries.1,2 TIMEOUT 120
                  COMMAND bash ${cluster_dir}/run_on_cluster.sh 1,2 $<TARGET_FILE:cluster_retry_test>)
 
 # The Python module's tests (tests/python/test_wq.py) on two nodes.
-if(WQ_BUILD_PYTHON)
+if(WQ_BUILD_PYTHON AND TARGET wq_python)
   add_cluster_test(NAME python.2x1 TIMEOUT 300
                    COMMAND bash ${cluster_dir}/run_on_cluster.sh 2x1 env PYTHONPATH=$<TARGET_FILE_DIR:wq_python>
                            ${Python_EXECUTABLE} -m pytest -q --color=no -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/python)
