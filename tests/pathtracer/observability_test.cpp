@@ -317,8 +317,9 @@ TEST(ObservabilityTest, stats_count_each_ranks_samples_and_rays) {
             const pt_test::TempDir dir;
             const pt_test::Outcome outcome =
                 mpirun(3,
+                       // --reissue off: the samples are counted, and a copy of a row would add its own.
                        render_args({"--strategy", "work_stealing", "--integrator", integrator, "--kernel",
-                                    kernel, "--stats", "stats.json", "--quiet"}),
+                                    kernel, "--stats", "stats.json", "--quiet", "--reissue", "off"}),
                        dir.path());
             ASSERT_EQ(outcome.status, 0) << outcome.err;
             const nlohmann::json stats = nlohmann::json::parse(pt_test::slurp(dir.path() / "stats.json"));
