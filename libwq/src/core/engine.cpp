@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <exception>
+#include <iterator>
 #include <mutex>
 #include <optional>
 #include <thread>
@@ -156,10 +157,10 @@ void handshake(Transport& transport, std::size_t items, const Options& options, 
             context.release_deferred();
             return true;
         }
-        if (answer.tag == tag_value(Tag::retry) || answer.tag == tag_value(Tag::abort) ||
-            answer.tag == tag_value(Tag::reissue) || answer.tag == tag_value(Tag::drop) ||
-            answer.tag == tag_value(Tag::over) || answer.tag == tag_value(Tag::bye) ||
-            answer.tag == tag_value(Tag::left_behind_bye)) {
+        constexpr Tag kStraightFromRank0[] = {Tag::retry, Tag::abort, Tag::reissue,        Tag::drop,
+                                              Tag::over,  Tag::bye,   Tag::left_behind_bye};
+        if (std::any_of(std::begin(kStraightFromRank0), std::end(kStraightFromRank0),
+                        [&](Tag tag) { return answer.tag == tag_value(tag); })) {
             context.defer(std::move(answer));  // straight from rank 0, overtaking our go through our leader
             return false;
         }
@@ -267,8 +268,7 @@ std::string finish(Transport& transport, WorkerContext& context, Clock::time_poi
             continue;
         }
         if (message.tag == tag_value(Tag::drop)) {
-            for (const Range& range : RangeList::decode(message.payload).ranges)
-                context.note_dropped(range);
+            context.take_drop(message);
             continue;
         }
         if (message.tag == tag_value(Tag::over)) {

@@ -187,6 +187,11 @@ public:
     std::optional<Message> next_message_until(Clock::time_point deadline, bool soon = false);
     /// Notes items delivered from another copy.
     void note_dropped(Range range);
+    /// Notes the items of a `drop` message.
+    void take_drop(const Message& drop) {
+        for (const Range& range : RangeList::decode(drop.payload).ranges)
+            note_dropped(range);
+    }
     /// True once this rank was told the run ended without it (left_behind_bye).
     [[nodiscard]] bool left_behind() const noexcept { return _left_behind; }
     void set_left_behind() { _left_behind = true; }

@@ -373,8 +373,7 @@ bool WorkerContext::stop_before(std::size_t next, std::size_t end) {
             _last_look = now;
             while (auto message = receive_now()) {
                 if (message->tag == tag_value(Tag::drop)) {
-                    for (const Range& range : RangeList::decode(message->payload).ranges)
-                        note_dropped(range);
+                    take_drop(*message);
                     continue;
                 }
                 if (message->tag == tag_value(Tag::over))
@@ -402,8 +401,7 @@ std::optional<Message> WorkerContext::filter(Message message) {
         return std::nullopt;
     }
     if (message.tag == tag_value(Tag::drop)) {
-        for (const Range& range : RangeList::decode(message.payload).ranges)
-            note_dropped(range);
+        take_drop(message);
         return std::nullopt;
     }
     if (message.tag == tag_value(Tag::over)) {
@@ -474,8 +472,7 @@ std::optional<Message> WorkerContext::poll_strategy() {
         if (!message)
             return std::nullopt;
         if (message->tag == tag_value(Tag::drop)) {  // acted on at once: the next item may be one
-            for (const Range& range : RangeList::decode(message->payload).ranges)
-                note_dropped(range);
+            take_drop(*message);
             continue;
         }
         if (!is_strategy_tag(message->tag)) {
