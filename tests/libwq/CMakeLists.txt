@@ -184,18 +184,21 @@ if(WQ_SIMGRID_ENABLED)
   # A dead rank: left behind, named in the JSON, its items re-issued; without re-issue the run cannot
   # end, and the time limit stops it (exit 1) with the dead rank named.
   add_test(NAME wq_simulate.dead_rank_left_behind
-           COMMAND sh -c "out=$(\"$0\" --ranks 8 --items 400 --stall 3:0.02:inf --silent-rank-s 0.05 --json) && echo \"$out\" && echo \"$out\" | grep -q '\"left_behind\":\\[3\\]' && echo \"$out\" | grep -q '\"dead\":\\[3\\]' && ! echo \"$out\" | grep -q '\"reissued_items\":0,'"
+           COMMAND sh -c "out=$(\"$0\" --ranks 8 --items 400 --stall 3:0.02:inf --silent-rank-s 0.05 --json ${_wq_sim_flags}) && echo \"$out\" && echo \"$out\" | grep -q '\"left_behind\":\\[3\\]' && echo \"$out\" | grep -q '\"dead\":\\[3\\]' && ! echo \"$out\" | grep -q '\"reissued_items\":0,'"
                    ${_wq_sim})
   add_test(NAME wq_simulate.dead_rank_without_reissue_stops_at_the_time_limit
-           COMMAND sh -c "\"$0\" --ranks 4 --items 200 --stall 1:0.01:inf --reissue off --time-limit 1 2>err.txt; status=$?; cat err.txt; test $status -eq 1 && grep -q '1 (dead)' err.txt"
+           COMMAND sh -c "\"$0\" --ranks 4 --items 200 --stall 1:0.01:inf --reissue off --time-limit 1 ${_wq_sim_flags} 2>err.txt; status=$?; cat err.txt; test $status -eq 1 && grep -q '1 (dead)' err.txt"
                    ${_wq_sim})
   # --strategy auto: the default's run, the choice on estimated speeds, the choice's run, in the JSON.
   add_test(NAME wq_simulate.strategy_auto
-           COMMAND sh -c "out=$(\"$0\" --ranks 8 --items 2000 --strategy auto --cost-model exponential:0.001 --speed-spread 0.5 --json) && echo \"$out\" && echo \"$out\" | grep -q '\"auto\":{' && echo \"$out\" | grep -q '\"predicted_gain\"' && echo \"$out\" | grep -q '\"default_makespan_s\"' && echo \"$out\" | grep -q '\"candidates\":\\[{'"
+           COMMAND sh -c "out=$(\"$0\" --ranks 8 --items 2000 --strategy auto --cost-model exponential:0.001 --speed-spread 0.5 --json ${_wq_sim_flags}) && echo \"$out\" && echo \"$out\" | grep -q '\"auto\":{' && echo \"$out\" | grep -q '\"predicted_gain\"' && echo \"$out\" | grep -q '\"default_makespan_s\"' && echo \"$out\" | grep -q '\"candidates\":\\[{'"
                    ${_wq_sim})
   set_tests_properties(wq_simulate.deterministic wq_simulate.reads_a_cost_file wq_simulate.platform_file
-                       wq_simulate.strategy_auto wq_simulate.dead_rank_left_behind
-                       wq_simulate.dead_rank_without_reissue_stops_at_the_time_limit PROPERTIES LABELS simgrid TIMEOUT 60)
+                       wq_simulate.strategy_auto PROPERTIES LABELS simgrid TIMEOUT 60)
+  # A dead rank's actor never ends on a thread of its own (the sanitizer builds' SimGrid contexts):
+  # see actors_on_threads() in sim_transport_test.cpp. The plain build runs these.
+  set_tests_properties(wq_simulate.dead_rank_left_behind wq_simulate.dead_rank_without_reissue_stops_at_the_time_limit
+                       PROPERTIES LABELS "simgrid;unsanitized_only" TIMEOUT 60)
   wq_label_targets(simgrid wq_simulate)
 endif()
 

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <cstdlib>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -14,6 +16,18 @@
 #include <wq/sim_choose.hpp>
 
 namespace {
+
+// The machine of every simulation here: the default, with the SimGrid settings of WQ_SIM_TEST_CFG
+// (scripts/test-sanitizers sets contexts/factory:thread, see tests/libwq/CMakeLists.txt).
+wq::sim::Config test_machine() {
+    wq::sim::Config machine;
+    if (const char* extra = std::getenv("WQ_SIM_TEST_CFG")) {
+        std::istringstream items(extra);
+        for (std::string item; items >> item;)
+            machine.simgrid_config.push_back(item);
+    }
+    return machine;
+}
 
 // N items at P ranks of the given speeds; the costs rise steeply towards the end (the last tenth of
 // the items holds most of the work), which a static block split handles badly.
@@ -57,7 +71,7 @@ TEST(SimChoose, candidates_start_with_the_default_and_cover_every_strategy) {
 
 TEST(SimChoose, picks_the_shortest_prediction) {
     const wq::AutoProblem problem = skewed_problem(400, {1.0, 1.0, 1.0, 1.0});
-    const wq::AutoChoice choice = wq::sim::choose_strategy(problem);
+    const wq::AutoChoice choice = wq::sim::choose_strategy(problem, test_machine());
     ASSERT_EQ(choice.candidates.size(), wq::sim::auto_candidates(problem).size());
     double best = INFINITY;
     double block = NAN;
@@ -86,8 +100,8 @@ TEST(SimChoose, a_fast_rank_gets_its_share_in_the_prediction) {
     // Uniform items on ranks of speeds 1.5 and 0.5: the ideal is 1 s of work over a speed sum of 2.
     wq::AutoProblem problem = skewed_problem(1000, {1.5, 0.5});
     std::fill(problem.item_s.begin(), problem.item_s.end(), 2e-3);
-    const double dynamic = wq::sim::simulate_candidate(problem, {"master_worker", "awf-c"});
-    const double block = wq::sim::simulate_candidate(problem, {"static_block", ""});
+    const double dynamic = wq::sim::simulate_candidate(problem, {"master_worker", "awf-c"}, test_machine());
+    const double block = wq::sim::simulate_candidate(problem, {"static_block", ""}, test_machine());
     EXPECT_NEAR(dynamic, 1.0, 0.1);
     EXPECT_NEAR(block, 2.0, 0.05);  // rank 1 computes half the items at half speed
 }
@@ -95,7 +109,7 @@ TEST(SimChoose, a_fast_rank_gets_its_share_in_the_prediction) {
 TEST(SimChoose, a_tiny_budget_skips_the_simulation_with_a_warning) {
     wq::AutoProblem problem = skewed_problem(400, {1.0, 1.0});
     problem.budget_s = 1e-6;
-    const wq::AutoChoice choice = wq::sim::choose_strategy(problem);
+    const wq::AutoChoice choice = wq::sim::choose_strategy(problem, test_machine());
     EXPECT_EQ(choice.strategy, "master_worker");
     EXPECT_EQ(choice.chunk, std::string(wq::default_chunk_policy));
     EXPECT_NE(choice.why.find("skipped"), std::string::npos) << choice.why;

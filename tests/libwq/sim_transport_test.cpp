@@ -39,6 +39,14 @@ wq::sim::Result run_sim(wq::sim::Config config, int ranks,
     return wq::sim::run(config, ranks, body);
 }
 
+// A dead rank's actor stays suspended to the end, and with actors on threads (the sanitizer builds)
+// SimGrid 3.32 never ends that thread: the engine's destructor waits for it (a rank killed there
+// unwinds through the body's catch and blocks in its next send, tried). The plain build runs these.
+bool actors_on_threads() {
+    const char* extra = std::getenv("WQ_SIM_TEST_CFG");
+    return extra != nullptr && std::string(extra).find("contexts/factory:thread") != std::string::npos;
+}
+
 struct Outcome {
     wq::sim::Result sim;
     std::uint64_t messages = 0;  // sent over all ranks, as SimTransport counted them
@@ -360,7 +368,7 @@ StalledRun map_with_stalls(int ranks, std::size_t items, const wq::Options& opti
     std::vector<int> delivered(items, 0);
     std::vector<std::uint64_t> results(items, 0);
     StalledRun run;
-    run.sim = wq::sim::run(config, ranks, [&](wq::Transport& transport, int rank) {
+    run.sim = run_sim(config, ranks, [&](wq::Transport& transport, int rank) {
         wq::RunReport report = wq::map_to(
             transport, items,
             [](std::size_t item) {
@@ -419,6 +427,8 @@ TEST(SimStalls, a_stalled_rank_delays_nothing_but_its_own_items_with_reissue) {
 }
 
 TEST(SimStalls, a_dead_rank_is_left_behind_and_every_item_delivered_once_with_reissue) {
+    if (actors_on_threads())
+        GTEST_SKIP() << "a dead rank's actor cannot end on a thread of its own (SimGrid 3.32)";
     wq::sim::Config config;
     config.stalls = {{3, 0.02, std::numeric_limits<double>::infinity()}};
     for (const wq::Options& options : dynamic_strategies()) {
@@ -435,6 +445,8 @@ TEST(SimStalls, a_dead_rank_is_left_behind_and_every_item_delivered_once_with_re
 }
 
 TEST(SimStalls, without_reissue_a_dead_ranks_items_never_arrive_and_the_time_limit_ends_the_run) {
+    if (actors_on_threads())
+        GTEST_SKIP() << "a dead rank's actor cannot end on a thread of its own (SimGrid 3.32)";
     wq::sim::Config config;
     config.stalls = {{1, 0.005, std::numeric_limits<double>::infinity()}};
     config.time_limit_s = 1.0;  // bounds the run that cannot end
@@ -443,7 +455,7 @@ TEST(SimStalls, without_reissue_a_dead_ranks_items_never_arrive_and_the_time_lim
     options.chunk = "fac2";
     options.reissue = false;
     try {
-        (void)wq::sim::run(config, 3, [&](wq::Transport& transport, int) {
+        (void)run_sim(config, 3, [&](wq::Transport& transport, int) {
             (void)wq::map(
                 transport, 120,
                 [](std::size_t item) {
