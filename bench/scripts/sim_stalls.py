@@ -31,6 +31,12 @@ STRATEGIES = [
     ("master_worker/af", ["--strategy", "master_worker", "--chunk", "af"]),
     ("work_stealing", ["--strategy", "work_stealing"]),
     ("adaptive", ["--strategy", "adaptive"]),
+    # Rank 0 only coordinating: inline, at 1024 ranks every request waits for rank 0's item in hand
+    # (wq_simulate's one thread a rank), which costs more than the rank (1/1024 of the machine).
+    ("master_worker/ss dedicated", ["--strategy", "master_worker", "--chunk", "ss", "--coordinator", "dedicated"]),
+    ("master_worker/fac2 dedicated",
+     ["--strategy", "master_worker", "--chunk", "fac2", "--coordinator", "dedicated"]),
+    ("master_worker/af dedicated", ["--strategy", "master_worker", "--chunk", "af", "--coordinator", "dedicated"]),
 ]
 STALL_AT, STALL_FOR, DEAD_AT = 0.3, 0.55, 0.55
 SHARES = [0.01, 0.05, 0.10]
