@@ -52,7 +52,7 @@ if(_wq_uid MATCHES "^[0-9]+$")
        "Kept so that Open MPI never removes this folder; see cmake/WqMpiTest.cmake.\n")
 endif()
 
-# Keep in step with wq_export_mpi_env in scripts/lib.sh; README.md "Running under MPI" says why.
+# Keep in step with wq_export_mpi_env in scripts/lib.sh; docs/MPI.md, "Running under MPI", says why.
 set(WQ_MPI_TEST_ENVIRONMENT
     OMPI_ALLOW_RUN_AS_ROOT=1
     OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1

@@ -910,5 +910,5 @@ end with an error instead of waiting. Options as for map.)")
                  return false;
              });
     module.def("strategy_names", &wq::strategy_names, "The names the strategy argument accepts.");
-    module.def("chunk_policy_names", &wq::chunk_policy_names, "The chunk policy names (see libwq's README).");
+    module.def("chunk_policy_names", &wq::chunk_policy_names, "The chunk policy names (docs/STRATEGIES.md).");
 }

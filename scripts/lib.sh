@@ -124,13 +124,13 @@ wq_ensure_packages() {
 
 # Open MPI settings, exported so that mpirun started by us, by ctest or by a user's shell that
 # sourced this file all see them. A value already in the environment wins. Why each one:
-# docs in README.md, "Running under MPI".
+# docs/MPI.md, "Running under MPI".
 wq_export_mpi_env() {
     export OMPI_ALLOW_RUN_AS_ROOT="${OMPI_ALLOW_RUN_AS_ROOT:-1}"
     export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="${OMPI_ALLOW_RUN_AS_ROOT_CONFIRM:-1}"
     export OMPI_MCA_rmaps_base_oversubscribe="${OMPI_MCA_rmaps_base_oversubscribe:-1}"
     export OMPI_MCA_hwloc_base_binding_policy="${OMPI_MCA_hwloc_base_binding_policy:-none}"
-    # No sched_yield in every idle MPI call when oversubscribed: libwq sleeps instead (README).
+    # No sched_yield in every idle MPI call when oversubscribed: libwq sleeps instead (docs/MPI.md).
     export OMPI_MCA_mpi_yield_when_idle="${OMPI_MCA_mpi_yield_when_idle:-0}"
     export OMPI_MCA_btl_vader_single_copy_mechanism="${OMPI_MCA_btl_vader_single_copy_mechanism:-none}"
     # ob1 instead of probing ucx/cm: MPI_Init 0.5 s -> 0.27 s per start here.

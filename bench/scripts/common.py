@@ -31,7 +31,8 @@ CHUNK_POLICIES = ["ss", "fixed:8", "gss", "tss", "fac2", "wf", "awf-b", "awf-c",
 DEFAULT_CHUNK = "fac2"
 CORES = os.cpu_count() or 1
 
-# Open MPI as root and in containers; the same settings as scripts/lib.sh (see README, Running under MPI).
+# Open MPI as root and in containers; the same settings as scripts/lib.sh (see docs/MPI.md, "Running under
+# MPI").
 MPI_ENV = {
     "OMPI_ALLOW_RUN_AS_ROOT": "1",
     "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""What the Open MPI settings of scripts/lib.sh buy (README, "Running under MPI"), measured.
+"""What the Open MPI settings of scripts/lib.sh buy (docs/MPI.md, "Running under MPI"), measured.
 
   bench/scripts/mpi_settings.py startup [--runs 20]
       One process started without mpirun (a singleton: the path tracer, 8x8 at 4 spp) with each of

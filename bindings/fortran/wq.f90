@@ -250,7 +250,7 @@ contains
     options%handle = c_null_ptr
   end subroutine wq_options_destroy
 
-  !> Sets option `name` to `value` (README, "Option names"): e.g. ("strategy", "work_stealing").
+  !> Sets option `name` to `value` (docs/BINDINGS.md, "Option names"): e.g. ("strategy", "work_stealing").
   subroutine wq_options_set(options, name, value, ierr)
     type(wq_options), intent(inout) :: options
     character(len=*), intent(in) :: name, value

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# A task file as a SLURM job: wq-farm (README, "wq-farm"), one rank per node and one slot per core, so
+# A task file as a SLURM job: wq-farm (docs/FARM.md), one rank per node and one slot per core, so
 # a node's tasks share one MPI process and the node's cores. Submit from the checkout's top folder:
 #
 #   sbatch examples/slurm/farm.sbatch tasks.txt --joblog farm.log

@@ -67,7 +67,7 @@ namespace {
 constexpr int kExitFailure = 1;
 constexpr int kExitUsage = 2;
 /// The image was written, but a rank the render ended without (--silent-rank) did not come back
-/// within --left-behind-wait: the job is ended without it (README, "Stalled, slow and dead ranks").
+/// within --left-behind-wait: the job is ended without it (docs/USING.md, "Stalled, slow and dead ranks").
 constexpr int kExitLeftBehind = 3;
 /// Seconds between progress lines when stderr is not a terminal.
 constexpr double kProgressLineSeconds = 2.0;

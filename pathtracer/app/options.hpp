@@ -30,7 +30,7 @@ struct Options {
     bool help = false;                            ///< Only print usage() and exit successfully.
     bool threads_given = false;                   ///< --threads was given (else shared among local ranks).
 
-    // Distribution over MPI ranks with libwq (see README, "The path tracer").
+    // Distribution over MPI ranks with libwq (see docs/PATHTRACER.md).
     std::string strategy = "master_worker";  ///< "serial" or one of wq::strategy_names().
     std::string chunk;                       ///< master_worker's chunk policy; empty = libwq's default.
     int prefetch = 1;                        ///< master_worker's requests in flight, >= 0.
@@ -63,8 +63,8 @@ struct Options {
     /// line every 2 s.
     std::optional<double> progress_interval_s;
 
-    // Animation (README, "Animation"): time is counted in frames, so a frame's picture never depends
-    // on --fps. The frame rendered alone by --frame K is render.frame.
+    // Animation (docs/PATHTRACER.md, "Animation"): time is counted in frames, so a frame's picture never
+    // depends on --fps. The frame rendered alone by --frame K is render.frame.
     std::optional<int> frames;                   ///< --frames N: frames 0..N-1 as one run of N x height rows.
     bool frame_given = false;                    ///< --frame K: render.frame = K alone, as a still.
     std::optional<OutputPattern> frame_output;   ///< --output of --frames (no --frame): each frame's file.

@@ -1,5 +1,5 @@
 # wq-farm: a file of shell command lines run as one load-balanced MPI job, on libwq's public API
-# only (README, "wq-farm"). Installed with libwq.
+# only (docs/FARM.md). Installed with libwq.
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options mpi serialization)
 find_package(Threads REQUIRED)
 add_executable(wq-farm main.cpp farm_options.cpp task_list.cpp slot_transport.cpp task_runner.cpp joblog.cpp

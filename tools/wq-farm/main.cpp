@@ -1,4 +1,4 @@
-// wq-farm: runs a file of shell command lines as one load-balanced MPI job (README, "wq-farm").
+// wq-farm: runs a file of shell command lines as one load-balanced MPI job (docs/FARM.md).
 //
 // Exit status: 0 if every task succeeded, the number of failed tasks up to 100, 101 for more, 2 for
 // bad usage (one sentence on stderr from rank 0, every rank exits 2, before any task runs), 143 when

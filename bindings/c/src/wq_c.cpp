@@ -148,7 +148,7 @@ struct OptionName {
     std::string (*get)(const wq_options& o);
 };
 
-// One entry per option; README "Option names" lists them with their C++ and Fortran spellings.
+// One entry per option; docs/BINDINGS.md, "Option names", lists them with their C++ and Fortran spellings.
 const OptionName kOptions[] = {
     {"strategy",
      [](wq_options& o, std::string_view v) {

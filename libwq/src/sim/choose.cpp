@@ -1,7 +1,7 @@
 // Strategy "auto"'s chooser (wq/sim_choose.hpp): each candidate simulated in wq::sim on the problem's
 // costs and rank speeds, within a time budget, the shortest predicted makespan chosen. The same
 // strategy code runs in the simulation as in the run it predicts; what differs is listed in
-// README's "Strategy auto" (the coordinator inline, the default cluster's network).
+// docs/STRATEGIES.md, "Strategy auto" (the coordinator inline, the default cluster's network).
 
 #include <algorithm>
 #include <array>

@@ -71,7 +71,7 @@ int wq_options_create(wq_options** options);
 int wq_options_destroy(wq_options* options);
 /**
  * Sets the option `name` to `value`, both text, with the path tracer's flag names and values
- * (README, "Option names"): "strategy" (static_block, static_cyclic, random, master_worker,
+ * (docs/BINDINGS.md, "Option names"): "strategy" (static_block, static_cyclic, random, master_worker,
  * work_stealing, adaptive), "chunk" (ss, fixed:K, gss, tss, fac2, wf:W0,W1,..., awf-b, awf-c, af),
  * "prefetch", "group-size", "grain", "seed", "coordinator" (auto, thread, inline, dedicated),
  * "checkpoint" (a journal file), "resume" and "reissue" (true/false, on/off, yes/no, 1/0),
