@@ -160,10 +160,12 @@ static void loop_refusals(int rank, int size) {
     EXPECT_STATUS(WQ_ERR_NULL, wq_loop_finish(NULL, NULL));
     EXPECT_STATUS(WQ_ERR_NULL, wq_loop_destroy(NULL));
 
-    /* Calls out of order on a good loop; static_block so that every rank gets a range. */
+    /* Calls out of order on a good loop; static_block without re-issue so that every rank gets a
+     * range (with it, a rank slow to start may find its block copied and delivered by the others). */
     wq_options* options = NULL;
     wq_options_create(&options);
     wq_options_set(options, "strategy", "static_block");
+    wq_options_set(options, "reissue", "off");
     EXPECT_STATUS(WQ_OK,
                   wq_loop_begin(MPI_COMM_WORLD, 100, sizeof(double), rank == 0 ? out : NULL, options, &loop));
     EXPECT_STATUS(WQ_ERR_STATE, wq_loop_done(loop, 0, 1, out));

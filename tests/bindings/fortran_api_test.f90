@@ -140,6 +140,7 @@ program fortran_api_test
 
   ! Calls out of order, and a failed range without retries.
   call wq_options_set(options, 'strategy', 'static_block')
+  call wq_options_set(options, 'reissue', 'off')  ! else others may copy and deliver rank 0's block first
   call wq_loop_begin(loop, MPI_COMM_WORLD, int(n, int64), options=options)
   ! Rank 0 fails its first range; another rank may hear of the abort before its first range comes.
   more = wq_next(loop, first, count, ierr)

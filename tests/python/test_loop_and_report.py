@@ -83,7 +83,8 @@ def test_loop_misuse_is_an_error_with_a_sentence():
 def test_loop_failing_a_range_without_retries_fails_the_run_on_every_rank():
     error = None
     try:
-        with wq.Loop(100, strategy="static_block") as loop:
+        # Without re-issue: a rank whose block others copied and delivered first gets no range.
+        with wq.Loop(100, strategy="static_block", reissue=False) as loop:
             for items in loop:
                 if RANK == 0:
                     loop.fail("range of rank 0 refused")
@@ -98,7 +99,7 @@ def test_loop_failing_a_range_without_retries_fails_the_run_on_every_rank():
 def test_loop_left_by_an_exception_ends_the_run_on_the_others():
     errors = []
     try:
-        with wq.Loop(100, strategy="static_block") as loop:
+        with wq.Loop(100, strategy="static_block", reissue=False) as loop:  # every rank a range
             for items in loop:
                 if RANK == SIZE - 1:
                     raise KeyError("the last rank gives up")
