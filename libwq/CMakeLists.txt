@@ -16,6 +16,7 @@ add_library(wq
   src/core/messages.cpp
   src/core/relay.cpp
   src/core/reissue_book.cpp
+  src/core/result_encoding.cpp
   src/core/session_transport.cpp
   src/core/options.cpp
   src/core/testing.cpp

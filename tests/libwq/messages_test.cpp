@@ -346,3 +346,67 @@ TEST(ExpandWireTest, outcomes_refuse_truncation_and_bad_sizes) {
 }
 
 }  // namespace
+
+namespace {
+
+// Encodes `results` as the engine does, for item_offsets() to cut.
+template <class R>
+wq::Bytes encode_all(const std::vector<R>& results) {
+    wq::detail::ResultEncoder<R> encoder;
+    for (const R& result : results)
+        encoder.add(result);
+    return encoder.take();
+}
+
+// Each cut of a piece decodes, alone, to its own items: what rank 0 delivers of a piece that
+// overlaps items another copy brought first (Options::reissue).
+template <class R>
+void expect_cuts_decode(const std::vector<R>& results) {
+    const wq::Bytes bytes = encode_all(results);
+    const auto offsets =
+        wq::detail::item_offsets(wq::detail::result_encoding_of<R>().layout, bytes, results.size());
+    ASSERT_TRUE(offsets.has_value()) << wq::detail::encoding_name<R>();
+    ASSERT_EQ(offsets->size(), results.size() + 1);
+    EXPECT_EQ(offsets->front(), 0U);
+    EXPECT_EQ(offsets->back(), bytes.size());
+    for (std::size_t k = 0; k < results.size(); ++k) {
+        const std::span<const std::byte> one =
+            std::span<const std::byte>(bytes).subspan((*offsets)[k], (*offsets)[k + 1] - (*offsets)[k]);
+        std::size_t seen = 0;
+        wq::detail::decode_results<R>(one, 1, [&](std::size_t, R&& result) {
+            EXPECT_EQ(result, results[k]) << "item " << k;
+            ++seen;
+        });
+        EXPECT_EQ(seen, 1U);
+    }
+}
+
+TEST(ResultEncodingTest, pieces_of_every_encoding_are_cut_at_their_items) {
+    expect_cuts_decode<double>({1.5, -2.0, 3.25});
+    expect_cuts_decode<std::vector<double>>({{1.0, 2.0}, {}, {3.0, 4.0, 5.0}});
+    expect_cuts_decode<std::vector<std::uint8_t>>({{1}, {2, 3, 4}, {}});
+    expect_cuts_decode<std::string>({"a", "", "longer than one word"});  // a Boost archive each
+}
+
+TEST(ResultEncodingTest, bytes_that_do_not_divide_into_the_items_are_not_cut) {
+    using wq::detail::item_offsets;
+    using wq::detail::ResultLayout;
+    const wq::Bytes doubles = encode_all<double>({1.0, 2.0, 3.0});
+    EXPECT_FALSE(item_offsets(ResultLayout{sizeof(double), 0}, doubles, 2));  // 24 bytes are 3 items
+    EXPECT_FALSE(item_offsets(ResultLayout{}, doubles, 3));                   // a name alone: no layout
+    const wq::Bytes vectors = encode_all<std::vector<double>>({{1.0}, {2.0, 3.0}});
+    const ResultLayout by_double{0, sizeof(double)};
+    EXPECT_TRUE(item_offsets(by_double, vectors, 2));
+    EXPECT_FALSE(item_offsets(by_double, vectors, 1));  // bytes left over
+    EXPECT_FALSE(item_offsets(by_double, vectors, 3));  // runs out
+    // A length that claims more than the bytes hold, and a count beyond any the bytes could hold.
+    wq::Bytes lying = vectors;
+    const std::uint64_t huge = std::numeric_limits<std::uint64_t>::max() / 4;
+    std::memcpy(lying.data(), &huge, sizeof huge);
+    EXPECT_FALSE(item_offsets(by_double, lying, 2));
+    EXPECT_FALSE(item_offsets(by_double, vectors, std::numeric_limits<std::size_t>::max()));
+    // No items, no bytes: cut trivially.
+    EXPECT_TRUE(item_offsets(by_double, {}, 0));
+}
+
+}  // namespace

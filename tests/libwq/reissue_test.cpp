@@ -257,10 +257,10 @@ TEST(ReissueTest, ranks_that_disagree_on_reissue_get_a_config_error) {
 
 namespace {
 
-// Results that cannot be cut apart at rank 0 (vectors: "raw vectors"), so that a piece overlapping a
-// delivered copy is dropped whole and its other items must be handed out again: every item still
-// arrives once, at 2-4 ranks, for every static grain and master_worker.
-TEST(ReissueTest, pieces_that_cannot_be_cut_leave_no_item_behind) {
+// Results of unequal sizes (vectors: "raw vectors"), which rank 0 cuts apart by their lengths when a
+// piece overlaps a delivered copy: every item still arrives once, whole, at 2-4 ranks, for every
+// static grain, master_worker and work_stealing.
+TEST(ReissueTest, pieces_of_vectors_are_cut_apart_and_leave_no_item_behind) {
     for (int round = 0; round < 60; ++round) {
         for (const char* strategy : {"static_block", "master_worker", "work_stealing"}) {
             const int ranks = 2 + round % 3;

@@ -243,7 +243,7 @@ requires(ItemBody<Body> || RangeBody<Body>) RunReport
             bytes, range.count, [&](std::size_t k, R&& result) { sink(range.first + k, std::move(result)); });
     };
     return detail::run_resolving_auto(transport, items, compute, deliver, options,
-                                      detail::encoding_name<R>());
+                                      detail::result_encoding_of<R>());
 }
 
 /// Like map_to(), but collects the results: rank 0 gets all `items` results in index order, the other

@@ -243,7 +243,7 @@ Decision decode_decision(const Bytes& bytes) {
 
 RunReport run_resolving_auto(Transport& transport, std::size_t items, const ComputeFn& compute,
                              const DeliverFn& deliver, const Options& options,
-                             std::string_view result_encoding) {
+                             const ResultEncoding& result_encoding) {
     if (!options.strategy.is_auto())
         return run_erased(transport, items, compute, deliver, options, result_encoding);
     if (!(options.auto_budget > 0.0 && options.auto_budget <= 1.0))

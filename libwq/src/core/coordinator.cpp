@@ -9,7 +9,7 @@
 namespace wq::detail {
 
 Coordinator::Coordinator(Transport& transport, std::size_t items, const Options& options,
-                         const DeliverFn& deliver, WorkerLayout layout, std::string result_encoding)
+                         const DeliverFn& deliver, WorkerLayout layout, ResultEncoding result_encoding)
     : _transport(transport),
       _caller_items(items),
       _items(items),
@@ -30,7 +30,6 @@ Coordinator::Coordinator(Transport& transport, std::size_t items, const Options&
       _after_done_items(static_cast<std::size_t>(transport.size()), 0),
       _after_done_busy_s(static_cast<std::size_t>(transport.size()), 0.0),
       _after_done_bytes(static_cast<std::size_t>(transport.size()), 0) {
-    _fixed_size_results = _result_encoding.rfind("raw of ", 0) == 0;
     if (options.record_costs && options.reissue)
         _delivered_by.assign(items, -1);
     _outcome.report.ranks.resize(static_cast<std::size_t>(transport.size()));
@@ -246,7 +245,7 @@ void Coordinator::on_relayed(const Message& message) {
 // or starts a new journal; returns the go message's payload. ConfigError if the journal cannot be
 // read or written or is another run's; what the sink throws while replaying passes through.
 Bytes Coordinator::open_journal() {
-    const JournalIdentity identity{_caller_items, _options.fingerprint, _result_encoding};
+    const JournalIdentity identity{_caller_items, _options.fingerprint, _result_encoding.name};
     const auto flush_every = std::chrono::duration<double>(_options.journal_flush_s);
     if (!_options.resume) {
         _journal.emplace(_options.journal, identity, flush_every);
@@ -374,13 +373,15 @@ void Coordinator::on_result(const Message& message, bool retry) {
         // strategy still hears the note (master_worker's next request rides on it).
         if (!retry && _role && !piece.note.empty())
             _role->on_result(_context, _layout.worker_of(message.source), Range{range.first, 0}, piece.note);
-        // Results of a fixed size per item are cut apart, so the items no copy brought are kept;
-        // other encodings cannot be cut here, and those items stay outstanding.
-        const std::size_t per_item = range.count == 0 ? 0 : piece.results.size() / range.count;
-        const bool cuttable =
-            (_fixed_size_results || piece.results.empty()) && per_item * range.count == piece.results.size();
-        on_duplicate(message.source, range, /*whole=*/!cuttable);
-        if (!cuttable)
+        // The piece is cut apart at its items (result_encoding.hpp), so the items no copy brought
+        // are kept; a piece that cannot be cut is dropped whole, and those items stay outstanding.
+        std::optional<std::vector<std::size_t>> offsets;
+        if (piece.results.empty())
+            offsets.emplace(range.count + 1, 0);  // no results to cut (for_each)
+        else
+            offsets = item_offsets(_result_encoding.layout, piece.results, range.count);
+        on_duplicate(message.source, range, /*whole=*/!offsets);
+        if (!offsets)
             return;
         for (std::size_t first = range.first; first < range.end();) {
             if (_seen[first]) {
@@ -391,9 +392,9 @@ void Coordinator::on_result(const Message& message, bool retry) {
             while (end < range.end() && !_seen[end])
                 ++end;
             const Range part{first, end - first};
-            deliver_piece(message.source, part,
-                          piece.results.subspan((first - range.first) * per_item, part.count * per_item),
-                          retry);
+            const std::size_t from = (*offsets)[first - range.first];
+            const std::size_t to = (*offsets)[end - range.first];
+            deliver_piece(message.source, part, piece.results.subspan(from, to - from), retry);
             first = end;
         }
         if (_options.on_progress)

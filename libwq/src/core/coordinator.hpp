@@ -32,7 +32,7 @@ class Coordinator final : public CoordinatorPump {
 public:
     /// `result_encoding` names the results' type and encoding, for the journal's identity.
     Coordinator(Transport& transport, std::size_t items, const Options& options, const DeliverFn& deliver,
-                WorkerLayout layout, std::string result_encoding);
+                WorkerLayout layout, ResultEncoding result_encoding);
 
     /// Handles what is in the mailbox now, without waiting. Not thread-safe: one caller at a time.
     bool pump() override;
@@ -101,7 +101,7 @@ private:
     std::optional<Clock::time_point> _last_progress;
     bool _aborting = false;
     CoordinatorOutcome _outcome;
-    std::string _result_encoding;
+    ResultEncoding _result_encoding;
     ItemMap _map;                           // the run's items among the caller's (resumed runs)
     std::optional<JournalWriter> _journal;  // Options::journal
     std::size_t _replayed = 0;              // items delivered from the journal
@@ -122,7 +122,6 @@ private:
     std::optional<Clock::time_point> _all_delivered_at;
     bool _over_sent = false;
     std::size_t _copies_out = 0;
-    bool _fixed_size_results = false;
     std::vector<int> _delivered_by;  // by item, with costs and copies: the rank whose results were delivered
                                      // // the results' encoding has one size per item: pieces can be cut  //
                                      // copies handed out and not yet answered (reissue_done)

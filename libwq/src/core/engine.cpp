@@ -290,7 +290,8 @@ std::string finish(Transport& transport, WorkerContext& context, Clock::time_poi
 }  // namespace
 
 RunReport run_erased(Transport& caller_transport, std::size_t items, const ComputeFn& compute,
-                     const DeliverFn& deliver, const Options& options, std::string_view result_encoding) {
+                     const DeliverFn& deliver, const Options& options,
+                     const ResultEncoding& result_encoding) {
     SessionTransport transport(caller_transport);  // this run's session (session_transport.hpp)
     const int rank = transport.rank();
     const CoordinatorMode mode = resolve(options.coordinator, transport);
@@ -301,7 +302,7 @@ RunReport run_erased(Transport& caller_transport, std::size_t items, const Compu
     std::optional<TimedPump> pump;
     CoordinatorThread coordinator_thread;
     if (rank == 0) {
-        coordinator.emplace(transport, items, options, deliver, layout, std::string(result_encoding));
+        coordinator.emplace(transport, items, options, deliver, layout, result_encoding);
         if (mode == CoordinatorMode::thread) {
             coordinator_thread.start(*coordinator);
             pump.emplace(coordinator_thread);

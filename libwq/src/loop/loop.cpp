@@ -143,23 +143,25 @@ struct Loop::State {
         ctx::protected_fixedsize_stack allocator(kEngineStackBytes);
         const ctx::stack_context stack = allocator.allocate();
         engine_stack = {static_cast<const char*>(stack.sp) - stack.size, stack.size};
-        engine = ctx::fiber(std::allocator_arg, ctx::preallocated(stack.sp, stack.size, stack), allocator,
-                            [this](ctx::fiber&& from) {
-                                detail::finish_switch(nullptr, &caller_stack);
-                                caller = std::move(from);
-                                try {
-                                    report = detail::run_erased(
-                                        *transport, items, compute, deliver, options,
-                                        "wq::Loop, " + std::to_string(item_bytes) + " bytes per item");
-                                } catch (const ctx::detail::forced_unwind&) {
-                                    throw;  // the fiber is being destroyed: let Boost.Context unwind it
-                                } catch (...) {
-                                    error = std::current_exception();
-                                }
-                                engine_over = true;
-                                detail::start_switch(nullptr, caller_stack);  // for good: this stack is done
-                                return std::move(caller);
-                            });
+        engine = ctx::fiber(
+            std::allocator_arg, ctx::preallocated(stack.sp, stack.size, stack), allocator,
+            [this](ctx::fiber&& from) {
+                detail::finish_switch(nullptr, &caller_stack);
+                caller = std::move(from);
+                try {
+                    report = detail::run_erased(
+                        *transport, items, compute, deliver, options,
+                        detail::ResultEncoding("wq::Loop, " + std::to_string(item_bytes) + " bytes per item",
+                                               detail::ResultLayout{item_bytes, 0}));
+                } catch (const ctx::detail::forced_unwind&) {
+                    throw;  // the fiber is being destroyed: let Boost.Context unwind it
+                } catch (...) {
+                    error = std::current_exception();
+                }
+                engine_over = true;
+                detail::start_switch(nullptr, caller_stack);  // for good: this stack is done
+                return std::move(caller);
+            });
         resume_engine();  // the handshake and the strategy's first step: begin() reports a ConfigError
     }
 

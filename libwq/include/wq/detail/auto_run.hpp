@@ -3,8 +3,6 @@
 /// The front end's entry into the engine: strategy "auto" (wq/auto_strategy.hpp) resolved into a
 /// strategy, then detail::run_erased().
 
-#include <string_view>
-
 #include <wq/detail/engine.hpp>
 
 namespace wq::detail {
@@ -14,6 +12,6 @@ namespace wq::detail {
 /// Collective, with run_erased()'s guarantees.
 RunReport run_resolving_auto(Transport& transport, std::size_t items, const ComputeFn& compute,
                              const DeliverFn& deliver, const Options& options,
-                             std::string_view result_encoding);
+                             const ResultEncoding& result_encoding);
 
 }  // namespace wq::detail

@@ -30,6 +30,7 @@
 #include <boost/serialization/vector.hpp>
 
 #include <wq/detail/bounded_iarchive.hpp>
+#include <wq/detail/result_encoding.hpp>
 #include <wq/error.hpp>
 #include <wq/transport.hpp>
 
@@ -70,6 +71,20 @@ std::string encoding_name() {
                        : encoding_of<R> == Encoding::raw_vectors ? "raw vectors"
                                                                  : "boost archive";
     return std::string(kind) + " of " + type_name(typeid(R)) + " (" + std::to_string(sizeof(R)) + " bytes)";
+}
+
+/// The name (encoding_name()) and, for rank 0 to cut pieces apart at item boundaries, the layout of
+/// results of type R as ResultEncoder writes them.
+template <class R>
+ResultEncoding result_encoding_of() {
+    ResultLayout layout;
+    if constexpr (encoding_of<R> == Encoding::raw)
+        layout.fixed_bytes = sizeof(R);
+    else if constexpr (encoding_of<R> == Encoding::raw_vectors)
+        layout.length_unit = sizeof(typename R::value_type);
+    else
+        layout.length_unit = 1;
+    return ResultEncoding(encoding_name<R>(), layout);
 }
 
 /// The fewest bytes one result of type R encodes to: a bound on how many results a message of n

@@ -10,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include <wq/detail/result_encoding.hpp>
 #include <wq/options.hpp>
 #include <wq/range.hpp>
 #include <wq/stats.hpp>
@@ -77,9 +78,9 @@ using DeliverFn = std::function<void(Range, std::span<const std::byte>)>;
 /// calls it with the same items and options. Rank 0 gets every range's results through `deliver`
 /// (other ranks may pass an empty function) and the full report; other ranks get their own entry.
 /// `result_encoding` names the results' type and encoding (encoding_name()), which a resume journal
-/// must match.
+/// must match, and tells how their pieces divide into items (result_encoding_of()).
 RunReport run_erased(Transport& transport, std::size_t items, const ComputeFn& compute,
-                     const DeliverFn& deliver, const Options& options, std::string_view result_encoding);
+                     const DeliverFn& deliver, const Options& options, const ResultEncoding& result_encoding);
 
 /// Between runs: rank 0's `bytes` on every rank. Collective; rank 0 passes the bytes (and gets them
 /// back), the other ranks pass nothing and wait for them without spinning. Point to point through
