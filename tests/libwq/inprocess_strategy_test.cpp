@@ -7,6 +7,7 @@
 #include <chrono>
 #include <mutex>
 #include <random>
+#include <ostream>
 #include <string>
 #include <string_view>
 #include <thread>
@@ -23,6 +24,10 @@ struct Case {
     std::string strategy;
     std::string chunk;
 };
+
+// GoogleTest's text for a case, in ctest's names and tests/test-cases (its default would be the
+// struct's bytes, string pointers included, which differ from build to build).
+void PrintTo(const Case& c, std::ostream* out) { *out << c.strategy << "/" << c.chunk; }
 
 std::vector<Case> all_cases() {
     std::vector<Case> cases;

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <mutex>
+#include <ostream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -57,6 +58,9 @@ std::string describe(const Case& c, int ranks) {
            (c.group_size > 1 ? " groups of " + std::to_string(c.group_size) : "") +
            " P=" + std::to_string(ranks);
 }
+
+// GoogleTest's text for a case (its default would be the struct's bytes, pointers included).
+void PrintTo(const Case& c, std::ostream* out) { *out << describe(c, 0); }
 
 std::vector<Case> cases() {
     std::vector<Case> all;
