@@ -6,8 +6,8 @@
 #include <atomic>
 #include <chrono>
 #include <mutex>
-#include <random>
 #include <ostream>
+#include <random>
 #include <string>
 #include <string_view>
 #include <thread>
