@@ -121,6 +121,7 @@ endif()
 if(WQ_SIMGRID_ENABLED)
   add_executable(sim_transport_test sim_transport_test.cpp)
   target_link_libraries(sim_transport_test PRIVATE wq::sim GTest::gtest_main wq_warnings)
+  target_include_directories(sim_transport_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   string(REPLACE ";" " " _wq_sim_test_cfg "${_wq_sim_cfg}")
   string(REPLACE "--cfg " "" _wq_sim_test_cfg "${_wq_sim_test_cfg}")
   wq_discover_gtests(sim_transport_test DISCOVERY_TIMEOUT 60
@@ -128,6 +129,7 @@ if(WQ_SIMGRID_ENABLED)
   # Strategy auto's simulator: the candidates, the shortest prediction chosen, the time budget.
   add_executable(sim_choose_test sim_choose_test.cpp)
   target_link_libraries(sim_choose_test PRIVATE wq::sim GTest::gtest_main wq_warnings)
+  target_include_directories(sim_choose_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
   wq_discover_gtests(sim_choose_test DISCOVERY_TIMEOUT 60
                      PROPERTIES TIMEOUT 120 LABELS simgrid ENVIRONMENT "WQ_SIM_TEST_CFG=${_wq_sim_test_cfg}")
 endif()

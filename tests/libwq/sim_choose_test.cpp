@@ -5,8 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
-#include <cstdlib>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -15,17 +13,15 @@
 #include <wq/auto_strategy.hpp>
 #include <wq/sim_choose.hpp>
 
+#include "sim_test_settings.hpp"
+
 namespace {
 
 // The machine of every simulation here: the default, with the SimGrid settings of WQ_SIM_TEST_CFG
-// (scripts/test-sanitizers sets contexts/factory:thread, see tests/libwq/CMakeLists.txt).
+// (sim_test_settings.hpp).
 wq::sim::Config test_machine() {
     wq::sim::Config machine;
-    if (const char* extra = std::getenv("WQ_SIM_TEST_CFG")) {
-        std::istringstream items(extra);
-        for (std::string item; items >> item;)
-            machine.simgrid_config.push_back(item);
-    }
+    machine.simgrid_config = wq::test::sim_test_settings();
     return machine;
 }
 

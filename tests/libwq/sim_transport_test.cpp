@@ -3,13 +3,12 @@
 // simple case's makespan matches the hand-computed one; slow hosts hurt static_block more than
 // master_worker; errors and a run that never ends come back as exceptions.
 
+#include <algorithm>
 #include <atomic>
 #include <cstdint>
-#include <cstdlib>
 #include <fstream>
 #include <functional>
 #include <limits>
-#include <sstream>
 #include <string>
 #include <vector>
 
@@ -19,23 +18,19 @@
 #include <wq/sim_transport.hpp>
 #include <wq/wq.hpp>
 
+#include "sim_test_settings.hpp"
+
 namespace {
 
 constexpr double kItemS = 1e-3;  // the cost of one item at nominal speed
 
 std::uint64_t value_of(std::size_t item) { return item * 2654435761ULL + 7; }
 
-// wq::sim::run with the SimGrid settings of WQ_SIM_TEST_CFG added (items as after --cfg=, separated
-// by spaces). scripts/test-sanitizers sets contexts/factory:thread: SimGrid's default contexts
-// switch stacks behind AddressSanitizer's back, which then reports our frames on an actor's stack as
-// used after return; with one thread per actor every stack is a thread's own.
+// wq::sim::run with the SimGrid settings of WQ_SIM_TEST_CFG added (sim_test_settings.hpp).
 wq::sim::Result run_sim(wq::sim::Config config, int ranks,
                         const std::function<void(wq::Transport&, int)>& body) {
-    if (const char* extra = std::getenv("WQ_SIM_TEST_CFG")) {
-        std::istringstream items(extra);
-        for (std::string item; items >> item;)
-            config.simgrid_config.push_back(item);
-    }
+    for (std::string& item : wq::test::sim_test_settings())
+        config.simgrid_config.push_back(std::move(item));
     return wq::sim::run(config, ranks, body);
 }
 
@@ -43,8 +38,8 @@ wq::sim::Result run_sim(wq::sim::Config config, int ranks,
 // SimGrid 3.32 never ends that thread: the engine's destructor waits for it (a rank killed there
 // unwinds through the body's catch and blocks in its next send, tried). The plain build runs these.
 bool actors_on_threads() {
-    const char* extra = std::getenv("WQ_SIM_TEST_CFG");
-    return extra != nullptr && std::string(extra).find("contexts/factory:thread") != std::string::npos;
+    const std::vector<std::string> settings = wq::test::sim_test_settings();
+    return std::find(settings.begin(), settings.end(), "contexts/factory:thread") != settings.end();
 }
 
 struct Outcome {
