@@ -44,6 +44,19 @@ std::string_view api_name(Api api) {
 
 int empty_body(size_t, size_t, void*, void*) { return 0; }
 
+// The chunks of every rank in a C report.
+std::size_t chunks_of(const wq_report* report) {
+    int ranks = 0;
+    wq_report_ranks(report, &ranks);
+    std::size_t chunks = 0;
+    for (int r = 0; r < ranks; ++r) {
+        wq_rank_stats stats;
+        wq_report_rank(report, r, &stats);
+        chunks += stats.chunks;
+    }
+    return chunks;
+}
+
 // One run of `items` items through `api`; `work(item)` is the item's computation. Returns the chunks.
 template <class Work>
 std::size_t run_once(Api api, wq::Transport& transport, std::size_t items, const wq::Options& options,
@@ -81,13 +94,7 @@ std::size_t run_once(Api api, wq::Transport& transport, std::size_t items, const
             }
             wq_report* report = nullptr;
             wq_loop_finish(loop, &report);
-            int ranks = 0;
-            wq_report_ranks(report, &ranks);
-            for (int r = 0; r < ranks; ++r) {
-                wq_rank_stats stats;
-                wq_report_rank(report, r, &stats);
-                chunks += stats.chunks;
-            }
+            chunks += chunks_of(report);
             wq_report_destroy(report);
             wq_loop_destroy(loop);
             break;
@@ -95,13 +102,7 @@ std::size_t run_once(Api api, wq::Transport& transport, std::size_t items, const
         case Api::c_map: {
             wq_report* report = nullptr;
             wq_map(MPI_COMM_WORLD, items, 0, empty_body, nullptr, nullptr, c_options, &report);
-            int ranks = 0;
-            wq_report_ranks(report, &ranks);
-            for (int r = 0; r < ranks; ++r) {
-                wq_rank_stats stats;
-                wq_report_rank(report, r, &stats);
-                chunks += stats.chunks;
-            }
+            chunks += chunks_of(report);
             wq_report_destroy(report);
             break;
         }
