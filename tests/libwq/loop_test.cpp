@@ -290,7 +290,10 @@ TEST(LoopTest, a_loop_left_in_the_middle_ends_the_run_on_the_other_ranks_instead
         try {
             wq::Loop loop;
             wq::Options options;
-            options.strategy = "static_block";  // so that rank 1 surely gets a range
+            // static_block with no copies, so that rank 1 surely gets a range: with
+            // Options::reissue a rank slow to start may find its block already copied and done.
+            options.strategy = "static_block";
+            options.reissue = false;
             loop.begin(transport, 200, options);
             while (auto range = loop.next()) {
                 if (transport.rank() == 1)
