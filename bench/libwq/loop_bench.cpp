@@ -3,11 +3,14 @@
 // - BM_LoopOverhead_<api>/<case>: 20000 empty items through wq::for_each (api map), wq::Loop (loop),
 //   the C API's wq_loop_* (c_loop) and wq_map (c_map); us_per_chunk as in overhead_bench.cpp (a
 //   run's wall time on rank 0 over the chunks computed, so each run's fixed cost is included).
+// - BM_LoopOverheadInterleaved/<case>: the same four, each iteration running all of them in turn
+//   (the figures to compare: a machine that drifts over seconds shifts them alike).
 // - BM_Skewed_<api>/<policy>: 4000 items that spin for mean 500 us, rising as 4 x^3 (the workload of
 //   examples/fortran/skewed_loop.f90), through wq::map and wq::Loop: seconds of one run (the ideal
 //   at 2 ranks is 1.0 s).
 // Every rank runs the same fixed number of iterations; only rank 0 reports.
 
+#include <array>
 #include <chrono>
 #include <string>
 #include <string_view>
@@ -137,6 +140,53 @@ void run_overhead(benchmark::State& state, Api api, const std::string& strategy,
         total_chunks > 0 ? total_s * 1e6 / static_cast<double>(total_chunks) : 0.0;
 }
 
+// The four APIs side by side: every iteration runs each of them once, starting with a different one
+// each time, so that a drift of the machine over a benchmark's seconds (run one after the other,
+// BM_LoopOverhead_c_loop ran up to 1.9x slower than BM_LoopOverhead_loop with work_stealing, where the
+// two interleaved in one program differ by under 5 %) falls on all of them alike. Counters: each API's
+// us per chunk and the ratios the issue asks for, from the sums over the iterations.
+void run_overhead_interleaved(benchmark::State& state, const std::string& strategy, const std::string& chunk) {
+    constexpr std::array kApis{Api::map, Api::loop, Api::c_loop, Api::c_map};
+    const boost::mpi::communicator world;
+    wq::MpiTransport transport(world);
+    wq::Options options;
+    options.strategy = strategy;
+    options.chunk = chunk;
+    options.prefetch = 2;
+    wq_options* c_options = nullptr;
+    wq_options_create(&c_options);
+    wq_options_set(c_options, "strategy", strategy.c_str());
+    wq_options_set(c_options, "chunk", chunk.c_str());
+    wq_options_set(c_options, "prefetch", "2");
+    std::array<double, kApis.size()> seconds{};
+    std::array<std::size_t, kApis.size()> chunks{};
+    std::size_t round = 0;
+    for (auto _ : state) {
+        const auto iteration_start = std::chrono::steady_clock::now();
+        for (std::size_t k = 0; k < kApis.size(); ++k) {
+            const std::size_t which = (round + k) % kApis.size();
+            const auto start = std::chrono::steady_clock::now();
+            chunks[which] += run_once(kApis[which], transport, kEmptyItems, options, c_options, [](std::size_t) {});
+            seconds[which] += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        }
+        ++round;
+        state.SetIterationTime(
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - iteration_start).count());
+    }
+    wq_options_destroy(c_options);
+    std::array<double, kApis.size()> us_per_chunk{};
+    for (std::size_t k = 0; k < kApis.size(); ++k) {
+        us_per_chunk[k] = chunks[k] > 0 ? seconds[k] * 1e6 / static_cast<double>(chunks[k]) : 0.0;
+        state.counters["us_per_chunk_" + std::string(api_name(kApis[k]))] = us_per_chunk[k];
+        state.counters["ms_per_run_" + std::string(api_name(kApis[k]))] =
+            round > 0 ? seconds[k] * 1e3 / static_cast<double>(round) : 0.0;
+    }
+    const auto ratio = [](double a, double b) { return b > 0.0 ? a / b : 0.0; };
+    state.counters["loop_over_map"] = ratio(us_per_chunk[1], us_per_chunk[0]);
+    state.counters["c_loop_over_loop"] = ratio(us_per_chunk[2], us_per_chunk[1]);
+    state.counters["c_map_over_map"] = ratio(us_per_chunk[3], us_per_chunk[0]);
+}
+
 // Busy for `us` microseconds, as a computation would be.
 void spin_us(double us) {
     const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double, std::micro>(us);
@@ -183,6 +233,16 @@ int main(int argc, char** argv) {
                 ->UseManualTime()
                 ->Unit(benchmark::kMillisecond);
         }
+    }
+    for (const Case& c : {Case{"master_worker", "ss"}, Case{"master_worker", "fac2"},
+                          Case{"work_stealing", "ss"}, Case{"static_cyclic", "ss"}}) {
+        const std::string name = "BM_LoopOverheadInterleaved/" + c.strategy +
+                                 (c.strategy == "master_worker" ? "/" + c.chunk : "");
+        benchmark::RegisterBenchmark(name.c_str(),
+                                     [c](benchmark::State& state) { run_overhead_interleaved(state, c.strategy, c.chunk); })
+            ->Iterations(20)
+            ->UseManualTime()
+            ->Unit(benchmark::kMillisecond);
     }
     for (const char* chunk : {"ss", "fac2", "af"}) {
         for (const Api api : {Api::map, Api::loop}) {
