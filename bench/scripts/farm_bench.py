@@ -19,6 +19,7 @@ each run first waits for the other processes' load to drop (common.wait_for_quie
 """
 
 import argparse
+import heapq
 import os
 import random
 import shutil
@@ -59,14 +60,17 @@ def timed(cmd, cwd, stdin_path=None, env=None):
 
 
 def joblog_span(path):
-    starts, ends, runtimes = [], [], []
+    """The joblog's span (first start to last end), its tasks' total run time, their count, and
+    their run times in task order (Seq)."""
+    starts, ends, runtimes = [], [], {}
     for line in Path(path).read_text().splitlines()[1:]:
         columns = line.split("\t")
         start, runtime = float(columns[2]), float(columns[3])
         starts.append(start)
         ends.append(start + runtime)
-        runtimes.append(runtime)
-    return max(ends) - min(starts), sum(runtimes), len(runtimes)
+        runtimes[int(columns[0])] = runtime
+    in_order = [runtimes[seq] for seq in sorted(runtimes)]
+    return max(ends) - min(starts), sum(in_order), len(in_order), in_order
 
 
 def throughput(farm, work, tasks, runs):
@@ -86,6 +90,17 @@ def throughput(farm, work, tasks, runs):
     return out
 
 
+def list_schedule(durations, slots):
+    """The makespan of handing `durations` out in their order, each to the first slot to be free,
+    with nothing lost between tasks (Graham's list scheduling): what a scheduler that does not know
+    the tasks' lengths ahead gets on the file in that order. Not a lower bound (another order can
+    end sooner), but the reference for self-scheduling one task at a time."""
+    free_at = [0.0] * slots
+    for duration in durations:
+        heapq.heapreplace(free_at, free_at[0] + duration)
+    return max(free_at)
+
+
 def skewed(farm, work, tasks, seed, runs):
     draw = random.Random(seed)
     # Most tasks short, a few long: 5 ms plus an exponential of mean 40 ms, cut at 200 ms.
@@ -102,10 +117,15 @@ def skewed(farm, work, tasks, seed, runs):
             log = work / f"{name}{run}.log"
             log.unlink(missing_ok=True)
             wall, load, loadavg = timed(cmd, work, stdin_path=stdin, env=env if name == "farm" else None)
-            span, busy, count = joblog_span(log)
+            span, busy, count, runtimes = joblog_span(log)
             rows[name].append({"wall_s": wall, "makespan_s": span, "task_time_s": busy, "logged": count,
+                               "list_schedule_of_logged_s": list_schedule(runtimes, 8),
                                "foreign_cores": load, "loadavg": loadavg})
-    out = {"tasks": tasks, "seed": seed, "ideal_s": ideal, "runs": runs}
+    # sum / 8 is out of reach for one who does not know the lengths: the tasks are whole, and the
+    # last ones end unevenly. The in-order list schedule says how far off that is, on the nominal
+    # sleeps and on the tasks' logged run times (which include starting /bin/sh and sleep).
+    out = {"tasks": tasks, "seed": seed, "ideal_s": ideal, "runs": runs,
+           "list_schedule_nominal_s": list_schedule(durations, 8)}
     for name, measured in rows.items():
         span = statistics.median(m["makespan_s"] for m in measured)
         out[name] = {"makespan_s": span, "ratio_to_ideal": span / ideal,
@@ -113,6 +133,8 @@ def skewed(farm, work, tasks, seed, runs):
                      # the tasks' own time stretches on a loaded machine: the ratio to what they took
                      "ratio_to_measured_ideal": statistics.median(m["makespan_s"] / (m["task_time_s"] / 8)
                                                                   for m in measured),
+                     "ratio_to_list_schedule_of_logged": statistics.median(
+                         m["makespan_s"] / m["list_schedule_of_logged_s"] for m in measured),
                      "runs": measured}
     return out
 
@@ -185,6 +207,10 @@ def markdown(results):
                      f"{s['ideal_s']:.3f} s) | {s['farm']['makespan_s']:.3f} s = {s['farm']['ratio_to_ideal']:.3f}x "
                      f"({s['farm']['ratio_to_measured_ideal']:.3f}x of measured) | {s['parallel']['makespan_s']:.3f} s "
                      f"= {s['parallel']['ratio_to_ideal']:.3f}x | <= 1.05x, <= parallel |")
+        lines.append(f"| the same against in-order list scheduling with no time lost between tasks (of the nominal sleeps "
+                     f"{s['list_schedule_nominal_s']:.3f} s = {s['list_schedule_nominal_s'] / s['ideal_s']:.3f}x "
+                     f"ideal) | {s['farm']['ratio_to_list_schedule_of_logged']:.3f}x that of its logged "
+                     f"run times | {s['parallel']['ratio_to_list_schedule_of_logged']:.3f}x | |")
     if "resume" in results:
         r = results["resume"]
         lines.append(f"| SIGKILL at {r['logged_at_kill']}/{r['tasks']} logged, then --resume | "
