@@ -126,6 +126,12 @@ if(WQ_SIMGRID_ENABLED)
   string(REPLACE "--cfg " "" _wq_sim_test_cfg "${_wq_sim_test_cfg}")
   wq_discover_gtests(sim_transport_test DISCOVERY_TIMEOUT 60
                      PROPERTIES TIMEOUT 120 LABELS simgrid ENVIRONMENT "WQ_SIM_TEST_CFG=${_wq_sim_test_cfg}")
+  # The fifo network (wq::sim::Network::fifo) against SimGrid's sharing.
+  add_executable(sim_fifo_network_test sim_fifo_network_test.cpp)
+  target_link_libraries(sim_fifo_network_test PRIVATE wq::sim GTest::gtest_main wq_warnings)
+  target_include_directories(sim_fifo_network_test PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+  wq_discover_gtests(sim_fifo_network_test DISCOVERY_TIMEOUT 60
+                     PROPERTIES TIMEOUT 120 LABELS simgrid ENVIRONMENT "WQ_SIM_TEST_CFG=${_wq_sim_test_cfg}")
   # Strategy auto's simulator: the candidates, the shortest prediction chosen, the time budget.
   add_executable(sim_choose_test sim_choose_test.cpp)
   target_link_libraries(sim_choose_test PRIVATE wq::sim GTest::gtest_main wq_warnings)
@@ -164,6 +170,8 @@ if(WQ_SIMGRID_ENABLED)
     "slow_below_1|--slow 1:0.5"
     "slow_twice|--slow 1:2 --slow 1:3"
     "reissue_bad|--reissue maybe"
+    "network_bad|--network ideal"
+    "network_with_platform|--network fifo --platform ${CMAKE_CURRENT_SOURCE_DIR}/sim_two_hosts.xml"
     "silent_rank_s_zero|--silent-rank-s 0")
   foreach(case IN LISTS _wq_bad_inputs)
     string(REPLACE "|" ";" parts "${case}")

@@ -149,6 +149,7 @@ nlohmann::json results_json(const Options& options, const std::vector<double>& c
         {"prefetch", options.wq.prefetch},
         {"group_size", options.wq.group_size},
         {"coordinator", std::string(wq::coordinator_mode_name(outcome.report.coordinator))},
+        {"network", options.sim.network == wq::sim::Network::fifo ? "fifo" : "sharing"},
         {"items", costs.size()},
         {"work_s", work_s},
         {"makespan_s", makespan_s},

@@ -68,6 +68,10 @@ po::options_description describe() {
         "default cluster: one-way latency (default 1e-05)");
     add("bandwidth", po::value<double>()->value_name("BYTES/S"),
         "default cluster: link bandwidth (default 1.25e9)");
+    add("network", po::value<std::string>()->value_name("sharing|fifo"),
+        "default cluster: how messages cross the links: sharing (SimGrid's fair sharing, the default) "
+        "or fifo (each host link a queue served at its bandwidth; far faster with thousands of "
+        "messages in flight, docs/SIMULATION.md compares them)");
     add("send-overhead", po::value<double>()->value_name("SECONDS"),
         "CPU time per message sent (default 1e-06)");
     add("receive-overhead", po::value<double>()->value_name("SECONDS"),
@@ -290,7 +294,7 @@ std::optional<Options> parse_options(int argc, const char* const* argv) {
         std::error_code error;
         if (!std::filesystem::is_regular_file(sim.platform_file, error))
             throw UsageError("the platform file " + sim.platform_file + " is not a readable file.");
-        for (const char* cluster_only : {"speed-spread", "latency", "bandwidth"}) {
+        for (const char* cluster_only : {"speed-spread", "latency", "bandwidth", "network"}) {
             if (vm.count(cluster_only) != 0)
                 throw UsageError(std::string("--") + cluster_only +
                                  " is for the default cluster, not with --platform.");
@@ -304,6 +308,11 @@ std::optional<Options> parse_options(int argc, const char* const* argv) {
     sim.bandwidth_Bps = get(vm, "bandwidth", sim.bandwidth_Bps);
     if (!(sim.bandwidth_Bps > 0.0 && std::isfinite(sim.bandwidth_Bps)))
         throw UsageError("--bandwidth must be a number of bytes per second above 0.");
+    const std::string network = get(vm, "network", std::string("sharing"));
+    if (network == "fifo")
+        sim.network = wq::sim::Network::fifo;
+    else if (network != "sharing")
+        throw UsageError("--network is '" + network + "'; expected sharing or fifo.");
     sim.message.send_s = seconds(vm, "send-overhead", sim.message.send_s);
     sim.message.receive_s = seconds(vm, "receive-overhead", sim.message.receive_s);
     sim.message.per_byte_s = seconds(vm, "per-byte", sim.message.per_byte_s);

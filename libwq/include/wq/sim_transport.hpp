@@ -39,6 +39,7 @@ namespace wq {
 namespace sim {
 
 class World;
+struct Envelope;
 
 /// The CPU cost of one message, charged as simulated time on the actor that sends or receives it:
 /// what an MPI library and libwq's encoding spend per message beyond the wire time. The defaults are
@@ -78,6 +79,23 @@ struct Slowdown {
     double factor = 1.0;  ///< compute(s) takes s x factor on it; >= 1.
 };
 
+/// How messages cross the simulated network.
+enum class Network {
+    /// SimGrid's flows: the transfers in flight on a link share its bandwidth fairly (max-min), and
+    /// every transfer's start and end re-solves that sharing. Faithful, and what SimGrid validates;
+    /// but a link that thousands of transfers share at once (rank 0's, when every rank's results go
+    /// there) makes each event cost in proportion to them.
+    sharing,
+    /// Each host link of the default cluster is a queue served at its bandwidth, one message after
+    /// the other: a message leaves its sender's link when the ones before it have, crosses the
+    /// latency, and ends on the receiver's link when those before it have ended. Alone on its path
+    /// it takes latency + size / bandwidth, as with `sharing`; on a saturated link the bytes still
+    /// drain at the link's bandwidth, first come first served instead of all at once. No SimGrid
+    /// transfer is made, so the cost of an event no longer grows with the messages in flight. Only
+    /// for the default cluster (no platform_file). docs/SIMULATION.md compares the two.
+    fifo,
+};
+
 /// The simulated machine and the cost model of a run.
 struct Config {
     /// A SimGrid platform file (XML). Empty: a cluster of one one-core host per rank built from the
@@ -89,6 +107,8 @@ struct Config {
     double latency_s = 10e-6;
     /// The default cluster's bandwidth of each host's link, in bytes per second (10 Gb/s).
     double bandwidth_Bps = 1.25e9;
+    /// How messages cross the network (Network says what each models).
+    Network network = Network::sharing;
     /// The nominal host speed in flop/s: compute(s) executes s x nominal_flops on the rank's host.
     double nominal_flops = 1e9;
     /// The default cluster's spread of host speeds: host r runs at nominal_flops x (1 + spread x u_r)
@@ -176,7 +196,8 @@ void compute(double seconds_at_nominal_speed);
 /// mailbox holds back the ones behind it until it lands: head-of-line blocking of one transfer at
 /// most). try_receive() takes a message only once its transfer has ended and passes no simulated time
 /// but the receive cost (or MessageCost::probe_s when there is nothing); receive_for() looks with
-/// libwq's back-off, as MpiTransport does, in simulated time. One thread only: supports_threads()
+/// libwq's back-off, as MpiTransport does, in simulated time. With Config::network fifo the messages
+/// wait in the world's queues instead, each taken from the time its arrival was computed. One thread only: supports_threads()
 /// is false, so rank 0's coordinator runs inline (or `dedicated`).
 class SimTransport final : public Transport {
 public:
@@ -196,6 +217,11 @@ public:
     [[nodiscard]] std::uint64_t messages_sent() const override;
 
 private:
+    // Network::fifo: queues `envelope` for `dest`'s mailbox `box` at its arrival time.
+    void enqueue(int dest, std::size_t box, sim::Envelope* envelope, std::uint64_t wire_bytes);
+    // The first message of mailbox `box` that has arrived in full, or null.
+    [[nodiscard]] sim::Envelope* take_arrived(std::size_t box);
+
     sim::World& _world;
     int _rank;
 };

@@ -58,6 +58,9 @@ void validate(const Config& config, int ranks) {
     check(config.wait.yield_s > 0.0, "a yield must take some time (WaitCost::yield_s > 0)");
     check(config.wait.sleep_overshoot_s >= 0.0, "the sleep overshoot must be >= 0");
     check(config.time_limit_s > 0.0, "the time limit must be > 0");
+    check(config.network == Network::sharing || config.platform_file.empty(),
+          "the fifo network models the default cluster's host links; a platform file (" +
+              config.platform_file + ") needs the sharing network");
     std::vector<std::vector<const Stall*>> stalls_of(static_cast<std::size_t>(std::max(ranks, 0)));
     for (const Stall& stall : config.stalls) {
         const std::string who = "the stall of rank " + std::to_string(stall.rank);

@@ -1,6 +1,8 @@
 // wq::SimTransport: a rank's mailboxes as SimGrid mailboxes with the rank's actor as their permanent
 // receiver (wq/sim_transport.hpp says what is modelled and why).
 
+#include <algorithm>
+#include <iterator>
 #include <string>
 
 #include <wq/sim_transport.hpp>
@@ -39,28 +41,73 @@ void SimTransport::send(int dest, Mailbox box, int tag, Bytes payload) {
     me.messaging_s += cpu_s;
     _world.pass(cpu_s);
     sim::Envelope* envelope = _world.make_envelope(_rank, tag, std::move(payload));
-    // Detached: the network carries it on its own; the world owns the envelope until it is taken.
     const auto index = static_cast<std::size_t>(box);
     sim::SimRank& target = _world.rank(dest);
-    target.boxes[index]->put_init(envelope, bytes + cost.header_bytes)->detach();
+    if (_world.config().network == sim::Network::fifo) {
+        enqueue(dest, index, envelope, bytes + cost.header_bytes);
+    } else {
+        // Detached: the network carries it on its own; the world owns the envelope until it is taken.
+        target.boxes[index]->put_init(envelope, bytes + cost.header_bytes)->detach();
+    }
     target.queued[index] += 1;
+    target.sends[index] += 1;
     if (target.sent[index])
         target.sent[index]->notify_all();
 }
 
+// Network::fifo (the Network enum says what it models): the message's arrival time from the two
+// link queues on its path, the sender's up and the receiver's down, each served at the bandwidth.
+void SimTransport::enqueue(int dest, std::size_t box, sim::Envelope* envelope, std::uint64_t wire_bytes) {
+    const sim::Config& config = _world.config();
+    const double now_s = _world.now_s();
+    sim::SimRank& target = _world.rank(dest);
+    double at_s = now_s;  // to itself: a memory copy, charged by MessageCost alone
+    if (dest != _rank) {
+        const double transfer_s = static_cast<double>(wire_bytes) / config.bandwidth_Bps;
+        sim::SimRank& me = _world.rank(_rank);
+        const double leaves_s = std::max(now_s, me.up_free_s);
+        me.up_free_s = leaves_s + transfer_s;
+        // Cut through: its first bytes reach the receiver's link one latency after they left, and
+        // it ends there a transfer time after that link is free for it.
+        at_s = std::max(leaves_s + config.latency_s, target.down_free_s) + transfer_s;
+        target.down_free_s = at_s;
+    }
+    // Arrival times on one link only grow; a rank's messages to itself, there at once, may come
+    // before those still on their way.
+    auto& arrivals = target.arrivals[box];
+    auto it = arrivals.end();
+    while (it != arrivals.begin() && std::prev(it)->at_s > at_s)
+        --it;
+    arrivals.insert(it, sim::Arrival{at_s, envelope});
+}
+
+sim::Envelope* SimTransport::take_arrived(std::size_t box) {
+    sim::SimRank& me = _world.rank(_rank);
+    if (_world.config().network == sim::Network::fifo) {
+        auto& arrivals = me.arrivals[box];
+        if (arrivals.empty() || arrivals.front().at_s > _world.now_s())
+            return nullptr;
+        sim::Envelope* envelope = arrivals.front().envelope;
+        arrivals.pop_front();
+        return envelope;
+    }
+    simgrid::s4u::Mailbox* mailbox = me.boxes[box];
+    // ready(): the mailbox's first message has arrived in full, so get() takes no simulated time.
+    return mailbox->ready() ? mailbox->get<sim::Envelope>() : nullptr;
+}
+
 std::optional<Message> SimTransport::try_receive(Mailbox box) {
-    simgrid::s4u::Mailbox* mailbox = _world.rank(_rank).boxes[static_cast<std::size_t>(box)];
     const sim::MessageCost& cost = _world.config().message;
     sim::RankResult& me = _world.rank(_rank).result;
-    // ready(): the mailbox's first message has arrived in full, so get() takes no simulated time.
-    if (!mailbox->ready()) {
+    sim::Envelope* arrived = take_arrived(static_cast<std::size_t>(box));
+    if (arrived == nullptr) {
         if (cost.probe_s > 0.0) {
             me.messaging_s += cost.probe_s;
             _world.pass(cost.probe_s);
         }
         return std::nullopt;
     }
-    std::unique_ptr<sim::Envelope> envelope = _world.take(mailbox->get<sim::Envelope>());
+    std::unique_ptr<sim::Envelope> envelope = _world.take(arrived);
     _world.rank(_rank).queued[static_cast<std::size_t>(box)] -= 1;
     const auto bytes = static_cast<std::uint64_t>(envelope->payload.size());
     const double cpu_s = cost.receive_s + cost.per_byte_s * static_cast<double>(bytes);
@@ -86,7 +133,25 @@ std::optional<Message> SimTransport::receive_for(Mailbox box, std::chrono::micro
         if (look_s >= deadline_s)
             return std::nullopt;
         double next_s = schedule.after(look_s);
-        if (me.queued[index] == 0) {
+        if (_world.config().network == sim::Network::fifo) {
+            // Every arrival time is known: skip the looks before the first message's (or the one
+            // that sees the deadline pass), unless a new message comes first.
+            const auto& arrivals = me.arrivals[index];
+            const double ready_s = arrivals.empty() ? deadline_s : std::min(deadline_s, arrivals.front().at_s);
+            sim::PollSchedule ahead = schedule;
+            double last_s = next_s;
+            while (last_s < ready_s)
+                last_s = ahead.after(last_s);
+            if (_world.wait_for_new_send(_rank, index, me.sends[index], last_s)) {
+                while (next_s < _world.now_s())
+                    next_s = schedule.after(next_s);
+            } else {
+                // At that look now (SimGrid's clock may be past it by a rounding error, and
+                // stepping the schedule again would skip it).
+                schedule = ahead;
+                next_s = last_s;
+            }
+        } else if (me.queued[index] == 0) {
             sim::PollSchedule ahead = schedule;  // the look that would see the deadline pass
             double last_s = next_s;
             while (last_s < deadline_s)

@@ -62,6 +62,18 @@ bool World::wait_for_send(int rank_index, std::size_t box, double until_s) {
     return true;
 }
 
+bool World::wait_for_new_send(int rank_index, std::size_t box, std::uint64_t seen, double until_s) {
+    SimRank& r = rank(rank_index);
+    const std::unique_lock lock(*r.sent_mutex[box]);
+    while (r.sends[box] == seen) {
+        const double left_s = until_s - now_s();
+        if (left_s <= 0.0)
+            return false;
+        (void)r.sent[box]->wait_for(lock, left_s);
+    }
+    return true;
+}
+
 Envelope* World::make_envelope(int source, int tag, Bytes payload) {
     auto envelope = std::make_unique<Envelope>(Envelope{source, tag, std::move(payload)});
     _in_flight.insert(envelope.get());

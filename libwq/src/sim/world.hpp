@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdint>
+#include <deque>
 #include <exception>
 #include <memory>
 #include <string>
@@ -24,11 +25,23 @@ struct Envelope {
     Bytes payload;
 };
 
+/// Network::fifo: a message that ends on its receiver's link at `at_s` (world time).
+struct Arrival {
+    double at_s = 0.0;
+    Envelope* envelope = nullptr;
+};
+
 /// One rank of the simulation.
 struct SimRank {
     simgrid::s4u::Host* host = nullptr;
     std::array<simgrid::s4u::Mailbox*, 2> boxes{};  // indexed by wq::Mailbox
     std::array<std::size_t, 2> queued{};            // messages sent to each mailbox and not yet taken
+    std::array<std::uint64_t, 2> sends{};           // messages ever sent to each mailbox
+    // Network::fifo: each mailbox's messages by arrival time (not SimGrid's mailboxes), and when
+    // the host link's two directions are free again.
+    std::array<std::deque<Arrival>, 2> arrivals;
+    double up_free_s = 0.0;
+    double down_free_s = 0.0;
     // Signalled on every send to the mailbox; made by the rank's SimTransport (inside its actor).
     std::array<simgrid::s4u::ConditionVariablePtr, 2> sent;
     std::array<simgrid::s4u::MutexPtr, 2> sent_mutex;
@@ -65,6 +78,9 @@ public:
     /// Waits until a message is sent to `box` of `rank` (the calling actor's) or simulated time
     /// reaches `until_s`; true if one was.
     bool wait_for_send(int rank, std::size_t box, double until_s);
+    /// Waits until the count of messages sent to `box` of `rank` passes `seen` or simulated time
+    /// reaches `until_s`; true if it did.
+    bool wait_for_new_send(int rank, std::size_t box, std::uint64_t seen, double until_s);
 
     /// A new message in flight, owned by the world until take() or the end.
     Envelope* make_envelope(int source, int tag, Bytes payload);
