@@ -163,6 +163,15 @@ TEST(VictimSelectorTest, backs_off_exponentially_after_bounded_failures) {
     EXPECT_EQ(selector.failures(), 0U);
 }
 
+TEST(VictimSelectorTest, at_many_ranks_the_pauses_begin_after_at_most_64_failures) {
+    VictimSelector selector(5, 4096, 0);  // 2(Q+1) would be 8192
+    for (std::size_t i = 0; i < VictimSelector::kMaxFreeFailures; ++i) {
+        EXPECT_EQ(selector.pause(), 0us) << i;
+        selector.record(selector.next(), 0, 0);
+    }
+    EXPECT_EQ(selector.pause(), VictimSelector::kPauseMin);
+}
+
 // ---- The protocol, message by message. ---------------------------------------------------------------
 
 // One real work_stealing worker on rank `worker` of an in-process world; the test plays every other

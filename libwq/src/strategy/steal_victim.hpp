@@ -16,7 +16,14 @@
 //    than the thief, which is the "slowest process" the report says to take work from.
 //
 // When: the first 2(Q+1) failed steals in a row go out at once, Q = P-1 being the number of victims
-// (Taskflow's MAX_STEALS, after which its thread yields). After that the thief pauses before each
+// (Taskflow's MAX_STEALS, after which its thread yields), but never more than kMaxFreeFailures = 64.
+// Taskflow's Q is a machine's cores; at 4096 ranks 2(Q+1) would be 8192 requests per thief before
+// the first pause, and in wq_simulate work_stealing's 4096 ranks over 86,400 items of 1 ms sent 18
+// million messages, nearly all of them steals that found nothing, while rank 0 waited for its last
+// results. With victims drawn at random, 64 failures in a row happen with probability (1-f)^64 when
+// a fraction f of the others has work: under 2 % for f = 1/16, so by then work is scarce, the run
+// is near its end, and a pause costs little. Up to 32 ranks the bound changes nothing.
+// After that the thief pauses before each
 // request, doubling the pause from kPauseMin up to kPauseMax (exponential back-off, as in
 // T. E. Anderson, "The performance of spin lock alternatives for shared-memory multiprocessors", IEEE
 // TPDS 1(1), 1990): work never appears out of nothing in a loop, it only moves, so when nobody has any
@@ -41,6 +48,8 @@ public:
     static constexpr std::chrono::microseconds kPauseMin{50};
     /// The longest pause; it bounds how late a thief learns of work that became stealable.
     static constexpr std::chrono::microseconds kPauseMax{1000};
+    /// The most failed steals in a row that go out at once, before the pauses begin.
+    static constexpr std::size_t kMaxFreeFailures = 64;
 
     /// The selector of rank `rank` of `ranks` >= 2, its random victims drawn from a generator keyed by
     /// (seed, rank), so that every rank draws a different sequence and runs are reproducible.
@@ -78,7 +87,8 @@ public:
 
     /// How long to wait before the next request: zero for the first failures, then growing.
     [[nodiscard]] std::chrono::microseconds pause() const {
-        const std::size_t free_failures = 2 * static_cast<std::size_t>(_ranks);  // 2(Q+1), Q = P-1
+        const std::size_t free_failures =
+            std::min(2 * static_cast<std::size_t>(_ranks), kMaxFreeFailures);  // 2(Q+1), Q = P-1
         if (_failures < free_failures) {
             return std::chrono::microseconds{0};
         }
