@@ -4,6 +4,7 @@
     bench/scripts/auto_strategy.py [--build DIR] [--scenes cornell,forest,vista] [--width 640 --height 480
                                    --spp 64] [--runs 5] [--ranks 2] [--sim-ranks 1024 --tiles 64
                                    --speed-spread 0.3] [--skip-real] [--skip-sim] [--out FILE.json]
+                                   [--reprint]
 
 Part 1, real renders at --ranks ranks: for each scene, a first render with --strategy auto --costs F
 (no map yet: the default) writes the scene's cost map F; then, round-robin over --runs rounds, the serial
@@ -66,27 +67,40 @@ def real_part(exe, args, results):
         best = min(fixed, key=lambda m: m.median_s)
         best_label = best.config["strategy"] + (f"/{best.config['chunk']}" if best.config.get("chunk") else "")
         choices = [choice_of(r) for r in auto.runs]
-        ratio = auto.median_s / best.median_s
-        print(f"\n{name}: {args.width}x{args.height} at {args.spp} spp, {args.ranks} ranks; serial "
-              f"{measured[0].median_s:.3f} s; render phase, median of {args.runs} (min-max)\n")
-        print("| strategy | seconds |")
-        print("|---|---:|")
-        for m in fixed:
-            times = [r.makespan_s for r in m.runs]
-            label = m.config["strategy"] + (f"/{m.config['chunk']}" if m.config.get("chunk") else "")
-            print(f"| {label} | {m.median_s:.3f} ({min(times):.3f}-{max(times):.3f}) |" + (" noisy" if m.noisy else ""))
-        times = [r.makespan_s for r in auto.runs]
-        print(f"| **auto** (chose {', '.join(sorted(set(choices)))}) | {auto.median_s:.3f} "
-              f"({min(times):.3f}-{max(times):.3f}) |")
-        print(f"\nauto / best fixed ({best_label}) = {ratio:.3f} ({'within' if ratio <= 1.03 else 'OVER'} 3 %)")
         results["real"][name] = {
             "image": image, "serial_s": measured[0].median_s,
             "fixed": {m.config["strategy"] + (f"/{m.config['chunk']}" if m.config.get("chunk") else ""):
                       {"median_s": m.median_s, "runs_s": [r.makespan_s for r in m.runs], "noisy": m.noisy}
                       for m in fixed},
-            "auto": {"median_s": auto.median_s, "runs_s": times, "choices": choices,
+            "auto": {"median_s": auto.median_s, "runs_s": [r.makespan_s for r in auto.runs], "choices": choices,
                      "notes": [next((l for l in r.stderr.splitlines() if l.startswith("wq: ")), "") for r in auto.runs]},
-            "best_fixed": best_label, "ratio": ratio}
+            "best_fixed": best_label, "ratio": auto.median_s / best.median_s}
+        print_real(name, results["real"][name], args)
+
+
+def print_real(name, entry, args):
+    """One scene's table: each fixed choice's median and its ratio to the best of the *other* fixed
+    choices, then auto's. The best of 15 medians of noisy runs is lower than any one choice's true
+    time (the winner's curse), so that column says how far a fixed choice itself typically lands
+    from "the best fixed one": the yardstick for auto's ratio."""
+    fixed = entry["fixed"]
+    print(f"\n{name}: {args.width}x{args.height} at {args.spp} spp, {args.ranks} ranks; serial "
+          f"{entry['serial_s']:.3f} s; render phase, median of {args.runs} (min-max)\n")
+    print("| strategy | seconds | over the best of the others |")
+    print("|---|---:|---:|")
+    over_others = []
+    for label, m in fixed.items():
+        others = min(o["median_s"] for other, o in fixed.items() if other != label)
+        over_others.append(m["median_s"] / others)
+        print(f"| {label} | {m['median_s']:.3f} ({min(m['runs_s']):.3f}-{max(m['runs_s']):.3f}) | "
+              f"{m['median_s'] / others:.3f} |" + (" noisy" if m["noisy"] else ""))
+    a = entry["auto"]
+    print(f"| **auto** (chose {', '.join(sorted(set(a['choices'])))}) | {a['median_s']:.3f} "
+          f"({min(a['runs_s']):.3f}-{max(a['runs_s']):.3f}) | {entry['ratio']:.3f} |")
+    within = sum(1 for r in over_others if r <= 1.03)
+    print(f"\nauto / best fixed ({entry['best_fixed']}) = {entry['ratio']:.3f} "
+          f"({'within' if entry['ratio'] <= 1.03 else 'OVER'} 3 %); fixed choices within 3 % of the best of the "
+          f"others: {within} of {len(fixed)} (median ratio {sorted(over_others)[len(over_others) // 2]:.3f})")
 
 
 def sim_part(build, args, results):
@@ -130,7 +144,15 @@ def main():
     parser.add_argument("--skip-real", action="store_true", help="reuse the cost maps of an earlier part 1")
     parser.add_argument("--skip-sim", action="store_true")
     parser.add_argument("--out", default=str(RESULTS / "auto_strategy.json"))
+    parser.add_argument("--reprint", action="store_true", help="print part 1's tables from --out, run nothing")
     args = parser.parse_args()
+    if args.reprint:
+        saved = json.loads(Path(args.out).read_text())
+        for key in ("width", "height", "spp", "ranks", "runs"):
+            setattr(args, key, saved["args"][key])
+        for name, entry in saved["real"].items():
+            print_real(name, entry, args)
+        return
     build = find_build(args.build)
     results = {"args": vars(args), "real": {}, "sim": {}}
     if not args.skip_real:
