@@ -145,7 +145,8 @@ void run_overhead(benchmark::State& state, Api api, const std::string& strategy,
 // BM_LoopOverhead_c_loop ran up to 1.9x slower than BM_LoopOverhead_loop with work_stealing, where the
 // two interleaved in one program differ by under 5 %) falls on all of them alike. Counters: each API's
 // us per chunk and the ratios the issue asks for, from the sums over the iterations.
-void run_overhead_interleaved(benchmark::State& state, const std::string& strategy, const std::string& chunk) {
+void run_overhead_interleaved(benchmark::State& state, const std::string& strategy,
+                              const std::string& chunk) {
     constexpr std::array kApis{Api::map, Api::loop, Api::c_loop, Api::c_map};
     const boost::mpi::communicator world;
     wq::MpiTransport transport(world);
@@ -166,7 +167,8 @@ void run_overhead_interleaved(benchmark::State& state, const std::string& strate
         for (std::size_t k = 0; k < kApis.size(); ++k) {
             const std::size_t which = (round + k) % kApis.size();
             const auto start = std::chrono::steady_clock::now();
-            chunks[which] += run_once(kApis[which], transport, kEmptyItems, options, c_options, [](std::size_t) {});
+            chunks[which] +=
+                run_once(kApis[which], transport, kEmptyItems, options, c_options, [](std::size_t) {});
             seconds[which] += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         }
         ++round;
@@ -181,7 +183,9 @@ void run_overhead_interleaved(benchmark::State& state, const std::string& strate
         state.counters["ms_per_run_" + std::string(api_name(kApis[k]))] =
             round > 0 ? seconds[k] * 1e3 / static_cast<double>(round) : 0.0;
     }
-    const auto ratio = [](double a, double b) { return b > 0.0 ? a / b : 0.0; };
+    const auto ratio = [](double a, double b) {
+        return b > 0.0 ? a / b : 0.0;
+    };
     state.counters["loop_over_map"] = ratio(us_per_chunk[1], us_per_chunk[0]);
     state.counters["c_loop_over_loop"] = ratio(us_per_chunk[2], us_per_chunk[1]);
     state.counters["c_map_over_map"] = ratio(us_per_chunk[3], us_per_chunk[0]);
@@ -236,10 +240,11 @@ int main(int argc, char** argv) {
     }
     for (const Case& c : {Case{"master_worker", "ss"}, Case{"master_worker", "fac2"},
                           Case{"work_stealing", "ss"}, Case{"static_cyclic", "ss"}}) {
-        const std::string name = "BM_LoopOverheadInterleaved/" + c.strategy +
-                                 (c.strategy == "master_worker" ? "/" + c.chunk : "");
-        benchmark::RegisterBenchmark(name.c_str(),
-                                     [c](benchmark::State& state) { run_overhead_interleaved(state, c.strategy, c.chunk); })
+        const std::string name =
+            "BM_LoopOverheadInterleaved/" + c.strategy + (c.strategy == "master_worker" ? "/" + c.chunk : "");
+        benchmark::RegisterBenchmark(
+            name.c_str(),
+            [c](benchmark::State& state) { run_overhead_interleaved(state, c.strategy, c.chunk); })
             ->Iterations(20)
             ->UseManualTime()
             ->Unit(benchmark::kMillisecond);

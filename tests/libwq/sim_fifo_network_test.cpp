@@ -82,7 +82,8 @@ TEST(SimFifoNetwork, messages_that_meet_on_a_link_drain_at_its_bandwidth_first_c
     EXPECT_GT(sharing.front(), (kSenders - 1) * transfer_s);
     // Then one a transfer time apart, give or take where rank 0's looks fall (at most 250 us).
     for (int k = 1; k < kSenders; ++k)
-        EXPECT_NEAR(fifo[static_cast<std::size_t>(k)] - fifo[static_cast<std::size_t>(k - 1)], transfer_s, 250e-6)
+        EXPECT_NEAR(fifo[static_cast<std::size_t>(k)] - fifo[static_cast<std::size_t>(k - 1)], transfer_s,
+                    250e-6)
             << "message " << k;
 }
 

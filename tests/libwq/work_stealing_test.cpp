@@ -510,7 +510,8 @@ TEST(WorkStealingRuns, every_item_exactly_once_over_many_seeded_runs) {
             for (std::size_t items : {std::size_t{0}, std::size_t{1}, p - 1, p, std::size_t{1000}}) {
                 const std::uint64_t seed = round * 1000 + p * 10 + (items % 7);
                 wq::Options options;
-                options.reissue = false;  // exactly-once computation and the strategy's own protocol: see the note at the top
+                options.reissue = false;  // exactly-once computation and the strategy's own protocol: see the
+                                          // note at the top
                 options.seed = seed;
                 wq::testing::Heterogeneity heterogeneity;
                 heterogeneity.random_delay_s = 20e-6 * static_cast<double>(1 + seed % 5);
@@ -544,7 +545,8 @@ TEST(WorkStealingRuns, ranks_without_initial_work) {
     for (int ranks = 2; ranks <= 12; ++ranks) {
         for (std::size_t items = 0; items < static_cast<std::size_t>(ranks); ++items) {
             wq::Options options;
-            options.reissue = false;  // exactly-once computation and the strategy's own protocol: see the note at the top
+            options.reissue =
+                false;  // exactly-once computation and the strategy's own protocol: see the note at the top
             options.seed = static_cast<std::uint64_t>(ranks);
             wq::testing::Heterogeneity delays;
             delays.random_delay_s = 50e-6;
@@ -565,7 +567,8 @@ TEST(WorkStealingRuns, finished_ranks_still_answer_and_leave_nothing_behind) {
         std::vector<std::atomic<int>> computed(3);
         wq::run_in_process(3, [&](wq::Transport& transport) {
             wq::Options options;
-            options.reissue = false;  // exactly-once computation and the strategy's own protocol: see the note at the top
+            options.reissue =
+                false;  // exactly-once computation and the strategy's own protocol: see the note at the top
             options.strategy = "work_stealing";
             wq::testing::Heterogeneity slow;
             slow.slowdown = {1.0, 1.0, 40.0};
@@ -601,7 +604,8 @@ TEST(WorkStealingRuns, a_rank_that_runs_dry_takes_work_from_a_busy_one) {
         const auto observe = wq::test::set_when_sent(asked, 0, 1, tag_value(Tag::ws_steal_request));
         wq::test::run_in_process_observed(2, observe, [&](wq::Transport& transport) {
             wq::Options options;
-            options.reissue = false;  // exactly-once computation and the strategy's own protocol: see the note at the top
+            options.reissue =
+                false;  // exactly-once computation and the strategy's own protocol: see the note at the top
             options.strategy = "work_stealing";
             options.trace = true;
             const wq::RunReport here = wq::for_each(

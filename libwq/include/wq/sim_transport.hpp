@@ -197,8 +197,8 @@ void compute(double seconds_at_nominal_speed);
 /// most). try_receive() takes a message only once its transfer has ended and passes no simulated time
 /// but the receive cost (or MessageCost::probe_s when there is nothing); receive_for() looks with
 /// libwq's back-off, as MpiTransport does, in simulated time. With Config::network fifo the messages
-/// wait in the world's queues instead, each taken from the time its arrival was computed. One thread only: supports_threads()
-/// is false, so rank 0's coordinator runs inline (or `dedicated`).
+/// wait in the world's queues instead, each taken from the time its arrival was computed. One thread only:
+/// supports_threads() is false, so rank 0's coordinator runs inline (or `dedicated`).
 class SimTransport final : public Transport {
 public:
     /// Rank `rank` of `world`; made by wq::sim::run() inside the rank's actor.

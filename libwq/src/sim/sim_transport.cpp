@@ -137,7 +137,8 @@ std::optional<Message> SimTransport::receive_for(Mailbox box, std::chrono::micro
             // Every arrival time is known: skip the looks before the first message's (or the one
             // that sees the deadline pass), unless a new message comes first.
             const auto& arrivals = me.arrivals[index];
-            const double ready_s = arrivals.empty() ? deadline_s : std::min(deadline_s, arrivals.front().at_s);
+            const double ready_s =
+                arrivals.empty() ? deadline_s : std::min(deadline_s, arrivals.front().at_s);
             sim::PollSchedule ahead = schedule;
             double last_s = next_s;
             while (last_s < ready_s)
