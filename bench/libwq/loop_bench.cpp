@@ -113,18 +113,31 @@ std::size_t run_once(Api api, wq::Transport& transport, std::size_t items, const
     return chunks;
 }
 
+// The same run's options for the C++ calls and the C ones (prefetch 2, as overhead_bench.cpp).
+struct OverheadOptions {
+    OverheadOptions(const std::string& strategy, const std::string& chunk) {
+        options.strategy = strategy;
+        options.chunk = chunk;
+        options.prefetch = 2;
+        wq_options_create(&c_options);
+        wq_options_set(c_options, "strategy", strategy.c_str());
+        wq_options_set(c_options, "chunk", chunk.c_str());
+        wq_options_set(c_options, "prefetch", "2");
+    }
+    ~OverheadOptions() { wq_options_destroy(c_options); }
+    OverheadOptions(const OverheadOptions&) = delete;
+    OverheadOptions& operator=(const OverheadOptions&) = delete;
+
+    wq::Options options;
+    wq_options* c_options = nullptr;
+};
+
 void run_overhead(benchmark::State& state, Api api, const std::string& strategy, const std::string& chunk) {
     const boost::mpi::communicator world;
     wq::MpiTransport transport(world);
-    wq::Options options;
-    options.strategy = strategy;
-    options.chunk = chunk;
-    options.prefetch = 2;
-    wq_options* c_options = nullptr;
-    wq_options_create(&c_options);
-    wq_options_set(c_options, "strategy", strategy.c_str());
-    wq_options_set(c_options, "chunk", chunk.c_str());
-    wq_options_set(c_options, "prefetch", "2");
+    const OverheadOptions both(strategy, chunk);
+    const wq::Options& options = both.options;
+    const wq_options* c_options = both.c_options;
     std::size_t total_chunks = 0;
     double total_s = 0.0;
     for (auto _ : state) {
@@ -135,7 +148,6 @@ void run_overhead(benchmark::State& state, Api api, const std::string& strategy,
         state.SetIterationTime(elapsed_s);
         total_s += elapsed_s;
     }
-    wq_options_destroy(c_options);
     state.counters["us_per_chunk"] =
         total_chunks > 0 ? total_s * 1e6 / static_cast<double>(total_chunks) : 0.0;
 }
@@ -150,15 +162,9 @@ void run_overhead_interleaved(benchmark::State& state, const std::string& strate
     constexpr std::array kApis{Api::map, Api::loop, Api::c_loop, Api::c_map};
     const boost::mpi::communicator world;
     wq::MpiTransport transport(world);
-    wq::Options options;
-    options.strategy = strategy;
-    options.chunk = chunk;
-    options.prefetch = 2;
-    wq_options* c_options = nullptr;
-    wq_options_create(&c_options);
-    wq_options_set(c_options, "strategy", strategy.c_str());
-    wq_options_set(c_options, "chunk", chunk.c_str());
-    wq_options_set(c_options, "prefetch", "2");
+    const OverheadOptions both(strategy, chunk);
+    const wq::Options& options = both.options;
+    const wq_options* c_options = both.c_options;
     std::array<double, kApis.size()> seconds{};
     std::array<std::size_t, kApis.size()> chunks{};
     std::size_t round = 0;
@@ -175,7 +181,6 @@ void run_overhead_interleaved(benchmark::State& state, const std::string& strate
         state.SetIterationTime(
             std::chrono::duration<double>(std::chrono::steady_clock::now() - iteration_start).count());
     }
-    wq_options_destroy(c_options);
     std::array<double, kApis.size()> us_per_chunk{};
     for (std::size_t k = 0; k < kApis.size(); ++k) {
         us_per_chunk[k] = chunks[k] > 0 ? seconds[k] * 1e6 / static_cast<double>(chunks[k]) : 0.0;
