@@ -84,8 +84,11 @@ void SimTransport::enqueue(int dest, std::size_t box, sim::Envelope* envelope, s
 sim::Envelope* SimTransport::take_arrived(std::size_t box) {
     sim::SimRank& me = _world.rank(_rank);
     if (_world.config().network == sim::Network::fifo) {
+        // A nanosecond of slack: SimGrid's clock, after a wait until a look's time, may stop a
+        // rounding error short of it.
+        constexpr double kSlack_s = 1e-9;
         auto& arrivals = me.arrivals[box];
-        if (arrivals.empty() || arrivals.front().at_s > _world.now_s())
+        if (arrivals.empty() || arrivals.front().at_s > _world.now_s() + kSlack_s)
             return nullptr;
         sim::Envelope* envelope = arrivals.front().envelope;
         arrivals.pop_front();
