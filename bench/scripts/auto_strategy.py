@@ -3,7 +3,8 @@
 
     bench/scripts/auto_strategy.py [--build DIR] [--scenes cornell,forest,vista] [--width 640 --height 480
                                    --spp 64] [--runs 5] [--ranks 2] [--sim-ranks 1024 --tiles 64
-                                   --speed-spread 0.3] [--skip-real] [--skip-sim] [--out FILE.json]
+                                   --speed-spread 0.3 --network fifo] [--skip-real] [--skip-sim]
+                                   [--out FILE.json]
                                    [--reprint]
 
 Part 1, real renders at --ranks ranks: for each scene, a first render with --strategy auto --costs F
@@ -108,7 +109,7 @@ def sim_part(build, args, results):
     if not exe.exists():
         sys.exit(f"{exe} is missing: configure with SimGrid (libsimgrid-dev) and build wq_simulate")
     print(f"\nSimulated: {args.sim_ranks} ranks, host speeds 1 +- {args.speed_spread}, each scene's map in "
-          f"{args.tiles} tiles a row\n")
+          f"{args.tiles} tiles a row, the {args.network} network\n")
     print("| scene | default (master_worker/awf-c) | auto's choice | its makespan | shorter by | predicted |")
     print("|---|---:|---|---:|---:|---:|")
     for name in args.scenes.split(","):
@@ -117,7 +118,7 @@ def sim_part(build, args, results):
             sys.exit(f"{costs} is missing: run part 1 first (or without --skip-real)")
         cmd = [str(exe), "--ranks", str(args.sim_ranks), "--strategy", "auto", "--cost-model",
                f"measured-rows:{costs}", "--tiles", str(args.tiles), "--speed-spread", str(args.speed_spread),
-               "--json"]
+               "--network", args.network, "--json"]
         done = subprocess.run(cmd, capture_output=True, text=True, timeout=7200)
         if done.returncode != 0:
             sys.exit(f"failed: {' '.join(cmd)}\n{done.stderr}")
@@ -141,6 +142,9 @@ def main():
     parser.add_argument("--sim-ranks", type=int, default=1024)
     parser.add_argument("--tiles", type=int, default=64)
     parser.add_argument("--speed-spread", type=float, default=0.3)
+    parser.add_argument("--network", default="fifo", choices=["fifo", "sharing"],
+                        help="part 2's network model (wq_simulate --network); sharing took over 10 minutes "
+                        "for the first scene's 18 simulations at 1024 ranks")
     parser.add_argument("--skip-real", action="store_true", help="reuse the cost maps of an earlier part 1")
     parser.add_argument("--skip-sim", action="store_true")
     parser.add_argument("--out", default=str(RESULTS / "auto_strategy.json"))

@@ -190,6 +190,7 @@ Outcome simulate_auto(Options& options, const std::vector<double>& costs, nlohma
     problem.items = costs.size();
     problem.ranks = options.ranks;
     problem.options = options.wq;
+    problem.result_bytes_per_item = static_cast<double>(options.result_bytes);
     const std::vector<wq::ItemCost>& measured = default_run.report.costs;
     problem.rank_speeds = wq::estimate_rank_speeds(measured, options.ranks);
     problem.item_s.resize(measured.size());

@@ -44,7 +44,11 @@ struct AutoProblem {
     std::vector<double> item_s;       ///< Each item's cost in seconds on a rank of speed 1 (size N).
     std::vector<double> rank_speeds;  ///< Each rank's relative speed (size `ranks`, mean 1).
     Options options;                  ///< The caller's options (strategy "auto"); the knobs to keep.
-    double budget_s = 0.0;            ///< The most wall time the choice may take.
+    /// The mean bytes of an item's encoded result, which every candidate's simulation sends to rank 0
+    /// as the run would (at 1024 ranks with 1536-byte results rank 0's link, not the items, sets the
+    /// makespan). 0: simulated without results.
+    double result_bytes_per_item = 0.0;
+    double budget_s = 0.0;  ///< The most wall time the choice may take.
 };
 
 /// A chooser's answer.
@@ -70,10 +74,10 @@ void set_strategy_chooser(StrategyChooser chooser);
 /// computed once, by the rank `costs[i].rank`. Item i took t_i = c_i / s_r on its rank r; its work c_i
 /// is estimated as the mean work of the items within 16 of it that other ranks computed (their times
 /// times their ranks' speeds), and s_r moves halfway (in log space) to the geometric mean of c_i / t_i
-/// over r's items; twelve rounds, from all speeds 1 (O(32 x 12 x N)). This needs no model of the costs: neighbouring items of a smooth map (rows of an
-/// image) cost about the same, and independent costs average out over the window. Ranks without
-/// items near another rank's get the mean. `ranks` >= 1; entries with a rank outside [0, ranks) or a
-/// non-positive time are ignored.
+/// over r's items; twelve rounds, from all speeds 1 (O(32 x 12 x N)). This needs no model of the costs:
+/// neighbouring items of a smooth map (rows of an image) cost about the same, and independent costs average
+/// out over the window. Ranks without items near another rank's get the mean. `ranks` >= 1; entries with a
+/// rank outside [0, ranks) or a non-positive time are ignored.
 [[nodiscard]] std::vector<double> estimate_rank_speeds(std::span<const ItemCost> costs, int ranks);
 
 }  // namespace wq

@@ -34,6 +34,9 @@ struct LoopHistory {
     /// application before the first call (a cost file of an earlier run). A map of another item count
     /// than the call's is not used.
     std::vector<ItemCost> costs;
+    /// The mean bytes of an item's encoded result in the last call made with strategy "auto" (the
+    /// ranks' RunReport result_bytes over the items), for its simulations; 0 until then.
+    double result_bytes_per_item = 0.0;
     /// Policy "awf": the weighted sums of the time steps so far and the current step's.
     chunk::AwfTimeSteps awf;
 };

@@ -53,6 +53,59 @@ bool has_strategy_chooser() noexcept {
     return static_cast<bool>(chooser_slot());
 }
 
+namespace {
+
+// Empirical Bayes shrinkage of the log speeds towards their mean (B. Efron and C. Morris, "Data
+// analysis using Stein's estimator and its generalizations", JASA 70(350), 1975): a rank's estimate
+// is the mean of its items' log(c_i / t_i), each of which is noisy (a neighbour's work is not the
+// item's, and its time includes what the rank did between items), so with few items a rank it
+// spreads far wider than the ranks' true speeds (at 1024 ranks with 7.5 items each, 0.18 to 9.2
+// where the truth was 0.7 to 1.3). Each log speed l_r is multiplied by tau^2 / (tau^2 + sigma^2 /
+// n_r): sigma^2 the items' variance within a rank (pooled), tau^2 the ranks' own variance (what
+// the spread of the l_r has beyond sigma^2 / n_r, at least 0). With many items a rank this changes
+// nothing; with few it pulls the estimates to the mean.
+template <class Measure>
+void shrink_towards_the_mean(std::vector<double>& speeds, const std::vector<bool>& measured,
+                             std::vector<double>& log_sum, std::vector<double>& log_squares,
+                             std::vector<std::size_t>& count, const Measure& measure) {
+    measure();  // the items' ratios at the converged speeds
+    double within = 0.0;
+    std::size_t within_df = 0;
+    for (std::size_t r = 0; r < speeds.size(); ++r) {
+        if (count[r] < 2)
+            continue;
+        const auto n = static_cast<double>(count[r]);
+        within += std::max(0.0, log_squares[r] - log_sum[r] * log_sum[r] / n);
+        within_df += count[r] - 1;
+    }
+    std::vector<double> logs;
+    double noise = 0.0;  // the mean of sigma^2 / n_r over the measured ranks
+    const double sigma2 = within_df > 0 ? within / static_cast<double>(within_df) : 0.0;
+    for (std::size_t r = 0; r < speeds.size(); ++r) {
+        if (measured[r] && count[r] > 0) {
+            logs.push_back(std::log(speeds[r]));
+            noise += sigma2 / static_cast<double>(count[r]);
+        }
+    }
+    if (logs.size() < 2 || sigma2 <= 0.0)
+        return;
+    noise /= static_cast<double>(logs.size());
+    const double mean = std::accumulate(logs.begin(), logs.end(), 0.0) / static_cast<double>(logs.size());
+    double spread = 0.0;
+    for (const double l : logs)
+        spread += (l - mean) * (l - mean);
+    spread /= static_cast<double>(logs.size() - 1);
+    const double tau2 = std::max(0.0, spread - noise);
+    for (std::size_t r = 0; r < speeds.size(); ++r) {
+        if (!measured[r] || count[r] == 0)
+            continue;
+        const double weight = tau2 / (tau2 + sigma2 / static_cast<double>(count[r]));
+        speeds[r] = std::exp(mean + weight * (std::log(speeds[r]) - mean));
+    }
+}
+
+}  // namespace
+
 std::vector<double> estimate_rank_speeds(std::span<const ItemCost> costs, int ranks) {
     const auto p = static_cast<std::size_t>(std::max(ranks, 1));
     const auto usable = [&](const ItemCost& cost) {
@@ -68,9 +121,14 @@ std::vector<double> estimate_rank_speeds(std::span<const ItemCost> costs, int ra
     constexpr int kRounds = 12;
     std::vector<double> speeds(p, 1.0);
     std::vector<bool> measured(p, false);
-    for (int round = 0; round < kRounds; ++round) {
-        std::vector<double> log_sum(p, 0.0);
-        std::vector<std::size_t> count(p, 0);
+    // Per rank, over its items: the sum of log(c_i / t_i), of its squares, and the count.
+    std::vector<double> log_sum(p);
+    std::vector<double> log_squares(p);
+    std::vector<std::size_t> count(p);
+    const auto measure = [&] {
+        std::fill(log_sum.begin(), log_sum.end(), 0.0);
+        std::fill(log_squares.begin(), log_squares.end(), 0.0);
+        std::fill(count.begin(), count.end(), 0);
         for (std::size_t i = 0; i < costs.size(); ++i) {
             if (!usable(costs[i]))
                 continue;
@@ -88,9 +146,14 @@ std::vector<double> estimate_rank_speeds(std::span<const ItemCost> costs, int ra
             if (neighbours == 0)
                 continue;
             const auto r = static_cast<std::size_t>(rank);
-            log_sum[r] += std::log(work_sum / static_cast<double>(neighbours) / costs[i].seconds);
+            const double x = std::log(work_sum / static_cast<double>(neighbours) / costs[i].seconds);
+            log_sum[r] += x;
+            log_squares[r] += x * x;
             ++count[r];
         }
+    };
+    for (int round = 0; round < kRounds; ++round) {
+        measure();
         double mean = 0.0;
         std::size_t known = 0;
         for (std::size_t r = 0; r < p; ++r) {
@@ -107,6 +170,7 @@ std::vector<double> estimate_rank_speeds(std::span<const ItemCost> costs, int ra
         if (known == 0)
             break;
     }
+    shrink_towards_the_mean(speeds, measured, log_sum, log_squares, count, measure);
     const double total = std::accumulate(speeds.begin(), speeds.end(), 0.0);
     for (double& s : speeds)
         s *= static_cast<double>(p) / total;
@@ -181,6 +245,7 @@ Decision decide(int ranks, std::size_t items, const Options& options) {
         problem.options = options;
         problem.options.loop = nullptr;
         problem.options.on_progress = nullptr;
+        problem.result_bytes_per_item = options.loop->result_bytes_per_item;
         problem.rank_speeds = map_ranks == ranks ? map_speeds : std::vector<double>(ranks, 1.0);
         problem.item_s.resize(items);
         double total_s = 0.0;
@@ -271,6 +336,12 @@ RunReport run_resolving_auto(Transport& transport, std::size_t items, const Comp
     if (transport.rank() == 0) {
         report.candidates = std::move(decision.candidates);
         report.auto_note = std::move(decision.why);
+        if (options.loop && items > 0) {
+            std::uint64_t bytes = 0;
+            for (const RankStats& rank : report.ranks)
+                bytes += rank.result_bytes;
+            options.loop->result_bytes_per_item = static_cast<double>(bytes) / static_cast<double>(items);
+        }
         if (options.loop && report.costs.size() == items) {
             // The next call of the loop simulates on what this one measured.
             if (options.record_costs)

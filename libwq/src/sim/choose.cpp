@@ -130,14 +130,28 @@ double simulate_candidate(const AutoProblem& problem, const Candidate& candidate
     config.host_speeds = problem.rank_speeds;
     const double slowest = *std::min_element(problem.rank_speeds.begin(), problem.rank_speeds.end());
     config.time_limit_s = 100.0 * prefix.back() / slowest + 60.0;
+    const auto result_bytes =
+        static_cast<std::size_t>(std::llround(std::max(0.0, problem.result_bytes_per_item)));
     const Result result = run(config, problem.ranks, [&](Transport& transport, int /*rank*/) {
-        (void)wq::for_each(
+        if (result_bytes == 0) {
+            (void)wq::for_each(
+                transport, problem.items,
+                [&](Range range) {
+                    compute(std::max(0.0, prefix[range.end()] - prefix[range.first]));
+                    return 0;
+                },
+                options);
+            return;
+        }
+        // As the run: each item's result to rank 0 (its bytes, nothing kept), copies where
+        // Options::reissue makes them.
+        (void)wq::map_to(
             transport, problem.items,
             [&](Range range) {
                 compute(std::max(0.0, prefix[range.end()] - prefix[range.first]));
-                return 0;
+                return std::vector<std::vector<std::byte>>(range.count, std::vector<std::byte>(result_bytes));
             },
-            options);
+            [](std::size_t, std::vector<std::byte>&&) {}, options);
     });
     return result.makespan_s;
 }
