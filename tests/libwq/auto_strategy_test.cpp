@@ -122,12 +122,16 @@ TEST(AutoStrategy, the_loop_records_its_costs_and_the_next_call_uses_them) {
     EXPECT_TRUE(asked.empty());
     ASSERT_EQ(options.loop->costs.size(), 300u);  // recorded for the next call
     EXPECT_TRUE(first.costs.empty());             // not asked for: kept in the loop only
+    // And the results' size, which the chooser's simulations send: a std::size_t per item, raw.
+    const double first_bytes = options.loop->result_bytes_per_item;
+    EXPECT_NEAR(first_bytes, static_cast<double>(sizeof(std::size_t)), 1.0);
 
     const wq::RunReport second = run_auto(3, 300, options);
     ASSERT_EQ(asked.size(), 1u);
     EXPECT_EQ(asked[0].items, 300u);
     EXPECT_EQ(asked[0].ranks, 3);
     EXPECT_EQ(asked[0].item_s.size(), 300u);
+    EXPECT_EQ(asked[0].result_bytes_per_item, first_bytes);
     ASSERT_EQ(asked[0].rank_speeds.size(), 3u);
     // 1 % of the predicted run, less what the choice spent before it asked (here, with items of
     // nanoseconds, that may be all of it).

@@ -102,6 +102,19 @@ TEST(SimChoose, a_fast_rank_gets_its_share_in_the_prediction) {
     EXPECT_NEAR(block, 2.0, 0.05);  // rank 1 computes half the items at half speed
 }
 
+TEST(SimChoose, each_items_result_crosses_rank_0s_link_in_the_prediction) {
+    // 4000 items of 0.1 ms at 64 ranks: 6 ms of work a rank. With 64 KiB results, 262 MB reach rank
+    // 0 through its 1.25 GB/s link: at least 0.21 s, whatever the strategy.
+    wq::AutoProblem problem = skewed_problem(4000, std::vector<double>(64, 1.0));
+    std::fill(problem.item_s.begin(), problem.item_s.end(), 1e-4);
+    const wq::sim::Config machine = test_machine();
+    const double without = wq::sim::simulate_candidate(problem, {"master_worker", "fac2"}, machine);
+    problem.result_bytes_per_item = 65536.0;
+    const double with = wq::sim::simulate_candidate(problem, {"master_worker", "fac2"}, machine);
+    EXPECT_LT(without, 0.05);
+    EXPECT_GE(with, 4000.0 * 65536.0 / machine.bandwidth_Bps);
+}
+
 TEST(SimChoose, a_tiny_budget_skips_the_simulation_with_a_warning) {
     wq::AutoProblem problem = skewed_problem(400, {1.0, 1.0});
     problem.budget_s = 1e-6;
