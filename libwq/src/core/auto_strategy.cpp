@@ -55,6 +55,52 @@ bool has_strategy_chooser() noexcept {
 
 namespace {
 
+// An item's work is estimated from the items within kWindow of it that other ranks computed.
+constexpr std::size_t kWindow = 16;
+
+bool usable(const ItemCost& cost, std::size_t ranks) {
+    return cost.rank >= 0 && static_cast<std::size_t>(cost.rank) < ranks && std::isfinite(cost.seconds) &&
+           cost.seconds > 0.0;
+}
+
+// Per rank, over its items i: the sum of x_i = log(c_i / t_i), the sum of their squares, and their
+// count, with each c_i estimated from its neighbours at `speeds`. A rank's count does not depend on
+// the speeds: 0 for a rank with no item near another rank's.
+struct LogRatios {
+    std::vector<double> sum;
+    std::vector<double> squares;
+    std::vector<std::size_t> count;
+};
+
+LogRatios log_ratios(std::span<const ItemCost> costs, const std::vector<double>& speeds) {
+    const std::size_t p = speeds.size();
+    LogRatios ratios{std::vector<double>(p, 0.0), std::vector<double>(p, 0.0),
+                     std::vector<std::size_t>(p, 0)};
+    for (std::size_t i = 0; i < costs.size(); ++i) {
+        if (!usable(costs[i], p))
+            continue;
+        const int rank = costs[i].rank;
+        double work_sum = 0.0;
+        std::size_t neighbours = 0;
+        const std::size_t first = i >= kWindow ? i - kWindow : 0;
+        const std::size_t end = std::min(costs.size(), i + kWindow + 1);
+        for (std::size_t j = first; j < end; ++j) {
+            if (usable(costs[j], p) && costs[j].rank != rank) {
+                work_sum += costs[j].seconds * speeds[static_cast<std::size_t>(costs[j].rank)];
+                ++neighbours;
+            }
+        }
+        if (neighbours == 0)
+            continue;
+        const auto r = static_cast<std::size_t>(rank);
+        const double x = std::log(work_sum / static_cast<double>(neighbours) / costs[i].seconds);
+        ratios.sum[r] += x;
+        ratios.squares[r] += x * x;
+        ++ratios.count[r];
+    }
+    return ratios;
+}
+
 // Empirical Bayes shrinkage of the log speeds towards their mean (B. Efron and C. Morris, "Data
 // analysis using Stein's estimator and its generalizations", JASA 70(350), 1975): a rank's estimate
 // is the mean of its items' log(c_i / t_i), each of which is noisy (a neighbour's work is not the
@@ -63,26 +109,23 @@ namespace {
 // where the truth was 0.7 to 1.3). Each log speed l_r is multiplied by tau^2 / (tau^2 + sigma^2 /
 // n_r): sigma^2 the items' variance within a rank (pooled), tau^2 the ranks' own variance (what
 // the spread of the l_r has beyond sigma^2 / n_r, at least 0). With many items a rank this changes
-// nothing; with few it pulls the estimates to the mean.
-template <class Measure>
-void shrink_towards_the_mean(std::vector<double>& speeds, const std::vector<bool>& measured,
-                             std::vector<double>& log_sum, std::vector<double>& log_squares,
-                             std::vector<std::size_t>& count, const Measure& measure) {
-    measure();  // the items' ratios at the converged speeds
+// nothing; with few it pulls the estimates to the mean. `at_speeds`: the items' ratios at `speeds`.
+void shrink_towards_the_mean(std::vector<double>& speeds, const LogRatios& at_speeds) {
+    const std::vector<std::size_t>& count = at_speeds.count;
     double within = 0.0;
     std::size_t within_df = 0;
     for (std::size_t r = 0; r < speeds.size(); ++r) {
         if (count[r] < 2)
             continue;
         const auto n = static_cast<double>(count[r]);
-        within += std::max(0.0, log_squares[r] - log_sum[r] * log_sum[r] / n);
+        within += std::max(0.0, at_speeds.squares[r] - at_speeds.sum[r] * at_speeds.sum[r] / n);
         within_df += count[r] - 1;
     }
     std::vector<double> logs;
     double noise = 0.0;  // the mean of sigma^2 / n_r over the measured ranks
     const double sigma2 = within_df > 0 ? within / static_cast<double>(within_df) : 0.0;
     for (std::size_t r = 0; r < speeds.size(); ++r) {
-        if (measured[r] && count[r] > 0) {
+        if (count[r] > 0) {
             logs.push_back(std::log(speeds[r]));
             noise += sigma2 / static_cast<double>(count[r]);
         }
@@ -97,7 +140,7 @@ void shrink_towards_the_mean(std::vector<double>& speeds, const std::vector<bool
     spread /= static_cast<double>(logs.size() - 1);
     const double tau2 = std::max(0.0, spread - noise);
     for (std::size_t r = 0; r < speeds.size(); ++r) {
-        if (!measured[r] || count[r] == 0)
+        if (count[r] == 0)
             continue;
         const double weight = tau2 / (tau2 + sigma2 / static_cast<double>(count[r]));
         speeds[r] = std::exp(mean + weight * (std::log(speeds[r]) - mean));
@@ -108,69 +151,32 @@ void shrink_towards_the_mean(std::vector<double>& speeds, const std::vector<bool
 
 std::vector<double> estimate_rank_speeds(std::span<const ItemCost> costs, int ranks) {
     const auto p = static_cast<std::size_t>(std::max(ranks, 1));
-    const auto usable = [&](const ItemCost& cost) {
-        return cost.rank >= 0 && static_cast<std::size_t>(cost.rank) < p && std::isfinite(cost.seconds) &&
-               cost.seconds > 0.0;
-    };
     // Item i on rank r took t_i = c_i / s_r. Its work c_i is estimated from the items around it that
     // other ranks computed, at the speeds estimated so far; s_r is then the geometric mean of
     // c_i / t_i over r's items. Each round moves the speeds halfway (in log space) to that estimate:
     // a full step oscillates (two ranks: each one's estimate rests on the other's, and their ratio
     // would flip between 1 and the square of the truth), a half step converges.
-    constexpr std::size_t kWindow = 16;
     constexpr int kRounds = 12;
     std::vector<double> speeds(p, 1.0);
-    std::vector<bool> measured(p, false);
-    // Per rank, over its items: the sum of log(c_i / t_i), of its squares, and the count.
-    std::vector<double> log_sum(p);
-    std::vector<double> log_squares(p);
-    std::vector<std::size_t> count(p);
-    const auto measure = [&] {
-        std::fill(log_sum.begin(), log_sum.end(), 0.0);
-        std::fill(log_squares.begin(), log_squares.end(), 0.0);
-        std::fill(count.begin(), count.end(), 0);
-        for (std::size_t i = 0; i < costs.size(); ++i) {
-            if (!usable(costs[i]))
-                continue;
-            const int rank = costs[i].rank;
-            double work_sum = 0.0;
-            std::size_t neighbours = 0;
-            const std::size_t first = i >= kWindow ? i - kWindow : 0;
-            const std::size_t end = std::min(costs.size(), i + kWindow + 1);
-            for (std::size_t j = first; j < end; ++j) {
-                if (usable(costs[j]) && costs[j].rank != rank) {
-                    work_sum += costs[j].seconds * speeds[static_cast<std::size_t>(costs[j].rank)];
-                    ++neighbours;
-                }
-            }
-            if (neighbours == 0)
-                continue;
-            const auto r = static_cast<std::size_t>(rank);
-            const double x = std::log(work_sum / static_cast<double>(neighbours) / costs[i].seconds);
-            log_sum[r] += x;
-            log_squares[r] += x * x;
-            ++count[r];
-        }
-    };
     for (int round = 0; round < kRounds; ++round) {
-        measure();
+        const LogRatios ratios = log_ratios(costs, speeds);
         double mean = 0.0;
         std::size_t known = 0;
         for (std::size_t r = 0; r < p; ++r) {
-            measured[r] = count[r] > 0;
-            if (measured[r]) {
-                speeds[r] = std::sqrt(speeds[r] * std::exp(log_sum[r] / static_cast<double>(count[r])));
+            if (ratios.count[r] > 0) {
+                speeds[r] =
+                    std::sqrt(speeds[r] * std::exp(ratios.sum[r] / static_cast<double>(ratios.count[r])));
                 mean += speeds[r];
                 ++known;
             }
         }
         // Ranks without neighbours on other ranks count at the mean of the others: 1 after this.
         for (std::size_t r = 0; r < p; ++r)
-            speeds[r] = measured[r] ? speeds[r] / (mean / static_cast<double>(known)) : 1.0;
+            speeds[r] = ratios.count[r] > 0 ? speeds[r] / (mean / static_cast<double>(known)) : 1.0;
         if (known == 0)
             break;
     }
-    shrink_towards_the_mean(speeds, measured, log_sum, log_squares, count, measure);
+    shrink_towards_the_mean(speeds, log_ratios(costs, speeds));
     const double total = std::accumulate(speeds.begin(), speeds.end(), 0.0);
     for (double& s : speeds)
         s *= static_cast<double>(p) / total;

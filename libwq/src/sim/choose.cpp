@@ -132,15 +132,12 @@ double simulate_candidate(const AutoProblem& problem, const Candidate& candidate
     config.time_limit_s = 100.0 * prefix.back() / slowest + 60.0;
     const auto result_bytes =
         static_cast<std::size_t>(std::llround(std::max(0.0, problem.result_bytes_per_item)));
+    const auto work = [&](Range range) {
+        compute(std::max(0.0, prefix[range.end()] - prefix[range.first]));
+    };
     const Result result = run(config, problem.ranks, [&](Transport& transport, int /*rank*/) {
         if (result_bytes == 0) {
-            (void)wq::for_each(
-                transport, problem.items,
-                [&](Range range) {
-                    compute(std::max(0.0, prefix[range.end()] - prefix[range.first]));
-                    return 0;
-                },
-                options);
+            (void)wq::for_each(transport, problem.items, work, options);
             return;
         }
         // As the run: each item's result to rank 0 (its bytes, nothing kept), copies where
@@ -148,7 +145,7 @@ double simulate_candidate(const AutoProblem& problem, const Candidate& candidate
         (void)wq::map_to(
             transport, problem.items,
             [&](Range range) {
-                compute(std::max(0.0, prefix[range.end()] - prefix[range.first]));
+                work(range);
                 return std::vector<std::vector<std::byte>>(range.count, std::vector<std::byte>(result_bytes));
             },
             [](std::size_t, std::vector<std::byte>&&) {}, options);

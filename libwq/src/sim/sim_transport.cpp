@@ -136,33 +136,28 @@ std::optional<Message> SimTransport::receive_for(Mailbox box, std::chrono::micro
         if (look_s >= deadline_s)
             return std::nullopt;
         double next_s = schedule.after(look_s);
-        if (_world.config().network == sim::Network::fifo) {
-            // Every arrival time is known: skip the looks before the first message's (or the one
-            // that sees the deadline pass), unless a new message comes first.
-            const auto& arrivals = me.arrivals[index];
+        // The looks that cannot find anything are skipped up to `ready_s`, unless a send comes
+        // first: with the fifo network up to the first message's known arrival; with SimGrid's
+        // sharing only while nothing is on its way (its arrival is SimGrid's to tell), up to the
+        // look that sees the deadline pass.
+        const bool fifo = _world.config().network == sim::Network::fifo;
+        const auto& arrivals = me.arrivals[index];
+        if (fifo || me.queued[index] == 0) {
             const double ready_s =
-                arrivals.empty() ? deadline_s : std::min(deadline_s, arrivals.front().at_s);
+                fifo && !arrivals.empty() ? std::min(deadline_s, arrivals.front().at_s) : deadline_s;
             sim::PollSchedule ahead = schedule;
             double last_s = next_s;
             while (last_s < ready_s)
                 last_s = ahead.after(last_s);
-            if (_world.wait_for_new_send(_rank, index, me.sends[index], last_s)) {
+            if (_world.wait_for_send(_rank, index, me.sends[index], last_s) || !fifo) {
                 while (next_s < _world.now_s())
                     next_s = schedule.after(next_s);
             } else {
-                // At that look now (SimGrid's clock may be past it by a rounding error, and
-                // stepping the schedule again would skip it).
+                // At the message's look now (SimGrid's clock may be past it by a rounding error,
+                // and stepping the schedule again would skip it).
                 schedule = ahead;
                 next_s = last_s;
             }
-        } else if (me.queued[index] == 0) {
-            sim::PollSchedule ahead = schedule;  // the look that would see the deadline pass
-            double last_s = next_s;
-            while (last_s < deadline_s)
-                last_s = ahead.after(last_s);
-            (void)_world.wait_for_send(_rank, index, last_s);
-            while (next_s < _world.now_s())
-                next_s = schedule.after(next_s);
         }
         _world.pass(next_s - _world.now_s());
     }

@@ -50,19 +50,7 @@ void World::pass(double seconds) {
         sg4::this_actor::sleep_for(seconds);
 }
 
-bool World::wait_for_send(int rank_index, std::size_t box, double until_s) {
-    SimRank& r = rank(rank_index);
-    const std::unique_lock lock(*r.sent_mutex[box]);
-    while (r.queued[box] == 0) {
-        const double left_s = until_s - now_s();
-        if (left_s <= 0.0)
-            return false;
-        (void)r.sent[box]->wait_for(lock, left_s);
-    }
-    return true;
-}
-
-bool World::wait_for_new_send(int rank_index, std::size_t box, std::uint64_t seen, double until_s) {
+bool World::wait_for_send(int rank_index, std::size_t box, std::uint64_t seen, double until_s) {
     SimRank& r = rank(rank_index);
     const std::unique_lock lock(*r.sent_mutex[box]);
     while (r.sends[box] == seen) {

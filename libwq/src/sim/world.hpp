@@ -75,12 +75,9 @@ public:
     /// passes Config::time_limit_s.
     void pass(double seconds);
 
-    /// Waits until a message is sent to `box` of `rank` (the calling actor's) or simulated time
-    /// reaches `until_s`; true if one was.
-    bool wait_for_send(int rank, std::size_t box, double until_s);
-    /// Waits until the count of messages sent to `box` of `rank` passes `seen` or simulated time
-    /// reaches `until_s`; true if it did.
-    bool wait_for_new_send(int rank, std::size_t box, std::uint64_t seen, double until_s);
+    /// Waits until a message is sent to `box` of `rank` (the calling actor's), that is until
+    /// SimRank::sends passes `seen`, or simulated time reaches `until_s`; true if one was.
+    bool wait_for_send(int rank, std::size_t box, std::uint64_t seen, double until_s);
 
     /// A new message in flight, owned by the world until take() or the end.
     Envelope* make_envelope(int source, int tag, Bytes payload);
