@@ -35,7 +35,7 @@ struct LoopHistory {
     /// than the call's is not used.
     std::vector<ItemCost> costs;
     /// The mean bytes of an item's encoded result in the last call made with strategy "auto" (the
-    /// ranks' RunReport result_bytes over the items), for its simulations; 0 until then.
+    /// ranks' RunReport result_bytes over the items they computed), for its simulations; 0 until then.
     double result_bytes_per_item = 0.0;
     /// Policy "awf": the weighted sums of the time steps so far and the current step's.
     chunk::AwfTimeSteps awf;

@@ -342,12 +342,16 @@ RunReport run_resolving_auto(Transport& transport, std::size_t items, const Comp
     if (transport.rank() == 0) {
         report.candidates = std::move(decision.candidates);
         report.auto_note = std::move(decision.why);
-        if (options.loop && items > 0) {
-            std::uint64_t bytes = 0;
-            for (const RankStats& rank : report.ranks)
-                bytes += rank.result_bytes;
-            options.loop->result_bytes_per_item = static_cast<double>(bytes) / static_cast<double>(items);
+        // Over the items computed, not the run's: copies (Options::reissue) send their bytes too,
+        // and the candidates' simulations make their own copies.
+        std::uint64_t bytes = 0;
+        std::size_t computed = 0;
+        for (const RankStats& rank : report.ranks) {
+            bytes += rank.result_bytes;
+            computed += rank.items;
         }
+        if (options.loop && computed > 0)
+            options.loop->result_bytes_per_item = static_cast<double>(bytes) / static_cast<double>(computed);
         if (options.loop && report.costs.size() == items) {
             // The next call of the loop simulates on what this one measured.
             if (options.record_costs)
