@@ -18,13 +18,7 @@ namespace {
 
 constexpr double kItemS = 1e-3;  // the cost of one item at nominal speed
 
-// wq::sim::run with the SimGrid settings of WQ_SIM_TEST_CFG added (sim_test_settings.hpp).
-wq::sim::Result run_sim(wq::sim::Config config, int ranks,
-                        const std::function<void(wq::Transport&, int)>& body) {
-    for (std::string& item : wq::test::sim_test_settings())
-        config.simgrid_config.push_back(std::move(item));
-    return wq::sim::run(config, ranks, body);
-}
+using wq::test::run_sim;  // with the settings of WQ_SIM_TEST_CFG (sim_test_settings.hpp)
 
 wq::sim::Config config_of(wq::sim::Network network) {
     wq::sim::Config config;

@@ -26,13 +26,7 @@ constexpr double kItemS = 1e-3;  // the cost of one item at nominal speed
 
 std::uint64_t value_of(std::size_t item) { return item * 2654435761ULL + 7; }
 
-// wq::sim::run with the SimGrid settings of WQ_SIM_TEST_CFG added (sim_test_settings.hpp).
-wq::sim::Result run_sim(wq::sim::Config config, int ranks,
-                        const std::function<void(wq::Transport&, int)>& body) {
-    for (std::string& item : wq::test::sim_test_settings())
-        config.simgrid_config.push_back(std::move(item));
-    return wq::sim::run(config, ranks, body);
-}
+using wq::test::run_sim;  // with the settings of WQ_SIM_TEST_CFG (sim_test_settings.hpp)
 
 // A dead rank's actor stays suspended to the end, and with actors on threads (the sanitizer builds)
 // SimGrid 3.32 never ends that thread: the engine's destructor waits for it (a rank killed there
