@@ -88,6 +88,7 @@ wire = {
     "batch_ask": (21, u64(1) + struct.pack("<i", 2) + u64(3) + struct.pack("<dd", 0.5, 0.01)),
     "group_ask": (22, b"\x01" + u64(3) + struct.pack("<dd", 0.5, 0.01)),
     # A leader's hellos: its own (rank 4), then rank 5's as "the same as the leader's" (empty).
+    "copy_ask": (24, rng(10, 9) + u64(2) + rng(11, 1) + rng(13, 2)),
     "relay_bundle": (23, u64(2) + struct.pack("<ii", 4, 1) + u64(len(hello)) + hello + struct.pack("<ii", 5, 1) + u64(0)),
 }
 for name, (which, payload) in wire.items():

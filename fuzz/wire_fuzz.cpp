@@ -145,6 +145,10 @@ void decode(std::uint8_t which, std::span<const std::byte> payload) {
                     (void)Done::decode(entry.payload);
             }
             return;
+        // Options::reissue: a copy's span with its skipped items.
+        case 24:
+            (void)CopyAsk::decode(payload);
+            return;
         default:
             return;
     }

@@ -9,7 +9,8 @@ strategy, with re-issue of outstanding work (--reissue on, the default) and with
 - undisturbed: each strategy with --reissue on and off, medians of --runs: the cost of re-issue;
 - stall: rank 1 stopped (SIGSTOP) 1 s after the job's start and continued 20 s later: the time from
   the job's start to the image written (rank 0's "wrote" line, printed once the file is closed and
-  renamed), against 1.2 x serial, and when the job ended;
+  renamed), against 1.2 x serial, and when the job ended; medians of --runs with re-issue on, one
+  run with it off;
 - dead: rank 1 stopped 1 s after the start and never continued: the image's time, and how long after
   it mpirun ended (target: within 30 s; the path tracer waits --left-behind-wait, 20 s, then ends
   the job with status 3);
@@ -168,17 +169,23 @@ def main():
     if "stall" in parts:
         rows = []
         for strategy, chunk in STRATEGIES:
-            for reissue in ("on", "off"):
-                r = render(exe, image, strategy, chunk, 2, ["--reissue", reissue], stop_at=args.stop_at,
-                           cont_after=args.stop_for)
-                check(f"{label(strategy, chunk)} stall reissue {reissue}", [r])
-                row = {"strategy": label(strategy, chunk), "reissue": reissue, "image_s": r["image_s"],
-                       "end_s": r["wall_s"], "status": r["status"],
-                       "image_over_serial": (r["image_s"] or r["wall_s"]) / serial_s}
+            # Re-issue on is the figure against the target: --runs of it, and its median. Off is the
+            # comparison (the image waits for the stopped rank, about the stop's length): one run.
+            for reissue, count in (("on", args.runs), ("off", 1)):
+                runs = [render(exe, image, strategy, chunk, 2, ["--reissue", reissue], stop_at=args.stop_at,
+                               cont_after=args.stop_for) for _ in range(count)]
+                check(f"{label(strategy, chunk)} stall reissue {reissue}", runs)
+                for r in runs:
+                    r["image_or_end_s"] = r["image_s"] or r["wall_s"]
+                image_s = median_of(runs, "image_or_end_s")
+                row = {"strategy": label(strategy, chunk), "reissue": reissue, "runs": len(runs),
+                       "image_s": image_s, "image_runs_s": [r["image_s"] for r in runs],
+                       "end_s": median_of(runs, "wall_s"), "statuses": [r["status"] for r in runs],
+                       "image_over_serial": image_s / serial_s}
                 rows.append(row)
-                print(f"stall {row['strategy']:<22} reissue {reissue:<3} image at {row['image_s'] or float('nan'):.2f} s"
-                      f" ({row['image_over_serial']:.2f}x serial), job ended at {row['end_s']:.2f} s, status {r['status']}",
-                      flush=True)
+                print(f"stall {row['strategy']:<22} reissue {reissue:<3} image at {image_s:.2f} s"
+                      f" ({row['image_over_serial']:.3f}x serial; median of {len(runs)}: {row['image_runs_s']}),"
+                      f" job ended at {row['end_s']:.2f} s, status {row['statuses']}", flush=True)
         result["stall"] = rows
 
     if "dead" in parts:

@@ -99,6 +99,11 @@ set_tests_properties(wq.soak PROPERTIES TIMEOUT 600 PROCESSORS 2 LABELS inproces
 wq_label_targets(inprocess wq_soak)
 
 # Hostile messages: every wire decoder refuses truncated, oversized and malformed payloads.
+add_executable(reissue_book_test reissue_book_test.cpp)
+target_include_directories(reissue_book_test PRIVATE ${PROJECT_SOURCE_DIR}/libwq/src)
+target_link_libraries(reissue_book_test PRIVATE wq::wq GTest::gtest_main wq_warnings)
+wq_discover_gtests(reissue_book_test DISCOVERY_TIMEOUT 60)
+
 add_executable(messages_test messages_test.cpp)
 target_include_directories(messages_test PRIVATE ${PROJECT_SOURCE_DIR}/libwq/src)
 target_link_libraries(messages_test PRIVATE wq::wq GTest::gtest_main wq_warnings)

@@ -6,11 +6,13 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -238,6 +240,59 @@ TEST(LoopTest, begin_into_puts_results_in_their_slots_and_costs_are_recorded_per
             EXPECT_EQ(report.costs.size(), 50U);
         }
     });
+}
+
+// A loop without results keeps them on the ranks that compute them, so a copy would count twice
+// there: with Options::reissue on and rank 0 slow (its items sleep, so the others go idle while it
+// still holds work, which is when copies are handed out), each item is still given to one rank.
+// The same loops with results do get copies (the check that rank 0 was slow enough for them; over
+// all strategies, so that one strategy's timing on a busy machine cannot fail it).
+TEST(LoopTest, a_loop_without_results_gives_each_item_to_one_rank_even_with_reissue_on) {
+    std::size_t copies_with_results = 0;
+    for (const char* strategy : {"static_cyclic", "static_block", "random", "work_stealing"}) {
+        for (const bool with_results : {false, true}) {
+            constexpr std::size_t kLoopItems = 120;
+            std::vector<std::atomic<int>> computed(kLoopItems);
+            std::atomic<std::size_t> reissued{0};
+            wq::run_in_process(3, [&](wq::Transport& transport) {
+                wq::Options options;
+                options.strategy = strategy;
+                options.reissue = true;
+                wq::Loop loop;
+                if (with_results)
+                    loop.begin(transport, kLoopItems, sizeof(std::uint64_t), wq::LoopSink{}, options);
+                else
+                    loop.begin(transport, kLoopItems, options);
+                while (auto range = loop.next()) {
+                    std::vector<std::uint64_t> values;
+                    for (std::size_t i = range->first; i < range->end(); ++i) {
+                        if (transport.rank() == 0)
+                            std::this_thread::sleep_for(std::chrono::milliseconds(2));
+                        ++computed[i];
+                        values.push_back(value_of(i));
+                    }
+                    if (with_results)
+                        loop.done(*range, std::span<const std::uint64_t>(values));
+                    else
+                        loop.done(*range);
+                }
+                const wq::RunReport report = loop.finish();
+                if (transport.rank() == 0) {
+                    for (const wq::RankStats& stats : report.ranks)
+                        reissued += stats.reissued_items;
+                }
+            });
+            const std::string where = std::string(strategy) + (with_results ? " with results" : " without");
+            if (with_results) {
+                copies_with_results += reissued.load();
+                continue;
+            }
+            EXPECT_EQ(reissued.load(), 0U) << where;
+            for (std::size_t i = 0; i < kLoopItems; ++i)
+                ASSERT_EQ(computed[i].load(), 1) << where << " item " << i;
+        }
+    }
+    EXPECT_GT(copies_with_results, 0U) << "rank 0 was not slow enough for copies with results either";
 }
 
 TEST(LoopTest, misuse_of_the_calls_is_refused_with_a_sentence) {

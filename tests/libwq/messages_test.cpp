@@ -144,6 +144,25 @@ TEST(MessagesTest, retry_ask_refuses_items_outside_its_unit_and_wrapping_units) 
     EXPECT_THROW((void)RetryAsk::decode(u64s({kMax, 2, kMax})), ProtocolError);
 }
 
+TEST(MessagesTest, copy_ask_keeps_its_skips_and_refuses_skips_out_of_order_or_outside_its_span) {
+    const CopyAsk ask{Range{10, 9}, {Range{11, 1}, Range{13, 2}}};
+    const CopyAsk back = CopyAsk::decode(ask.encode());
+    EXPECT_EQ(back.span.first, 10U);
+    EXPECT_EQ(back.span.count, 9U);
+    ASSERT_EQ(back.skip.size(), 2U);
+    EXPECT_EQ(back.skip[1].first, 13U);
+    EXPECT_EQ(back.skip[1].count, 2U);
+    expect_only_whole_accepted(ask.encode(), [](Payload p) { (void)CopyAsk::decode(p); });
+    EXPECT_THROW((void)CopyAsk::decode(CopyAsk{Range{10, 9}, {Range{13, 2}, Range{11, 1}}}.encode()),
+                 ProtocolError);
+    EXPECT_THROW((void)CopyAsk::decode(CopyAsk{Range{10, 9}, {Range{12, 2}, Range{13, 1}}}.encode()),
+                 ProtocolError);
+    EXPECT_THROW((void)CopyAsk::decode(CopyAsk{Range{10, 9}, {Range{18, 2}}}.encode()), ProtocolError);
+    EXPECT_THROW((void)CopyAsk::decode(CopyAsk{Range{10, 9}, {Range{12, 0}}}.encode()), ProtocolError);
+    EXPECT_THROW((void)CopyAsk::decode(CopyAsk{Range{10, 0}, {}}.encode()), ProtocolError);
+    EXPECT_THROW((void)CopyAsk::decode(u64s({10, 9, kMax})), ProtocolError);
+}
+
 TEST(MessagesTest, fixed_size_messages_refuse_every_other_size) {
     expect_only_whole_accepted(ChunkAsk{{3, 0.5, 0.1}}.encode(),
                                [](Payload p) { (void)ChunkAsk::decode(p); });

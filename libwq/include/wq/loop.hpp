@@ -55,10 +55,11 @@ using LoopSink = std::function<void(Range range, std::span<const std::byte> resu
 /// also has a thread of its own; below MULTIPLE it runs inline, is served only inside next() and
 /// done(), and rank 0 is then given one item per next() so that other ranks wait at most one item.
 ///
-/// A range may be given out again: after fail() (with Options::retries), and, with
-/// Options::reissue, a range that another rank holds too long; rank 0 keeps the first copy. So the
-/// computation of a range must not have effects beyond its results (files, counters) unless
-/// Options::reissue is off and retries are 0.
+/// A range may be given out again: after fail() (with Options::retries), and, in a loop with
+/// results and Options::reissue, a range that another rank holds too long; rank 0 keeps the first
+/// copy. So the computation of a range must not have effects beyond its results (files, counters)
+/// unless Options::reissue is off and retries are 0. A loop without results never re-issues (as
+/// wq::for_each): what its ranks keep would hold a copied item twice.
 ///
 /// One Loop runs one loop at a time on one thread; it may be begun again after finish(). Destroying
 /// a Loop that has not finished (an exception in the caller's loop) fails every range it is given
@@ -70,7 +71,8 @@ public:
     Loop(const Loop&) = delete;
     Loop& operator=(const Loop&) = delete;
 
-    /// Starts a loop over items 0..items-1 without results (the caller keeps what it computes).
+    /// Starts a loop over items 0..items-1 without results (the caller keeps what it computes);
+    /// Options::reissue is taken as off, so each item is given to one rank (unless it fails).
     /// Collective: every rank calls it with the same items and options. Throws wq::ConfigError on
     /// every rank if the options are invalid or differ between ranks, wq::Error if a loop is active.
     void begin(Transport& transport, std::size_t items, const Options& options = {});

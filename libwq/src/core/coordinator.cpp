@@ -8,6 +8,17 @@
 
 namespace wq::detail {
 
+namespace {
+
+// Whether the strategy deals items out one by one, leaving every outstanding segment one item
+// (reissue_book.hpp: its copies then span runs of them).
+bool deals_items_singly(const Options& options) {
+    const auto kind = options.strategy.kind();
+    return kind == StrategyKind::static_cyclic || kind == StrategyKind::random;
+}
+
+}  // namespace
+
 Coordinator::Coordinator(Transport& transport, std::size_t items, const Options& options,
                          const DeliverFn& deliver, WorkerLayout layout, ResultEncoding result_encoding)
     : _transport(transport),
@@ -23,13 +34,15 @@ Coordinator::Coordinator(Transport& transport, std::size_t items, const Options&
       _result_encoding(std::move(result_encoding)),
       _heard(static_cast<std::size_t>(transport.size()), Clock::now()),
       _idle(static_cast<std::size_t>(transport.size()), false),
-      _reissue(transport.size(), std::chrono::duration_cast<Clock::duration>(
-                                     std::chrono::duration<double>(options.silent_rank_s))),
+      _reissue(transport.size(),
+               std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options.silent_rank_s)),
+               deals_items_singly(options)),
       _reissued(static_cast<std::size_t>(transport.size()), 0),
       _duplicates(static_cast<std::size_t>(transport.size()), 0),
       _after_done_items(static_cast<std::size_t>(transport.size()), 0),
       _after_done_busy_s(static_cast<std::size_t>(transport.size()), 0.0),
-      _after_done_bytes(static_cast<std::size_t>(transport.size()), 0) {
+      _after_done_bytes(static_cast<std::size_t>(transport.size()), 0),
+      _drops(static_cast<std::size_t>(transport.size())) {
     if (options.record_costs && options.reissue)
         _delivered_by.assign(items, -1);
     _outcome.report.ranks.resize(static_cast<std::size_t>(transport.size()));
@@ -49,6 +62,7 @@ bool Coordinator::pump() {
         any = true;
         handle(std::move(*message));
     }
+    flush_drops();
     if (_journal && _phase == Phase::running) {
         try {
             _journal->flush_if_due();
@@ -623,12 +637,28 @@ void Coordinator::send_drops(int source, Range range, bool from_copy) {
                 to.push_back(rank);
         }
     }
-    if (to.empty())
-        return;
-    const Bytes drop = RangeList{{range}}.encode();
+    // Gathered until the mailbox is empty (pump()): a copy delivered item by item (static_cyclic's
+    // spans) would otherwise cost its holder's rank a drop message per item. A drop only saves work,
+    // so a late one costs at most a duplicate; a worker looks for them at most once a millisecond.
     for (const int rank : to) {
-        _context.note_sent(rank);
-        _transport.send(rank, Mailbox::worker, tag_value(Tag::drop), drop);
+        auto& pending = _drops[static_cast<std::size_t>(rank)];
+        if (!pending.empty() && pending.back().end() == range.first)
+            pending.back().count += range.count;
+        else
+            pending.push_back(range);
+    }
+}
+
+void Coordinator::flush_drops() {
+    for (int rank = 0; rank < _transport.size(); ++rank) {
+        auto& pending = _drops[static_cast<std::size_t>(rank)];
+        if (pending.empty())
+            continue;
+        if (_phase == Phase::running && !_aborting) {
+            _context.note_sent(rank);
+            _transport.send(rank, Mailbox::worker, tag_value(Tag::drop), RangeList{std::move(pending)}.encode());
+        }
+        pending.clear();
     }
 }
 
@@ -659,17 +689,17 @@ void Coordinator::reissue_to_idle() {
     bool granted = false;
     for (auto it = _waiting.begin(); it != _waiting.end();) {
         const int rank = *it;
-        const auto grant = _reissue.grant(rank, _heard, now);
+        auto grant = _reissue.grant(rank, _heard, now);
         if (!grant) {
             ++it;
             continue;
         }
         granted = true;
-        _reissued[static_cast<std::size_t>(rank)] += grant->count;
+        _reissued[static_cast<std::size_t>(rank)] += grant->items;
         _context.note_sent(rank);
         _transport.send(rank, Mailbox::worker, tag_value(Tag::reissue),
-                        RetryAsk{*grant, grant->first}.encode());
-        _context.trace(TraceKind::reissue, *grant, 0, rank);
+                        CopyAsk{grant->span, std::move(grant->skip)}.encode());
+        _context.trace(TraceKind::reissue, grant->span, 0, rank);
         ++_copies_out;
         it = _waiting.erase(it);
     }

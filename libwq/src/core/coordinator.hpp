@@ -75,6 +75,8 @@ private:
     void set_idle(int rank);
     void on_duplicate(int source, Range range, bool whole);
     void send_drops(int source, Range range, bool from_copy);
+    // Sends the drops gathered since the last flush, one message a rank.
+    void flush_drops();
     void on_reissue_done(const Message& message);
     void record_costs(int source, const std::vector<MeasuredCost>& costs);
     void add_after_done(int rank, const RetryDone& done);
@@ -121,10 +123,9 @@ private:
     std::vector<std::uint64_t> _after_done_bytes;
     std::optional<Clock::time_point> _all_delivered_at;
     bool _over_sent = false;
-    std::size_t _copies_out = 0;
+    std::size_t _copies_out = 0;     // copies handed out and not yet answered (reissue_done)
     std::vector<int> _delivered_by;  // by item, with costs and copies: the rank whose results were delivered
-                                     // // the results' encoding has one size per item: pieces can be cut  //
-                                     // copies handed out and not yet answered (reissue_done)
+    std::vector<std::vector<Range>> _drops;  // by rank: delivered items to tell it of at the next flush
     Clock::time_point _last_reissue_look{};
 };
 

@@ -259,8 +259,10 @@ std::string finish(Transport& transport, WorkerContext& context, Clock::time_poi
             // after an abort, or once every item is in, they are only answered.
             const bool drop = !abort_text.empty() || !context.abort_text().empty() || context.over();
             try {
-                context.compute_retry(RetryAsk::decode(message.payload), drop,
-                                      message.tag == tag_value(Tag::reissue));
+                if (message.tag == tag_value(Tag::reissue))
+                    context.compute_copy(CopyAsk::decode(message.payload), drop);
+                else
+                    context.compute_retry(RetryAsk::decode(message.payload), drop);
             } catch (const Unwind&) {  // the retry's failure is reported; the abort will follow
             } catch (const std::exception& e) {
                 context.report_error(e.what());

@@ -324,6 +324,34 @@ RetryAsk RetryAsk::decode(std::span<const std::byte> payload) {
     return ask;
 }
 
+Bytes CopyAsk::encode() const {
+    Writer writer;
+    put_range(writer, span).put<std::uint64_t>(skip.size());
+    for (const Range& range : skip)
+        put_range(writer, range);
+    return std::move(writer).take();
+}
+
+CopyAsk CopyAsk::decode(std::span<const std::byte> payload) {
+    Reader reader(payload);
+    CopyAsk ask;
+    ask.span = get_range(reader);
+    const auto count = get_count(reader, 2 * sizeof(std::uint64_t));
+    ask.skip.reserve(count);
+    std::size_t after = ask.span.first;
+    for (std::uint64_t i = 0; i < count; ++i) {
+        const Range range = get_range(reader);
+        if (range.empty() || range.first < after || range.end() > ask.span.end())
+            throw ProtocolError("a copy's skipped items are not in order inside its span");
+        after = range.end();
+        ask.skip.push_back(range);
+    }
+    reader.expect_end();
+    if (ask.span.empty())
+        throw ProtocolError("a copy of no items");
+    return ask;
+}
+
 Bytes ChunkAsk::encode() const {
     Writer writer;
     writer.put<std::uint64_t>(last.items).put(last.busy_s).put(last.sum_sq_item_s);

@@ -67,7 +67,7 @@ enum class Tag : int {
                         ///< done (relay.hpp); their go and bye come back through the leader.
     // Re-issue of outstanding work (Options::reissue; coordinator.cpp, "Re-issue").
     idle = 14,             ///< worker -> coordinator: empty; waiting, with nothing to compute.
-    reissue = 15,          ///< coordinator -> worker: RetryAsk; compute a copy of these items.
+    reissue = 15,          ///< coordinator -> worker: CopyAsk; compute a copy of these items.
     reissue_done = 16,     ///< worker -> coordinator: RetryDone; a reissue is answered.
     drop = 17,             ///< coordinator -> worker: RangeList; delivered from another copy, skip.
     over = 18,             ///< coordinator -> worker: empty; every item is delivered, stop.
@@ -232,6 +232,16 @@ struct RetryAsk {
 
     [[nodiscard]] Bytes encode() const;
     [[nodiscard]] static RetryAsk decode(std::span<const std::byte> payload);
+};
+
+/// reissue: compute a copy of the items of `span` outside `skip` (items already delivered, in order,
+/// inside the span: a span over a fragmented share; reissue_book.hpp).
+struct CopyAsk {
+    Range span;
+    std::vector<Range> skip;
+
+    [[nodiscard]] Bytes encode() const;
+    [[nodiscard]] static CopyAsk decode(std::span<const std::byte> payload);
 };
 
 // ---- master_worker. --------------------------------------------------------------------------------

@@ -4,8 +4,8 @@
 
 namespace wq::detail {
 
-ReissueBook::ReissueBook(int ranks, Clock::duration silent)
-    : _silent(silent), _held(static_cast<std::size_t>(ranks)) {}
+ReissueBook::ReissueBook(int ranks, Clock::duration silent, bool fragmented)
+    : _silent(silent), _fragmented(fragmented), _held(static_cast<std::size_t>(ranks)) {}
 
 void ReissueBook::begin(const std::vector<bool>& seen) {
     _active = true;
@@ -50,14 +50,20 @@ bool ReissueBook::eligible(const Segment& segment, const std::vector<TimePoint>&
                        [&](int holder) { return now - heard[static_cast<std::size_t>(holder)] > _silent; });
 }
 
-std::optional<Range> ReissueBook::grant(int rank, const std::vector<TimePoint>& heard, TimePoint now) {
-    // The lowest eligible segment among those with the fewest copies.
+bool ReissueBook::copyable(const Segment& segment, int rank, const std::vector<TimePoint>& heard,
+                           TimePoint now) const {
+    // Never two copies on one rank.
+    return std::find(segment.copies.begin(), segment.copies.end(), rank) == segment.copies.end() &&
+           eligible(segment, heard, now);
+}
+
+std::optional<ReissueBook::Copy> ReissueBook::grant(int rank, const std::vector<TimePoint>& heard,
+                                                    TimePoint now) {
+    // The lowest copyable segment among those with the fewest copies.
     auto best = _segments.end();
     for (auto it = _segments.begin(); it != _segments.end(); ++it) {
         const Segment& segment = it->second;
-        if (std::find(segment.copies.begin(), segment.copies.end(), rank) != segment.copies.end())
-            continue;  // never two copies on one rank
-        if (!eligible(segment, heard, now))
+        if (!copyable(segment, rank, heard, now))
             continue;
         if (best == _segments.end() || segment.copies.size() < best->second.copies.size())
             best = it;
@@ -68,14 +74,35 @@ std::optional<Range> ReissueBook::grant(int rank, const std::vector<TimePoint>& 
         return std::nullopt;
     const std::size_t first = best->first;
     const std::size_t count = best->second.end - first;
-    const std::size_t take = count == 1 ? 1 : count / 2;
-    const std::size_t start = first + count - take;
-    split_at(start);
-    Segment& copy = _segments.at(start);
-    copy.copies.push_back(rank);
-    const Range range{start, take};
-    _held[static_cast<std::size_t>(rank)].push_back(range);
-    return range;
+    Copy copy;
+    if (_fragmented && count == 1) {
+        // The run of single items from it with as many copies, and its back half.
+        std::vector<std::map<std::size_t, Segment>::iterator> run{best};
+        for (auto it = std::next(best); it != _segments.end() && run.size() < kMaxSpanSegments; ++it) {
+            if (it->second.end - it->first != 1 || it->second.copies.size() != best->second.copies.size() ||
+                !copyable(it->second, rank, heard, now))
+                break;
+            run.push_back(it);
+        }
+        const std::size_t from = run.size() - (run.size() == 1 ? 1 : run.size() / 2);
+        const std::size_t span_first = run[from]->first;
+        copy.span = Range{span_first, run.back()->second.end - span_first};
+        for (std::size_t k = from; k < run.size(); ++k) {
+            run[k]->second.copies.push_back(rank);
+            if (k > from && run[k - 1]->second.end < run[k]->first)
+                copy.skip.push_back(Range{run[k - 1]->second.end, run[k]->first - run[k - 1]->second.end});
+        }
+        copy.items = run.size() - from;
+    } else {
+        const std::size_t take = count == 1 ? 1 : count / 2;
+        const std::size_t start = first + count - take;
+        split_at(start);
+        _segments.at(start).copies.push_back(rank);
+        copy.span = Range{start, take};
+        copy.items = take;
+    }
+    _held[static_cast<std::size_t>(rank)].push_back(copy.span);
+    return copy;
 }
 
 void ReissueBook::answered(int rank) {

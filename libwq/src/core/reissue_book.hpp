@@ -16,6 +16,13 @@
 // copy in the middle instead of both computing the same items. A segment whose copies are all
 // held by ranks silent for longer than `silent` gets another copy, so a stopped copy holder is
 // overtaken in turn; a segment held by live copy holders gets none: that would only duplicate work.
+//
+// Strategies that deal items out one by one (static_cyclic, random: `fragmented`) leave every
+// outstanding segment a single item, and one item a copy costs a round trip per item; most of those
+// copies, of the item the holder is computing now, only duplicate it. For them a copy is the back
+// half of the run of single-item segments from the chosen one (a holder's share, which it works
+// through from the front): one span, with the delivered items inside it to be skipped, so that one
+// grant carries many items and the holder meets them last.
 
 #include <chrono>
 #include <cstddef>
@@ -33,8 +40,19 @@ class ReissueBook {
 public:
     using TimePoint = Clock::time_point;
 
-    /// `ranks` in all; `silent`: how long a copy holder may be unheard before its copy counts for none.
-    ReissueBook(int ranks, Clock::duration silent);
+    /// A copy: the items of `span` that are not in `skip` (items already delivered, in order).
+    struct Copy {
+        Range span;
+        std::vector<Range> skip;
+        std::size_t items = 0;  ///< span's items outside skip
+    };
+
+    /// The most single-item segments one copy spans (so a grant is at most 64 KiB of skips).
+    static constexpr std::size_t kMaxSpanSegments = 4096;
+
+    /// `ranks` in all; `silent`: how long a copy holder may be unheard before its copy counts for none;
+    /// `fragmented`: the strategy deals items out one by one, so copies span runs of single items.
+    ReissueBook(int ranks, Clock::duration silent, bool fragmented = false);
 
     /// True once begin() was called: from then on, deliveries must be told.
     [[nodiscard]] bool active() const noexcept { return _active; }
@@ -45,10 +63,10 @@ public:
 
     /// A copy for idle rank `rank`, or nothing; `heard[r]` is when rank r was last heard from.
     /// The copy is recorded as held by `rank` until answered().
-    std::optional<Range> grant(int rank, const std::vector<TimePoint>& heard, TimePoint now);
+    std::optional<Copy> grant(int rank, const std::vector<TimePoint>& heard, TimePoint now);
     /// `rank` answered its oldest copy (it has computed or dropped every item of it).
     void answered(int rank);
-    /// The copies `rank` holds, oldest first.
+    /// The spans of the copies `rank` holds, oldest first.
     [[nodiscard]] const std::deque<Range>& held_by(int rank) const {
         return _held[static_cast<std::size_t>(rank)];
     }
@@ -67,8 +85,12 @@ private:
     [[nodiscard]] bool eligible(const Segment& segment, const std::vector<TimePoint>& heard,
                                 TimePoint now) const;
 
+    [[nodiscard]] bool copyable(const Segment& segment, int rank, const std::vector<TimePoint>& heard,
+                                TimePoint now) const;
+
     bool _active = false;
     Clock::duration _silent;
+    bool _fragmented;
     std::map<std::size_t, Segment> _segments;  // by first item: the outstanding items
     std::size_t _outstanding = 0;
     std::vector<std::deque<Range>> _held;  // by rank: the copies it holds

@@ -79,6 +79,9 @@ public:
     /// retry_done. Called for a retry message, during the strategy or after done. With `copy`, the
     /// same for a copy of outstanding work (Options::reissue), answered with reissue_done.
     void compute_retry(const RetryAsk& ask, bool drop = false, bool copy = false);
+    /// A copy of outstanding work (Options::reissue): its span's items outside the skipped ones, as
+    /// compute_retry() with `copy`.
+    void compute_copy(const CopyAsk& ask, bool drop);
     /// Engine side: this rank's `done` has gone out.
     void done_sent() {
         _done_sent = true;

@@ -319,6 +319,16 @@ void WorkerContext::compute_retry(const RetryAsk& ask, bool drop, bool copy) {
 
 // ---- Options::reissue: skipping what another copy delivered ---------------------------------------
 
+void WorkerContext::compute_copy(const CopyAsk& ask, bool drop) {
+    // The span's skipped items are delivered: they are skipped as if another copy had delivered them.
+    // (A span outside the run is compute_retry's error, answered like any copy.)
+    if (!drop && ask.span.end() <= _items) {
+        for (const Range& range : ask.skip)
+            note_dropped(range);
+    }
+    compute_retry(RetryAsk{ask.span, ask.span.first}, drop, /*copy=*/true);
+}
+
 void WorkerContext::note_dropped(Range range) {
     if (range.empty())
         return;
@@ -397,7 +407,7 @@ std::optional<Message> WorkerContext::filter(Message message) {
         return std::nullopt;
     }
     if (message.tag == tag_value(Tag::reissue)) {
-        compute_retry(RetryAsk::decode(message.payload), /*drop=*/_over, /*copy=*/true);
+        compute_copy(CopyAsk::decode(message.payload), /*drop=*/_over);
         return std::nullopt;
     }
     if (message.tag == tag_value(Tag::drop)) {

@@ -204,6 +204,11 @@ void Loop::begin(Transport& transport, std::size_t items, std::size_t item_bytes
     s.item_bytes = item_bytes;
     s.sink = std::move(sink);
     s.options = options;
+    // Without results the caller keeps what it computes (DLS4LB's style: a local array, a running
+    // sum), and rank 0 cannot keep one copy of an item it never sees: a copy would count twice
+    // there. So, as wq::for_each, such a loop never re-issues work.
+    if (item_bytes == 0)
+        s.options.reissue = false;
     s.compute = [&s](Range range, detail::RangeTiming& timing, detail::PieceSink& pieces) {
         s.compute_range(range, timing, pieces);
     };

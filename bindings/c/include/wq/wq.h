@@ -142,7 +142,8 @@ typedef int (*wq_sink)(size_t first, size_t count, const void* results, void* us
 /**
  * Runs `body` over items 0..items-1 on the ranks of `comm`; rank 0's `output` (items * result_bytes
  * bytes; may be NULL elsewhere, or everywhere when result_bytes is 0) receives every result in its
- * slot. `options` may be NULL (defaults). `report`, if not NULL, receives a report to free with
+ * slot; with result_bytes 0 no work is re-issued (as wq::for_each: the body acts by its effects).
+ * `options` may be NULL (defaults). `report`, if not NULL, receives a report to free with
  * wq_report_destroy() (also when the run fails, if it got that far; else NULL).
  */
 int wq_map(MPI_Comm comm, size_t items, size_t result_bytes, wq_body body, void* user, void* output,
@@ -158,8 +159,9 @@ typedef struct wq_loop wq_loop;
 /**
  * Begins a loop over items 0..items-1 on the ranks of `comm` (collective). With result_bytes > 0,
  * wq_loop_done() takes each range's results and rank 0's `output` (items * result_bytes bytes)
- * receives them in their slots; with 0, the loop keeps its results where they are computed and
- * `output` must be NULL. On WQ_OK `*loop` is the new loop, else NULL (WQ_ERR_CONFIG on every rank
+ * receives them in their slots; with 0, the loop keeps its results where they are computed,
+ * `output` must be NULL, and no range is re-issued (option "reissue" is taken as false: what the
+ * ranks keep would hold a copied item twice). On WQ_OK `*loop` is the new loop, else NULL (WQ_ERR_CONFIG on every rank
  * for bad options).
  */
 int wq_loop_begin(MPI_Comm comm, size_t items, size_t result_bytes, void* output, const wq_options* options,
@@ -171,7 +173,8 @@ int wq_loop_begin_to(MPI_Comm comm, size_t items, size_t result_bytes, wq_sink s
  * The next range for this rank: WQ_OK with `*count` > 0 for items *first..*first+*count-1, or
  * WQ_OK with `*count` 0 once this rank's share is over; the run's error status (WQ_ERR_FAILED,
  * WQ_ERR_ABORTED, ...) if it failed. Waits without spinning. A range may be one given to another
- * rank before (retries, re-issue): its results must not depend on which rank computes it.
+ * rank before (retries; re-issue, in a loop with results): its results must not depend on which
+ * rank computes it.
  */
 int wq_loop_next(wq_loop* loop, size_t* first, size_t* count);
 /** Reports the range wq_loop_next() gave computed, with its results (NULL if the loop has none). */
