@@ -5,6 +5,8 @@
 //   run's wall time on rank 0 over the chunks computed, so each run's fixed cost is included).
 // - BM_LoopOverheadInterleaved/<case>: the same four, each iteration running all of them in turn
 //   (the figures to compare: a machine that drifts over seconds shifts them alike).
+// - BM_ResultsInterleaved/<strategy>: wq::map_to against wq::Loop with 8-byte results, in turn, both
+//   re-issuing work: ms per run, their ratio, and the items copied a run.
 // - BM_Skewed_<api>/<policy>: 4000 items that spin for mean 500 us, rising as 4 x^3 (the workload of
 //   examples/fortran/skewed_loop.f90), through wq::map and wq::Loop: seconds of one run (the ideal
 //   at 2 ranks is 1.0 s).
@@ -12,6 +14,8 @@
 
 #include <array>
 #include <chrono>
+#include <cstdint>
+#include <span>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -196,6 +200,59 @@ void run_overhead_interleaved(benchmark::State& state, const std::string& strate
     state.counters["c_map_over_map"] = ratio(us_per_chunk[3], us_per_chunk[0]);
 }
 
+// With results: wq::map_to against a wq::Loop handing in the same 8-byte results, 20000 items, in
+// turn in every iteration (which goes first alternates). Unlike the empty items above, both re-issue
+// work (Options::reissue, on by default; a loop without results never does), so this is where the
+// copies' cost shows: ms per run of each, their ratio, and the items each handed out as copies a run.
+void run_results_interleaved(benchmark::State& state, const std::string& strategy) {
+    const boost::mpi::communicator world;
+    wq::MpiTransport transport(world);
+    wq::Options options;
+    options.strategy = strategy;
+    std::array<double, 2> seconds{};  // map, loop
+    std::array<std::size_t, 2> copies{};
+    std::size_t round = 0;
+    const auto copies_of = [](const wq::RunReport& report) {
+        std::size_t count = 0;
+        for (const auto& rank : report.ranks)
+            count += rank.reissued_items;
+        return count;
+    };
+    std::vector<std::uint64_t> values;
+    for (auto _ : state) {
+        const auto iteration_start = std::chrono::steady_clock::now();
+        for (std::size_t k = 0; k < 2; ++k) {
+            const std::size_t which = (round + k) % 2;
+            const auto start = std::chrono::steady_clock::now();
+            if (which == 0) {
+                copies[0] += copies_of(wq::map_to(
+                    transport, kEmptyItems, [](std::size_t item) { return std::uint64_t{item}; },
+                    [](std::size_t, std::uint64_t&&) {}, options));
+            } else {
+                wq::Loop loop;
+                loop.begin(transport, kEmptyItems, sizeof(std::uint64_t), wq::LoopSink{}, options);
+                while (auto range = loop.next()) {
+                    values.resize(range->count);
+                    for (std::size_t i = 0; i < range->count; ++i)
+                        values[i] = range->first + i;
+                    loop.done(*range, std::span<const std::uint64_t>(values));
+                }
+                copies[1] += copies_of(loop.finish());
+            }
+            seconds[which] += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        }
+        ++round;
+        state.SetIterationTime(
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - iteration_start).count());
+    }
+    const double runs = round > 0 ? static_cast<double>(round) : 1.0;
+    state.counters["ms_per_run_map"] = seconds[0] * 1e3 / runs;
+    state.counters["ms_per_run_loop"] = seconds[1] * 1e3 / runs;
+    state.counters["loop_over_map"] = seconds[0] > 0.0 ? seconds[1] / seconds[0] : 0.0;
+    state.counters["copies_per_run_map"] = static_cast<double>(copies[0]) / runs;
+    state.counters["copies_per_run_loop"] = static_cast<double>(copies[1]) / runs;
+}
+
 // Busy for `us` microseconds, as a computation would be.
 void spin_us(double us) {
     const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double, std::micro>(us);
@@ -250,6 +307,15 @@ int main(int argc, char** argv) {
         benchmark::RegisterBenchmark(
             name.c_str(),
             [c](benchmark::State& state) { run_overhead_interleaved(state, c.strategy, c.chunk); })
+            ->Iterations(20)
+            ->UseManualTime()
+            ->Unit(benchmark::kMillisecond);
+    }
+    for (const char* strategy : {"static_cyclic", "random", "static_block", "work_stealing"}) {
+        const std::string name = "BM_ResultsInterleaved/" + std::string(strategy);
+        benchmark::RegisterBenchmark(
+            name.c_str(),
+            [strategy](benchmark::State& state) { run_results_interleaved(state, strategy); })
             ->Iterations(20)
             ->UseManualTime()
             ->Unit(benchmark::kMillisecond);

@@ -9,8 +9,8 @@ strategy, with re-issue of outstanding work (--reissue on, the default) and with
 - undisturbed: each strategy with --reissue on and off, medians of --runs: the cost of re-issue;
 - stall: rank 1 stopped (SIGSTOP) 1 s after the job's start and continued 20 s later: the time from
   the job's start to the image written (rank 0's "wrote" line, printed once the file is closed and
-  renamed), against 1.2 x serial, and when the job ended; medians of --runs with re-issue on, one
-  run with it off;
+  renamed), against 1.2 x serial, and when the job ended; with re-issue on, --runs runs, each
+  after a serial run of its own, and the median of their ratios; one run with it off;
 - dead: rank 1 stopped 1 s after the start and never continued: the image's time, and how long after
   it mpirun ended (target: within 30 s; the path tracer waits --left-behind-wait, 20 s, then ends
   the job with status 3);
@@ -171,21 +171,33 @@ def main():
         for strategy, chunk in STRATEGIES:
             # Re-issue on is the figure against the target: --runs of it, and its median. Off is the
             # comparison (the image waits for the stopped rank, about the stop's length): one run.
+            # Each run with re-issue on is paired with a serial run just before it, and the figure is
+            # the median of the pairs' ratios: this machine's speed drifts by 10 % and more within
+            # minutes (serial 12.8-14.4 s in one hour), more than the margin to the target.
             for reissue, count in (("on", args.runs), ("off", 1)):
-                runs = [render(exe, image, strategy, chunk, 2, ["--reissue", reissue], stop_at=args.stop_at,
-                               cont_after=args.stop_for) for _ in range(count)]
-                check(f"{label(strategy, chunk)} stall reissue {reissue}", runs)
-                for r in runs:
+                runs = []
+                for _ in range(count):
+                    before = render(exe, image, "serial", None, 1) if reissue == "on" else None
+                    r = render(exe, image, strategy, chunk, 2, ["--reissue", reissue], stop_at=args.stop_at,
+                               cont_after=args.stop_for)
                     r["image_or_end_s"] = r["image_s"] or r["wall_s"]
+                    r["serial_s"] = before["wall_s"] if before else serial_s
+                    r["ratio"] = r["image_or_end_s"] / r["serial_s"]
+                    if before:
+                        check("serial", [before])
+                    runs.append(r)
+                check(f"{label(strategy, chunk)} stall reissue {reissue}", runs)
                 image_s = median_of(runs, "image_or_end_s")
                 row = {"strategy": label(strategy, chunk), "reissue": reissue, "runs": len(runs),
                        "image_s": image_s, "image_runs_s": [r["image_s"] for r in runs],
+                       "serial_runs_s": [r["serial_s"] for r in runs], "ratios": [r["ratio"] for r in runs],
                        "end_s": median_of(runs, "wall_s"), "statuses": [r["status"] for r in runs],
-                       "image_over_serial": image_s / serial_s}
+                       "image_over_serial": median_of(runs, "ratio")}
                 rows.append(row)
                 print(f"stall {row['strategy']:<22} reissue {reissue:<3} image at {image_s:.2f} s"
-                      f" ({row['image_over_serial']:.3f}x serial; median of {len(runs)}: {row['image_runs_s']}),"
-                      f" job ended at {row['end_s']:.2f} s, status {row['statuses']}", flush=True)
+                      f" ({row['image_over_serial']:.3f}x serial, median of {len(runs)} ratios "
+                      f"{[round(x, 3) for x in row['ratios']]}), job ended at {row['end_s']:.2f} s,"
+                      f" status {row['statuses']}", flush=True)
         result["stall"] = rows
 
     if "dead" in parts:
