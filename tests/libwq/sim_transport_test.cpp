@@ -401,8 +401,7 @@ std::vector<wq::Options> dynamic_strategies() {
 
 TEST(SimStalls, a_stalled_rank_delays_nothing_but_its_own_items_with_reissue) {
     wq::sim::Config config;
-    // Rank 2 stops at 10 ms for 30 ms, and goes on before the end of the run. (A stall that outlasts
-    // the run's results leaves the rank unable to return in the simulation: reported to the lead.)
+    // Rank 2 stops at 10 ms for 30 ms, and goes on before the end of the run.
     config.stalls = {{2, 0.01, 0.03}};
     for (const wq::Options& options : dynamic_strategies()) {
         const StalledRun run = map_with_stalls(4, 240, options, config);
@@ -412,6 +411,44 @@ TEST(SimStalls, a_stalled_rank_delays_nothing_but_its_own_items_with_reissue) {
         // 240 ms of work at 4 ranks less 30 ms of one: 67.5 ms at best; without re-issue rank 2's
         // items held at 10 ms would wait for 40 ms + the rest. Within 10 % of the best.
         EXPECT_LT(run.sim.ranks[0].end_s, 0.0675 * 1.1) << where;
+    }
+}
+
+// A stall that outlasts the run's results: rank 0 ends without the rank, which goes on later, finds
+// what was sent to it meanwhile (the run's end among it) and returns. (It never returned while
+// SimGrid kept the transfers that began during its stall suspended: the run then hit its limit.)
+TEST(SimStalls, a_rank_whose_stall_outlasts_the_results_is_left_behind_and_returns_when_it_goes_on) {
+    wq::sim::Config config;
+    config.stalls = {{2, 0.01, 0.2}};
+    config.time_limit_s = 2.0;
+    for (const wq::Options& options : dynamic_strategies()) {
+        const StalledRun run = map_with_stalls(4, 240, options, config);
+        const std::string where = std::string(options.strategy.name()) + " " + options.chunk.name();
+        EXPECT_FALSE(run.sim.ranks[2].dead) << where;
+        EXPECT_EQ(run.report.left_behind, std::vector<int>{2}) << where;
+        EXPECT_LT(run.sim.ranks[0].end_s, 0.2) << where << ": rank 0 waited for the stalled rank";
+        EXPECT_GE(run.sim.ranks[2].end_s, 0.21) << where << ": it returned only after its stall";
+    }
+}
+
+// A finite stall at 16 ranks, with adaptive's releases and with master_worker in groups under a
+// dedicated coordinator: every run ends, every item once (both never ended before the fix above).
+TEST(SimStalls, adaptive_and_groups_end_after_a_finite_stall_at_16_ranks) {
+    wq::sim::Config config;
+    config.stalls = {{5, 0.05, 0.05}};
+    config.time_limit_s = 5.0;
+    std::vector<wq::Options> cases(3);
+    cases[0].strategy = wq::StrategyKind::adaptive;
+    cases[1].strategy = wq::StrategyKind::adaptive;
+    cases[1].reissue = false;
+    cases[2].strategy = wq::StrategyKind::master_worker;
+    cases[2].chunk = "af";
+    cases[2].group_size = 4;
+    cases[2].coordinator = wq::CoordinatorMode::dedicated;
+    for (const wq::Options& options : cases) {
+        const StalledRun run = map_with_stalls(16, 1600, options, config);
+        EXPECT_NEAR(run.sim.ranks[5].stalled_s, 0.05, 1e-12) << options.strategy.name();
+        EXPECT_TRUE(run.report.left_behind.empty()) << options.strategy.name();
     }
 }
 

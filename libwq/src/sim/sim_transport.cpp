@@ -47,7 +47,10 @@ void SimTransport::send(int dest, Mailbox box, int tag, Bytes payload) {
         enqueue(dest, index, envelope, bytes + cost.header_bytes);
     } else {
         // Detached: the network carries it on its own; the world owns the envelope until it is taken.
-        target.boxes[index]->put_init(envelope, bytes + cost.header_bytes)->detach();
+        if (target.actor && target.actor->is_suspended())
+            target.held_while_stalled.push_back({index, envelope, bytes + cost.header_bytes});
+        else
+            target.boxes[index]->put_init(envelope, bytes + cost.header_bytes)->detach();
     }
     target.queued[index] += 1;
     target.sends[index] += 1;

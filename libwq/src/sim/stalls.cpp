@@ -65,9 +65,15 @@ void start_stalls(World& world) {
                 rank.result.stalled_s += world.now_s() - since;
                 since = -1.0;
                 rank.actor->resume();
+                // What was sent to it meanwhile (a stopped process's kernel takes it in): SimGrid
+                // would have suspended those transfers for good, so they were held, and start now,
+                // from this actor's host (rank 0's), in the order they were sent. They arrive a
+                // transfer time after the stall's end instead of at it.
+                for (const SimRank::Held& held : rank.held_while_stalled)
+                    rank.boxes[held.box]->put_init(held.envelope, held.wire_bytes)->detach();
+                rank.held_while_stalled.clear();
                 // Wake its waits so that it looks into its mailboxes again, as a continued process's
-                // poll does. (This did not cure the one known fault: a rank whose stall ends after
-                // every result is in never returns; docs/SCALING.md.)
+                // poll does.
                 for (const simgrid::s4u::ConditionVariablePtr& sent : rank.sent) {
                     if (sent)
                         sent->notify_all();

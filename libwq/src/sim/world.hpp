@@ -48,6 +48,15 @@ struct SimRank {
     RankResult result;
     std::exception_ptr failure;
     simgrid::s4u::ActorPtr actor;  // its actor, for Config::stalls to suspend and resume
+    // Network::sharing: the messages sent to it while it is suspended, sent on when it goes on.
+    // SimGrid suspends a transfer that starts while its receiver is suspended, and resuming the
+    // receiver does not resume it (found as a rank that never saw those messages; stalls.cpp).
+    struct Held {
+        std::size_t box = 0;
+        Envelope* envelope = nullptr;
+        std::uint64_t wire_bytes = 0;
+    };
+    std::vector<Held> held_while_stalled;
     double slowdown = 1.0;         // Config::slowdowns: compute(s) takes s x slowdown on it
     bool returned = false;         // its function has returned (a stall that comes later is moot)
 };
