@@ -314,8 +314,7 @@ int main(int argc, char** argv) {
     for (const char* strategy : {"static_cyclic", "random", "static_block", "work_stealing"}) {
         const std::string name = "BM_ResultsInterleaved/" + std::string(strategy);
         benchmark::RegisterBenchmark(
-            name.c_str(),
-            [strategy](benchmark::State& state) { run_results_interleaved(state, strategy); })
+            name.c_str(), [strategy](benchmark::State& state) { run_results_interleaved(state, strategy); })
             ->Iterations(20)
             ->UseManualTime()
             ->Unit(benchmark::kMillisecond);

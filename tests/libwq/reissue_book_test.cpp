@@ -3,13 +3,13 @@
 // item (static_cyclic, random) in spans over runs of single items, with the delivered items inside
 // a span listed to be skipped, so that one grant carries many items.
 
+#include "core/reissue_book.hpp"
+
 #include <chrono>
 #include <cstddef>
 #include <vector>
 
 #include <gtest/gtest.h>
-
-#include "core/reissue_book.hpp"
 
 namespace {
 
@@ -29,7 +29,9 @@ std::vector<bool> odd_items_delivered(std::size_t items) {
 }
 
 // Every rank heard from just now: no copy holder is silent.
-std::vector<Clock::time_point> heard_now(Clock::time_point now) { return std::vector<Clock::time_point>(kRanks, now); }
+std::vector<Clock::time_point> heard_now(Clock::time_point now) {
+    return std::vector<Clock::time_point>(kRanks, now);
+}
 
 TEST(ReissueBookTest, a_contiguous_share_is_copied_from_the_back_half_of_its_lowest_segment) {
     ReissueBook book(kRanks, kSilent);

@@ -34,9 +34,10 @@ Coordinator::Coordinator(Transport& transport, std::size_t items, const Options&
       _result_encoding(std::move(result_encoding)),
       _heard(static_cast<std::size_t>(transport.size()), Clock::now()),
       _idle(static_cast<std::size_t>(transport.size()), false),
-      _reissue(transport.size(),
-               std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options.silent_rank_s)),
-               deals_items_singly(options)),
+      _reissue(
+          transport.size(),
+          std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options.silent_rank_s)),
+          deals_items_singly(options)),
       _reissued(static_cast<std::size_t>(transport.size()), 0),
       _duplicates(static_cast<std::size_t>(transport.size()), 0),
       _after_done_items(static_cast<std::size_t>(transport.size()), 0),
@@ -656,7 +657,8 @@ void Coordinator::flush_drops() {
             continue;
         if (_phase == Phase::running && !_aborting) {
             _context.note_sent(rank);
-            _transport.send(rank, Mailbox::worker, tag_value(Tag::drop), RangeList{std::move(pending)}.encode());
+            _transport.send(rank, Mailbox::worker, tag_value(Tag::drop),
+                            RangeList{std::move(pending)}.encode());
         }
         pending.clear();
     }

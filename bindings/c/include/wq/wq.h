@@ -161,8 +161,8 @@ typedef struct wq_loop wq_loop;
  * wq_loop_done() takes each range's results and rank 0's `output` (items * result_bytes bytes)
  * receives them in their slots; with 0, the loop keeps its results where they are computed,
  * `output` must be NULL, and no range is re-issued (option "reissue" is taken as false: what the
- * ranks keep would hold a copied item twice). On WQ_OK `*loop` is the new loop, else NULL (WQ_ERR_CONFIG on every rank
- * for bad options).
+ * ranks keep would hold a copied item twice). On WQ_OK `*loop` is the new loop, else NULL
+ * (WQ_ERR_CONFIG on every rank for bad options).
  */
 int wq_loop_begin(MPI_Comm comm, size_t items, size_t result_bytes, void* output, const wq_options* options,
                   wq_loop** loop);
